@@ -1,0 +1,34 @@
+# Every target creates .venv on first use, pinned to the local CPU wheel of torch.
+PY ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test lint format bench clean
+
+$(STAMP): pyproject.toml constraints.txt
+	test -d $(VENV) || $(PY) -m venv $(VENV)
+	$(BIN)/pip install -q -c constraints.txt -e ".[dev]"
+	touch $(STAMP)
+
+demo: $(STAMP)  ## quick reproduction of one figure
+	$(BIN)/effcomm reproduce bsc_grid_world --fidelity quick --out results/demo
+
+test: $(STAMP)  ## lint, then the test suite
+	$(BIN)/ruff check .
+	$(BIN)/pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+format: $(STAMP)
+	$(BIN)/ruff format .
+	$(BIN)/ruff check --fix .
+
+bench: $(STAMP)
+	$(BIN)/python bench/bench_env.py
+	$(BIN)/python bench/bench_hamming.py
+
+clean:
+	rm -rf $(VENV) results

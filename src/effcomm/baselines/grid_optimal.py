@@ -1,0 +1,131 @@
+"""Exact solutions of the guided-robot MDP with a perfect channel.
+
+Cells are indexed ``cell = x * L + y`` for ``(x, y)`` in ``[L] x [L]``. Tables are indexed
+``[treasure_cell, scout_cell]``. The dynamics are the environment's: a move that would leave the
+grid leaves the scout in place; with probability ``delta`` the scout then also moves by one of
+the 8 unit displacements, uniformly, and stays put if that would leave the grid.
+
+- :func:`shortest_path_steps`: exact minimum number of moves (``delta = 0``), by dynamic
+  programming over the 16 moves.
+- :func:`value_iteration`: the exact expected number of steps of the optimal policy and the policy,
+  for any ``delta`` (a stochastic shortest-path problem, solved to a tolerance).
+- :func:`lower_bound`: LB, the optimal expected steps over the start distribution (scout and
+  treasure uniform and distinct): 2.375 for ``L = 8``, ``delta = 0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from effcomm.codes.mappings import DIRECTIONS, MOVE_LIST
+
+__all__ = [
+    "GridSolution",
+    "lower_bound",
+    "next_cell_table",
+    "optimal_policy",
+    "shortest_path_steps",
+    "value_iteration",
+]
+
+_MOVES = np.array(MOVE_LIST, dtype=np.int64)  # [16, 2]
+_NOISE = np.array(DIRECTIONS, dtype=np.int64)  # [8, 2]
+
+
+def _check_L(L: int) -> int:
+    if not isinstance(L, int | np.integer) or L < 2:
+        raise ValueError(f"L must be an integer >= 2, got {L!r}")
+    return int(L)
+
+
+def _check_delta(delta: float) -> float:
+    d = float(delta)
+    if not 0.0 <= d <= 1.0:
+        raise ValueError(f"delta must be in [0, 1], got {delta!r}")
+    return d
+
+
+def next_cell_table(L: int, displacements: np.ndarray) -> np.ndarray:
+    """``[L*L, K]``: the cell reached from each cell by each displacement (stay if off the grid)."""
+    L = _check_L(L)
+    xy = np.stack(np.meshgrid(np.arange(L), np.arange(L), indexing="ij"), -1).reshape(-1, 2)
+    target = xy[:, None, :] + displacements[None, :, :]  # [C, K, 2]
+    inside = ((target >= 0) & (target < L)).all(-1)
+    cells = target[..., 0] * L + target[..., 1]
+    return np.where(inside, cells, np.arange(L * L)[:, None])
+
+
+@dataclass(frozen=True)
+class GridSolution:
+    """Optimal expected steps ``steps: [C, C]`` and greedy moves ``policy: [C, C]`` (int, 0..15),
+    both indexed ``[treasure_cell, scout_cell]``; ``policy[g, g]`` is 0 and unused."""
+
+    L: int
+    delta: float
+    steps: np.ndarray
+    policy: np.ndarray
+
+
+def _expected_next(values: np.ndarray, move_next: np.ndarray, noise_next: np.ndarray, delta: float):
+    """``E[V(s')]`` for every (treasure, scout, move): ``values [C, C]`` -> ``[C, C, 16]``."""
+    after_move = values[:, move_next]  # [C, C, 16]
+    if delta == 0.0:
+        return after_move
+    after_noise = values[:, noise_next[move_next]].mean(-1)  # [C, C, 16]
+    return (1.0 - delta) * after_move + delta * after_noise
+
+
+@lru_cache(maxsize=32)
+def value_iteration(L: int = 8, delta: float = 0.0, tol: float = 1e-10, max_iter: int = 100_000):
+    """Solve ``V(g, s) = 1 + min_a E[V(g, s')]``, ``V(g, g) = 0``, for the expected steps.
+
+    Returns a :class:`GridSolution`. Ties between moves go to the lowest move index (paper order).
+    For ``delta = 0`` the iteration is exact after at most L sweeps; the result equals
+    :func:`shortest_path_steps`.
+    """
+    L, delta = _check_L(L), _check_delta(delta)
+    if delta == 1.0:
+        raise ValueError("delta must be < 1 for the optimal policy to be defined by the moves")
+    C = L * L
+    move_next = next_cell_table(L, _MOVES)  # [C, 16]
+    noise_next = next_cell_table(L, _NOISE)  # [C, 8]
+    goal = np.eye(C, dtype=bool)
+    V = np.zeros((C, C))
+    for _ in range(max_iter):
+        q = 1.0 + _expected_next(V, move_next, noise_next, delta)  # [C, C, 16]
+        new = np.where(goal, 0.0, q.min(-1))
+        diff = np.abs(new - V).max()
+        V = new
+        if diff < tol:
+            break
+    else:
+        raise RuntimeError(f"value iteration did not converge in {max_iter} sweeps")
+    q = 1.0 + _expected_next(V, move_next, noise_next, delta)
+    # Break numerical near-ties towards the lowest move index.
+    best = q.min(-1, keepdims=True)
+    policy = np.argmax(q <= best + 1e-9, axis=-1)
+    policy = np.where(goal, 0, policy)
+    V.setflags(write=False)
+    policy.setflags(write=False)
+    return GridSolution(L, delta, V, policy)
+
+
+def shortest_path_steps(L: int = 8) -> np.ndarray:
+    """``[C, C]`` minimum number of moves from each scout cell to each treasure cell (integers)."""
+    return np.rint(value_iteration(L, 0.0).steps).astype(np.int64)
+
+
+def optimal_policy(L: int = 8, delta: float = 0.0) -> np.ndarray:
+    """``[C, C]`` the optimal move (0..15, paper order) for each (treasure, scout) cell pair."""
+    return value_iteration(L, delta).policy
+
+
+def lower_bound(L: int = 8, delta: float = 0.0) -> float:
+    """LB: the optimal expected number of steps with a perfect channel, scout and treasure uniform
+    and distinct."""
+    steps = value_iteration(L, delta).steps
+    C = steps.shape[0]
+    return float(steps.sum() / (C * (C - 1)))

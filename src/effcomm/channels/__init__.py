@@ -1,0 +1,27 @@
+"""Channels: batched, device-agnostic, seeded. ``y = channel(x)``, ``x: [batch, ..., M]``."""
+
+from effcomm.channels.awgn import AWGN
+from effcomm.channels.base import (
+    Channel,
+    bpsk,
+    hard_decision,
+    noise_var_from_snr_db,
+    power_normalize,
+    snr_db_from_noise_var,
+)
+from effcomm.channels.bsc import BSC
+from effcomm.channels.burst import BurstNoise
+from effcomm.channels.noiseless import Noiseless
+
+__all__ = [
+    "AWGN",
+    "BSC",
+    "BurstNoise",
+    "Channel",
+    "Noiseless",
+    "bpsk",
+    "hard_decision",
+    "noise_var_from_snr_db",
+    "power_normalize",
+    "snr_db_from_noise_var",
+]

@@ -1,0 +1,154 @@
+"""The channel protocol, input mappings and the helpers every channel shares.
+
+A channel is a :class:`torch.nn.Module` that maps transmitted signals to received signals of the
+same shape: ``y = channel(x)`` with ``x: [batch, M]`` for one link or ``[batch, n_agents, M]`` in
+general (paper, Section "Problem Formulation": the channel is part of the environment).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import Tensor, nn
+
+__all__ = [
+    "Channel",
+    "bpsk",
+    "check_probability",
+    "check_snr_db",
+    "hard_decision",
+    "noise_var_from_snr_db",
+    "power_normalize",
+    "snr_db_from_noise_var",
+]
+
+
+def check_probability(name: str, value: float, low: float = 0.0, high: float = 1.0) -> float:
+    """Return ``value`` as a float, or raise ``ValueError`` naming ``name`` and ``[low, high]``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number in [{low}, {high}], got {value!r}") from None
+    if math.isnan(v) or not low <= v <= high:
+        raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
+    return v
+
+
+def check_snr_db(value: float, name: str = "snr_db") -> float:
+    """Validate an SNR in dB: any real number or +inf (a noiseless link); NaN and -inf are errors."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number of dB in (-inf, +inf], got {value!r}") from None
+    if math.isnan(v) or v == -math.inf:
+        raise ValueError(f"{name} must be a real number of dB in (-inf, +inf], got {value!r}")
+    return v
+
+
+def noise_var_from_snr_db(snr_db: float) -> float:
+    """The paper's SNR definition, ``SNR = -10 log10(sigma_n^2)`` dB, solved for ``sigma_n^2``."""
+    return 10.0 ** (-check_snr_db(snr_db) / 10.0)
+
+
+def snr_db_from_noise_var(noise_var: float) -> float:
+    """Inverse of :func:`noise_var_from_snr_db`."""
+    if not noise_var >= 0:
+        raise ValueError(f"noise_var must be >= 0, got {noise_var!r}")
+    return math.inf if noise_var == 0 else -10.0 * math.log10(noise_var)
+
+
+def bpsk(bits: Tensor) -> Tensor:
+    """Map bits to BPSK symbols: 0 -> +1, 1 -> -1.
+
+    Args:
+        bits: ``[..., n]`` integer or bool tensor of 0/1.
+
+    Returns:
+        ``[..., n]`` float tensor of +-1.
+    """
+    return 1.0 - 2.0 * bits.to(torch.get_default_dtype())
+
+
+def hard_decision(y: Tensor) -> Tensor:
+    """Hard decision on BPSK channel outputs: ``y < 0`` -> bit 1. ``[..., n]`` -> ``[..., n]`` long."""
+    return (y < 0).long()
+
+
+def power_normalize(x: Tensor, eps: float = 1e-12) -> Tensor:
+    """Paper eq. (power_norm): ``x[k] <- sqrt(M) x[k] / sqrt(x^T x)``, so ``||x||^2 = M``.
+
+    Args:
+        x: ``[..., M]`` real channel inputs; each message is the last dimension.
+        eps: guards the all-zero message, which is mapped to zero.
+
+    Returns:
+        ``[..., M]``, each message with squared norm ``M`` (average power 1 per channel use).
+    """
+    M = x.shape[-1]
+    norm = x.pow(2).sum(dim=-1, keepdim=True).clamp_min(eps).sqrt()
+    return math.sqrt(M) * x / norm
+
+
+class Channel(nn.Module):
+    """Base class of all channels: ``y = channel(x)``, ``x`` and ``y`` of shape ``[batch, ..., M]``.
+
+    Randomness comes from an explicit :class:`torch.Generator`: the one passed to
+    :meth:`forward`, else the channel's own, created on the input's device and seeded with
+    ``seed`` (nondeterministically when ``seed`` is None). The global RNG is never used.
+
+    Channels with memory (:class:`~effcomm.channels.BurstNoise`) keep one state per link, that is
+    per entry of ``x.shape[:-1]``; :meth:`reset` starts new episodes. Memoryless channels ignore it.
+    """
+
+    #: True when the output alphabet is {-1, +1} (BSC); False for real outputs.
+    binary_output: bool = False
+    #: True when the channel has no state across calls.
+    memoryless: bool = True
+
+    def __init__(self, seed: int | None = None) -> None:
+        super().__init__()
+        self.seed = seed
+        self._generators: dict[torch.device, torch.Generator] = {}
+
+    def generator_for(self, device: torch.device | str) -> torch.Generator:
+        """The channel's own generator on ``device`` (created on first use)."""
+        device = torch.device(device)
+        gen = self._generators.get(device)
+        if gen is None:
+            gen = torch.Generator(device=device)
+            if self.seed is None:
+                gen.seed()
+            else:
+                gen.manual_seed(self.seed)
+            self._generators[device] = gen
+        return gen
+
+    def _gen(self, x: Tensor, generator: torch.Generator | None) -> torch.Generator:
+        return generator if generator is not None else self.generator_for(x.device)
+
+    def forward(self, x: Tensor, generator: torch.Generator | None = None) -> Tensor:
+        """Transmit ``x: [batch, ..., M]`` and return the channel output of the same shape."""
+        raise NotImplementedError
+
+    def reset(self, mask: Tensor | None = None, generator: torch.Generator | None = None) -> None:
+        """Start new episodes: all links (``mask=None``) or those where ``mask: [batch, ...]``."""
+
+    @property
+    def snr_db(self) -> float:
+        """The channel's SNR in dB as the paper defines it (``inf`` for a noiseless link)."""
+        raise NotImplementedError
+
+    def log_likelihood(self, y: Tensor, codewords: Tensor) -> Tensor:
+        """``log p(y | x = c)`` of each candidate input block, up to a constant per ``y``.
+
+        Used by maximum-likelihood decoders that know the channel.
+
+        Args:
+            y: ``[B, M]`` channel outputs, one block each (a new episode of the channel).
+            codewords: ``[K, M]`` candidate channel inputs.
+
+        Returns:
+            ``[B, K]`` log-likelihoods.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no likelihood model")

@@ -1,0 +1,58 @@
+"""Binary symmetric channel on +-1 symbols."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import Tensor
+
+from effcomm.channels.base import Channel, check_probability
+
+__all__ = ["BSC"]
+
+
+class BSC(Channel):
+    """Binary symmetric channel: each symbol's sign flips independently with probability ``p_e``.
+
+    On +-1 symbols (BPSK of bits) flipping the sign is flipping the bit, the paper's
+    ``m_hat = m XOR n`` with ``n ~ Bernoulli(p_e)``.
+
+    Args:
+        p_e: crossover probability in [0, 0.5].
+        seed: seed of the channel's own generator (see :class:`Channel`).
+
+    Input/output: ``x: [batch, ..., M]`` of +-1 -> ``y`` of the same shape and dtype.
+
+    Example:
+        >>> ch = BSC(0.1, seed=0)
+        >>> ch(torch.ones(4, 7)).shape
+        torch.Size([4, 7])
+    """
+
+    binary_output = True
+
+    def __init__(self, p_e: float, seed: int | None = None) -> None:
+        super().__init__(seed)
+        self.p_e = check_probability("p_e", p_e, 0.0, 0.5)
+
+    def forward(self, x: Tensor, generator: torch.Generator | None = None) -> Tensor:
+        if self.p_e == 0.0:
+            return x
+        u = torch.rand(x.shape, generator=self._gen(x, generator), device=x.device)
+        return torch.where(u < self.p_e, -x, x)
+
+    @property
+    def snr_db(self) -> float:
+        """The SNR of the BPSK-AWGN channel whose hard decisions give this ``p_e``: Q(1/sigma)."""
+        from scipy.special import erfcinv
+
+        if self.p_e == 0.0:
+            return math.inf
+        if self.p_e == 0.5:
+            return -math.inf
+        inv_sigma = math.sqrt(2.0) * float(erfcinv(2.0 * self.p_e))
+        return 20.0 * math.log10(inv_sigma)
+
+    def extra_repr(self) -> str:
+        return f"p_e={self.p_e}"

@@ -1,0 +1,122 @@
+"""The ``effcomm`` command line: ``effcomm list`` and ``effcomm reproduce FIGURE``.
+
+Bad input exits with status 2 and one line on stderr, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line, then exits with status 2."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    from effcomm.experiments.registry import FIDELITIES
+
+    parser = _Parser(prog="effcomm", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    sub.add_parser("list", help="the figures, their CSV files and columns, and what is available")
+
+    rep = sub.add_parser("reproduce", help="write a figure's CSVs (OUT/Data) and PNG (OUT/figures)")
+    rep.add_argument("figure", help="the paper's figure label, e.g. bsc_grid_world (see `list`)")
+    rep.add_argument("--columns", help='comma-separated columns, e.g. "OPT (HC),LB"')
+    rep.add_argument("--fidelity", default="quick", help=f"one of {', '.join(FIDELITIES)}")
+    rep.add_argument("--out", default="results", help="output folder (default: results)")
+    rep.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    rep.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    rep.add_argument("--device", default="cpu", help="cpu or cuda")
+    rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    return parser
+
+
+def _cmd_list() -> int:
+    from effcomm.experiments.registry import REGISTRY
+
+    for fig in REGISTRY.values():
+        print(f"{fig.name}: {fig.caption}")
+        if fig.needs:
+            print(f"  (figure only) needs {fig.needs}")
+        for csv in fig.csvs:
+            print(f"  Data/{csv.file}  x = {csv.x}")
+            for col in csv.columns:
+                state = "available" if col.available else f"needs {col.needs}"
+                tag = " [extra]" if col.extra else ""
+                print(f"    {col.name:<22}{tag:<8} {state}")
+    return 0
+
+
+def _check_device(device: str) -> str:
+    from effcomm.experiments.reproduce import UsageError
+
+    if device not in ("cpu", "cuda") and not device.startswith("cuda:"):
+        raise UsageError(f"--device must be cpu or cuda, got {device!r}")
+    if device.startswith("cuda"):
+        import torch
+
+        if not torch.cuda.is_available():
+            raise UsageError("--device cuda: no CUDA device is available (torch.cuda.is_available())")
+    return device
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from effcomm.experiments.reproduce import check_writable, reproduce
+
+    columns = None
+    if args.columns is not None:
+        columns = [c.strip() for c in args.columns.split(",") if c.strip()]
+    _check_device(args.device)
+    from effcomm.experiments.registry import FIDELITIES
+    from effcomm.experiments.reproduce import UsageError, figure_spec, select_columns
+
+    # Validate everything before touching --out.
+    select_columns(figure_spec(args.figure), columns)
+    if args.fidelity not in FIDELITIES:
+        raise UsageError(f"unknown fidelity {args.fidelity!r}; valid: {', '.join(FIDELITIES)}")
+    if args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    out = check_writable(args.out)
+    result = reproduce(
+        args.figure, out, fidelity=args.fidelity, columns=columns, seed=args.seed,
+        jobs=args.jobs, device=args.device, progress=not args.no_progress,
+    )  # fmt: skip
+    for note in result.notes:
+        print(f"note: {note}")
+    if result.skipped:
+        names = ", ".join(c.name for c in result.skipped)
+        print(f"skipped (not implemented yet): {names}")
+    for p in result.csv_paths:
+        print(f"CSV: {p}")
+    print(f"PNG: {result.png_path}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``effcomm`` console script."""
+    from effcomm.experiments.reproduce import UsageError
+
+    args = _build_parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            return _cmd_list()
+        return _cmd_reproduce(args)
+    except UsageError as e:
+        print(f"effcomm: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("effcomm: interrupted; finished files are complete, the rest were not written",
+              file=sys.stderr)  # fmt: skip
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,165 @@
+"""The (7,4) Hamming code: encoding, syndrome decoding and soft-decision ML decoding.
+
+Systematic form ``c = [d | p]`` with ``G = [I_4 | P]`` and ``H = [P^T | I_3]``. Messages are
+integers 0..15 (bit ``i`` of the integer is data bit ``i``) or their ``[..., 4]`` bits; codewords
+are ``[..., 7]`` bits. Channel symbols are BPSK, bit 0 -> +1 (see :func:`effcomm.channels.bpsk`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import torch
+from torch import Tensor
+
+__all__ = [
+    "G",
+    "H",
+    "Hamming74",
+    "bits_to_int",
+    "bler_bsc",
+    "bler_hard_awgn",
+    "int_to_bits",
+]
+
+_P = [[1, 1, 0], [1, 0, 1], [0, 1, 1], [1, 1, 1]]
+#: Generator matrix ``[4, 7]``.
+G = torch.tensor([[int(i == j) for j in range(4)] + _P[i] for i in range(4)])
+#: Parity-check matrix ``[3, 7]``.
+H = torch.tensor([[_P[j][i] for j in range(4)] + [int(i == j) for j in range(3)] for i in range(3)])
+
+
+def int_to_bits(m: Tensor, n: int) -> Tensor:
+    """Integers ``[...]`` -> little-endian bits ``[..., n]`` (long)."""
+    shifts = torch.arange(n, device=m.device)
+    return (m.long().unsqueeze(-1) >> shifts) & 1
+
+
+def bits_to_int(bits: Tensor) -> Tensor:
+    """Little-endian bits ``[..., n]`` -> integers ``[...]`` (long)."""
+    n = bits.shape[-1]
+    weights = 1 << torch.arange(n, device=bits.device)
+    return (bits.long() * weights).sum(-1)
+
+
+def bler_bsc(p: float) -> float:
+    """Exact BLER of Hamming(7,4) with syndrome decoding on a BSC(p): ``1-(1-p)^7-7p(1-p)^6``.
+
+    The code is perfect, so decoding fails exactly when two or more of the seven bits flip.
+    """
+    return 1.0 - (1.0 - p) ** 7 - 7.0 * p * (1.0 - p) ** 6
+
+
+def bler_hard_awgn(snr_db: float) -> float:
+    """Exact BLER of BPSK Hamming(7,4), hard decisions, over AWGN: ``bler_bsc(Q(1/sigma))``."""
+    sigma = math.sqrt(10.0 ** (-snr_db / 10.0))
+    p = 0.5 * math.erfc(1.0 / (sigma * math.sqrt(2.0)))
+    return bler_bsc(p)
+
+
+class Hamming74:
+    """Hamming(7,4) with table-driven encoding and decoding, on any device.
+
+    Tables:
+        ``codebook``: ``[16, 7]`` codeword bits of each message.
+        ``symbols``: ``[16, 7]`` their BPSK symbols (+-1).
+        ``hard_table``: ``[128, ...]`` the message that syndrome decoding gives for each received
+        7-bit word (as an integer, little-endian), built from :meth:`syndrome` below.
+
+    Example:
+        >>> code = Hamming74()
+        >>> c = code.encode(torch.tensor([5]))
+        >>> int(code.decode_hard(c ^ torch.tensor([[0, 0, 1, 0, 0, 0, 0]]))[0])
+        5
+    """
+
+    n = 7
+    k = 4
+
+    def __init__(self, device: torch.device | str = "cpu") -> None:
+        self.device = torch.device(device)
+        self.G = G.to(self.device)
+        self.H = H.to(self.device)
+        messages = torch.arange(16, device=self.device)
+        self.codebook = (int_to_bits(messages, 4) @ self.G) % 2  # [16, 7]
+        self.symbols = 1.0 - 2.0 * self.codebook.float()  # [16, 7]
+        words = int_to_bits(torch.arange(128, device=self.device), 7)  # [128, 7]
+        self.hard_table = self._syndrome_decode(words)  # [128]
+        self._weights = 1 << torch.arange(7, device=self.device)
+
+    def to(self, device: torch.device | str) -> Hamming74:
+        """A copy of the code with its tables on ``device``."""
+        return Hamming74(device)
+
+    # -- encoding -------------------------------------------------------------------------------
+    def encode(self, message: Tensor) -> Tensor:
+        """Message integers ``[...]`` (0..15) -> codeword bits ``[..., 7]``."""
+        return self.codebook[message]
+
+    def encode_bits(self, bits: Tensor) -> Tensor:
+        """Data bits ``[..., 4]`` -> codeword bits ``[..., 7]`` (``c = d G mod 2``)."""
+        return (bits.long() @ self.G) % 2
+
+    def modulate(self, message: Tensor) -> Tensor:
+        """Message integers ``[...]`` -> BPSK symbols ``[..., 7]`` of their codewords."""
+        return self.symbols[message]
+
+    # -- hard decisions -------------------------------------------------------------------------
+    def syndrome(self, word: Tensor) -> Tensor:
+        """Received bits ``[..., 7]`` -> syndrome bits ``[..., 3]`` (``s = H r^T mod 2``)."""
+        return (word.long() @ self.H.T) % 2
+
+    def _syndrome_decode(self, word: Tensor) -> Tensor:
+        """The textbook decoder: the syndrome equals the column of H at the error position."""
+        s = self.syndrome(word)  # [B, 3]
+        columns = self.H.T  # [7, 3]: column j of H
+        match = (s.unsqueeze(-2) == columns).all(-1)  # [B, 7]
+        error = match.long()  # at most one True: all columns of H are distinct and nonzero
+        corrected = word.long() ^ error
+        return bits_to_int(corrected[..., :4])
+
+    def decode_hard(self, word: Tensor) -> Tensor:
+        """Syndrome decoding: received bits ``[..., 7]`` -> message integers ``[...]``.
+
+        Corrects any single bit error. Uses the 128-entry table built by the syndrome decoder.
+        """
+        return self.hard_table[(word.long() * self._weights).sum(-1)]
+
+    def decode_hard_symbols(self, y: Tensor) -> Tensor:
+        """BPSK channel outputs ``[..., 7]`` -> hard decisions (``y < 0`` is 1) -> syndrome decoding."""
+        return self.hard_table[((y < 0).long() * self._weights).sum(-1)]
+
+    # -- soft decisions -------------------------------------------------------------------------
+    def decode_soft(self, y: Tensor) -> Tensor:
+        """Soft-decision maximum-likelihood decoding of BPSK outputs over AWGN.
+
+        With equal-energy codewords, ML is the maximum correlation ``<y, s_m>``.
+
+        Args:
+            y: ``[..., 7]`` real channel outputs.
+
+        Returns:
+            ``[...]`` message integers.
+        """
+        return (y @ self.symbols.to(y.dtype).T).argmax(-1)
+
+    def decode_ml(self, y: Tensor, channel) -> Tensor:
+        """Maximum-likelihood decoding with a known channel: ``argmax_m log p(y | s_m)``.
+
+        Args:
+            y: ``[B, 7]`` channel outputs of BPSK codewords.
+            channel: a :class:`~effcomm.channels.Channel` with ``log_likelihood``.
+
+        Returns:
+            ``[B]`` message integers. Over AWGN this equals :meth:`decode_soft`.
+        """
+        return channel.log_likelihood(y, self.symbols.to(y.dtype)).argmax(-1)
+
+    # -- properties -----------------------------------------------------------------------------
+    def minimum_distance(self) -> int:
+        """The minimum Hamming distance between distinct codewords (3 for this code)."""
+        cb = self.codebook
+        return min(
+            int((cb[i] ^ cb[j]).sum()) for i, j in itertools.combinations(range(16), 2)
+        )

@@ -1,0 +1,101 @@
+"""One plotting function for every registry figure: the paper's axes and legends, with 95%
+intervals drawn as bands."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from effcomm.experiments.csvio import CI_SUFFIX  # noqa: E402
+from effcomm.experiments.registry import ColumnSpec, CsvSpec, FigureSpec  # noqa: E402
+from effcomm.io import atomic_write  # noqa: E402
+
+__all__ = ["plot_figure"]
+
+_STYLE = {  # kind -> (colour, linestyle, marker)
+    "BINARY": ("tab:blue", "-", "o"),
+    "REAL": ("tab:red", "-", "s"),
+    "HAMMING_DQN": (None, "--", "^"),
+    "OPT": (None, ":", "D"),
+    "LB": ("dimgray", "-", "x"),
+    "HAMMING": ("black", "-", "o"),
+    "HAMMING_SOFT": ("black", "--", "o"),
+    "DDPG": ("tab:gray", "-", "v"),
+    "REINFORCE": ("tab:cyan", "-", "^"),
+    "A2C": ("tab:purple", "-", "s"),
+}
+_MAPPING_COLOUR = {"HC": "tab:green", "RC": "tab:orange"}
+_XLABEL = {"PE": "$p_e$", "SNR": "SNR (dB)", "Step": "Episode"}
+
+
+def _panels(fig: FigureSpec) -> list[tuple[str, CsvSpec, list[ColumnSpec]]]:
+    """(title, csv, columns) per axes. A CSV whose columns carry two deltas gets two panels."""
+    panels = []
+    for csv in fig.csvs:
+        deltas = sorted({c.delta for c in csv.columns if c.delta is not None})
+        if not deltas:
+            panels.append((csv.panel, csv, list(csv.columns)))
+            continue
+        base = [c for c in csv.columns if c.delta is None]
+        panels.append((f"$\\delta={csv.delta:g}$", csv, base))
+        for d in deltas:
+            panels.append((f"$\\delta={d:g}$", csv, [c for c in csv.columns if c.delta == d]))
+    return panels
+
+
+def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
+    """Draw ``fig`` from ``tables[file] = (x_name, xs, {column: values})`` and save it atomically.
+
+    Columns absent from a table (not computed yet) are left out of the plot.
+    """
+    panels = _panels(fig)
+    n = len(panels)
+    ncols = 2 if n >= 2 else 1
+    nrows = math.ceil(n / ncols)
+    figure, axes = plt.subplots(nrows, ncols, figsize=(6.0 * ncols, 4.2 * nrows), squeeze=False)
+    for ax, (title, csv, cols) in zip(axes.flat, panels, strict=False):
+        x_name, xs, table = tables[csv.file]
+        for col in cols:
+            if col.name not in table:
+                continue
+            colour, ls, marker = _STYLE.get(col.kind, (None, "-", "."))
+            colour = colour or _MAPPING_COLOUR.get(col.mapping or "", None)
+            ys = table[col.name]
+            ax.plot(xs, ys, color=colour, linestyle=ls, marker=marker, markersize=4,
+                    label=col.label)  # fmt: skip
+            ci = table.get(col.name + CI_SUFFIX)
+            if ci is not None:
+                lo = [y - c for y, c in zip(ys, ci, strict=True)]
+                hi = [y + c for y, c in zip(ys, ci, strict=True)]
+                if csv.problem == "coding":
+                    lo = [max(v, 1e-12) for v in lo]
+                ax.fill_between(xs, lo, hi, color=colour, alpha=0.15, linewidth=0)
+        ax.set_xlabel(_XLABEL.get(x_name, x_name))
+        if csv.problem == "coding":
+            ax.set_yscale("log")
+            ax.set_ylabel("BLER")
+        else:
+            ax.set_ylabel("Average number of steps")
+        if title:
+            ax.set_title(title)
+        ax.grid(True, which="both", alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    figure.suptitle(fig.caption, fontsize=10)
+    figure.tight_layout()
+
+    def write(tmp: Path) -> None:
+        figure.savefig(tmp, dpi=120, format="png")
+
+    try:
+        atomic_write(path, write)
+    finally:
+        plt.close(figure)
+    return path

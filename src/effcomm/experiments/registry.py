@@ -1,0 +1,269 @@
+"""The figure registry: the reproduction contract of DESIGN.md as data.
+
+Each figure of the paper writes one or more CSV files under ``OUT/Data`` with the paper's file and
+column names (the x column first, extra columns of our own after the paper's, 95% half-widths as
+``<COLUMN>_CI95`` last) and one PNG under ``OUT/figures``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "FIDELITIES",
+    "REGISTRY",
+    "ColumnSpec",
+    "CsvSpec",
+    "FigureSpec",
+    "Fidelity",
+    "Needs",
+]
+
+
+class Needs:
+    """Capabilities a column may need that a later issue provides (None = available now)."""
+
+    JOINT = "joint learning of acting and communicating (guided-robot agents, issue #3)"
+    SEPARATE = "a DQN trained on the noiseless MDP (separate learning, issue #3)"
+    CH_CODING = "learned transmitters and receivers (channel-coding agents, issue #4)"
+
+
+@dataclass(frozen=True)
+class ColumnSpec:
+    """One CSV column.
+
+    Attributes:
+        name: the column name in the CSV (the paper's).
+        kind: how it is computed: "LB", "OPT", "HAMMING", "HAMMING_SOFT", or a learned scheme.
+        mapping: "HC" or "RC" for the Hamming-based grid-world schemes.
+        delta: transition noise of this column, where it differs from the CSV's (the *_NOISY
+            columns of bsc_grid_world.csv).
+        needs: None when the column can be computed now, else the capability it waits for.
+        extra: True for our columns beyond the paper's (written after them).
+        label: the legend text, as in the paper.
+    """
+
+    name: str
+    kind: str
+    label: str
+    mapping: str | None = None
+    delta: float | None = None
+    needs: str | None = None
+    extra: bool = False
+
+    @property
+    def available(self) -> bool:
+        return self.needs is None
+
+
+@dataclass(frozen=True)
+class CsvSpec:
+    """One CSV file: its x column, its points and the setting they share.
+
+    Attributes:
+        file: file name under ``OUT/Data``.
+        x: the x column name ("PE", "SNR" or "Step").
+        problem: "grid" (guided robot, average steps) or "coding" (BLER).
+        channel: "bsc", "awgn" or "bn".
+        points: the channel parameter of each row: p_e for BSC, SNR (dB) for AWGN, and for BN
+            the low-noise-state SNR (grid world) or the expected SNR (channel coding).
+        delta: transition noise of the grid world.
+        M: channel uses per message.
+        p_b: burst probability of the BN channel.
+        panel: title of this CSV's panel in the figure.
+    """
+
+    file: str
+    x: str
+    problem: str
+    channel: str
+    points: tuple[float, ...]
+    columns: tuple[ColumnSpec, ...]
+    delta: float = 0.0
+    M: int = 7
+    p_b: float = 0.0
+    panel: str = ""
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """A figure of the paper: its label (without ``fig:``), caption and CSV files."""
+
+    name: str
+    caption: str
+    csvs: tuple[CsvSpec, ...] = field(default_factory=tuple)
+    needs: str | None = None  # set for figures that have no CSV of their own (bsc_vis)
+
+    def columns(self) -> list[ColumnSpec]:
+        """The distinct columns over the figure's CSV files, in order of first appearance."""
+        seen: dict[str, ColumnSpec] = {}
+        for csv in self.csvs:
+            for col in csv.columns:
+                seen.setdefault(col.name, col)
+        return list(seen.values())
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    """Budgets of one fidelity level.
+
+    Attributes:
+        eval_episodes: grid-world evaluation episodes per point (the paper: 10K).
+        bler_max_errors: BLER Monte Carlo stops at this many block errors...
+        bler_max_blocks: ...or at this many blocks.
+    """
+
+    name: str
+    eval_episodes: int
+    bler_max_errors: int
+    bler_max_blocks: int
+
+
+FIDELITIES: dict[str, Fidelity] = {
+    "quick": Fidelity("quick", eval_episodes=2_000, bler_max_errors=200, bler_max_blocks=100_000),
+    "default": Fidelity("default", 10_000, 200, 10_000_000),
+    "paper": Fidelity("paper", 10_000, 200, 10_000_000),
+}
+
+_PE = tuple(np.round(np.arange(0.0, 0.301, 0.05), 2).tolist())
+_SNR_GRID = (0.0, 3.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0, 23.0)
+_SNR_CODING = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)
+_NOISY = 0.05
+
+
+def _learned(name: str, label: str, needs: str, delta: float | None = None) -> ColumnSpec:
+    return ColumnSpec(name, name.split("_")[0].split(" ")[0], label, delta=delta, needs=needs)
+
+
+_JOINT_BIN = "Joint learning and communication (BPSK, $M=7$)"
+_JOINT_REAL = "Joint learning and communication (Real, $M=7$)"
+_SEP = "Separate learning and communication / {}"
+_OPT = "Optimal actions with Hamming code / {}"
+_LB = "Optimal actions without noise"
+
+
+def _grid_columns(real: bool, lb: bool, delta: float | None = None, suffix: str = "") -> list:
+    cols = [_learned(f"BINARY{suffix}", _JOINT_BIN, Needs.JOINT, delta)]
+    if real:
+        cols.append(_learned("REAL", _JOINT_REAL, Needs.JOINT, delta))
+    for m in ("HC", "RC"):
+        name = f"HAMMING{suffix} ({m})"
+        cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta, Needs.SEPARATE))
+    for m in ("HC", "RC"):
+        cols.append(ColumnSpec(f"OPT{suffix} ({m})", "OPT", _OPT.format(m), m, delta))
+    if lb:
+        cols.append(ColumnSpec(f"LB{suffix}", "LB", _LB, delta=delta))
+    return cols
+
+
+def _bsc_columns() -> tuple[ColumnSpec, ...]:
+    cols = _grid_columns(real=False, lb=True)
+    noisy = _grid_columns(real=False, lb=False, delta=_NOISY, suffix="_NOISY")
+    lb_noisy = ColumnSpec("LB_NOISY", "LB", _LB, delta=_NOISY, extra=True)
+    return (*cols, *noisy, lb_noisy)
+
+
+def _coding_columns() -> tuple[ColumnSpec, ...]:
+    return (
+        ColumnSpec("HAMMING", "HAMMING", "HAMMING"),
+        ColumnSpec("DDPG", "DDPG", "DDPG", needs=Needs.CH_CODING),
+        ColumnSpec("REINFORCE", "REINFORCE", "REINFORCE", needs=Needs.CH_CODING),
+        ColumnSpec("A2C", "A2C", "Actor-Critic", needs=Needs.CH_CODING),
+        ColumnSpec("HAMMING (SOFT)", "HAMMING_SOFT", "HAMMING (soft ML decoding)", extra=True),
+    )
+
+
+def _grid_csv(file, channel, points, delta, real=True, lb=True, M=7, p_b=0.0, panel=""):
+    x = "PE" if channel == "bsc" else "SNR"
+    cols = tuple(_grid_columns(real=real, lb=lb))
+    return CsvSpec(file, x, "grid", channel, points, cols, delta, M, p_b, panel)
+
+
+def _bn_csvs() -> tuple[CsvSpec, ...]:
+    out = []
+    for p_b, tag in ((0.1, "p01"), (0.2, "p02")):
+        for delta, noisy in ((0.0, ""), (_NOISY, "_noisy")):
+            panel = f"$\\delta={delta:g}, p_b={p_b:g}$"
+            out.append(
+                _grid_csv(f"bn_grid_world{noisy}_{tag}.csv", "bn", _SNR_GRID, delta, lb=False,
+                          p_b=p_b, panel=panel)
+            )  # fmt: skip
+    return tuple(out)
+
+
+def _conv_columns(names: tuple[str, ...], needs: str) -> tuple[ColumnSpec, ...]:
+    return tuple(ColumnSpec(n, n, n, needs=needs) for n in names)
+
+
+REGISTRY: dict[str, FigureSpec] = {
+    f.name: f
+    for f in (
+        FigureSpec(
+            "bsc_grid_world",
+            "Joint learning over a BSC against separate learning with a (7,4) Hamming code.",
+            (CsvSpec("bsc_grid_world.csv", "PE", "grid", "bsc", _PE, _bsc_columns(),
+                     panel="$\\delta=0$ | $\\delta=0.05$"),),
+        ),
+        FigureSpec(
+            "awgn_grid_world",
+            "Joint learning over an AWGN channel against separate learning with Hamming(7,4).",
+            (
+                _grid_csv("awgn_grid_world.csv", "awgn", _SNR_GRID, 0.0, panel="$\\delta=0$"),
+                _grid_csv("awgn_grid_world_noisy.csv", "awgn", _SNR_GRID, _NOISY,
+                          panel="$\\delta=0.05$"),
+            ),
+        ),
+        FigureSpec(
+            "bn_grid_world",
+            "Joint learning over a bursty-noise channel against separate learning with Hamming(7,4).",
+            _bn_csvs(),
+        ),
+        FigureSpec(
+            "bw_affec",
+            "Effect of the channel bandwidth M on joint learning over AWGN.",
+            (
+                CsvSpec("awgn_grid_world.csv", "SNR", "grid", "awgn", _SNR_GRID,
+                        tuple(c for c in _grid_columns(True, False) if c.kind in ("BINARY", "REAL")),
+                        panel="$M=7$"),
+                CsvSpec("awgn_grid_world_m10.csv", "SNR", "grid", "awgn", _SNR_GRID,
+                        tuple(c for c in _grid_columns(True, False) if c.kind in ("BINARY", "REAL")),
+                        M=10, panel="$M=10$"),
+            ),
+        ),
+        FigureSpec(
+            "mdp_convergence",
+            "Steps per episode over training (M = 7, delta = 0).",
+            (CsvSpec("conv_mdp.csv", "Step", "grid", "mixed", (),
+                     _conv_columns(("BPSK BSC", "REAL AWGN", "BPSK AWGN"), Needs.JOINT)),),
+        ),
+        FigureSpec(
+            "bsc_vis",
+            "Codewords sent and path taken, separate (HC) against joint, M = 7, p_e = 0.2.",
+            needs=Needs.JOINT,
+        ),
+        FigureSpec(
+            "ch_coding_bler",
+            "BLER of learned codes and Hamming(7,4) over AWGN.",
+            (CsvSpec("ch_coding_awgn.csv", "SNR", "coding", "awgn", _SNR_CODING,
+                     _coding_columns()),),
+        ),
+        FigureSpec(
+            "ch_coding_bler_bn",
+            "BLER of learned codes and Hamming(7,4) over bursty noise (sigma_b = 2).",
+            (
+                CsvSpec("ch_coding_bn01.csv", "SNR", "coding", "bn", _SNR_CODING,
+                        _coding_columns(), p_b=0.1, panel="$p_b=0.1$"),
+                CsvSpec("ch_coding_bn02.csv", "SNR", "coding", "bn", _SNR_CODING,
+                        _coding_columns(), p_b=0.2, panel="$p_b=0.2$"),
+            ),
+        ),
+        FigureSpec(
+            "ch_coding_convergence",
+            "BLER at 5 dB over training episodes.",
+            (CsvSpec("conv_ch_code.csv", "Step", "coding", "awgn", (),
+                     _conv_columns(("DDPG", "REINFORCE", "A2C"), Needs.CH_CODING)),),
+        ),
+    )
+}

@@ -1,0 +1,117 @@
+"""The ``effcomm`` command line, run as a subprocess like a user would."""
+
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from effcomm.experiments.csvio import read_table, write_table
+from effcomm.experiments.registry import REGISTRY
+from effcomm.io import atomic_write
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "effcomm.cli", *args], capture_output=True, text=True, cwd=cwd,
+        timeout=600,
+    )  # fmt: skip
+
+
+def header(path: Path) -> list[str]:
+    with path.open() as f:
+        return next(csv.reader(f))
+
+
+def test_list_names_every_figure_and_availability():
+    r = run("list")
+    assert r.returncode == 0
+    for name in REGISTRY:
+        assert name in r.stdout
+    assert "OPT (HC)" in r.stdout and "available" in r.stdout and "needs" in r.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["reproduce", "fig_nope"], "valid figures: bsc_grid_world"),
+        (["reproduce", "bsc_grid_world", "--columns", "NOPE"], "valid columns: BINARY"),
+        (["reproduce", "bsc_grid_world", "--columns", "BINARY"], "needs joint learning"),
+        (["reproduce", "bsc_grid_world", "--fidelity", "fast"], "valid: quick, default, paper"),
+        (["reproduce", "bsc_grid_world", "--jobs", "0"], "--jobs must be >= 1"),
+        (["reproduce", "bsc_grid_world", "--device", "tpu"], "--device must be cpu or cuda"),
+        (["reproduce", "bsc_vis"], "needs joint learning"),
+        (["reproduce", "mdp_convergence"], "no column available yet"),
+        (["reproduce", "bsc_grid_world", "--seed", "x"], "invalid int value"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, expected, tmp_path):
+    r = run(*args, "--out", str(tmp_path / "o")) if args[0] == "reproduce" else run(*args)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert expected in lines[0]
+    assert "Traceback" not in r.stderr
+    assert not (tmp_path / "o").exists()  # nothing created on bad input
+
+
+def test_unwritable_out_exits_2(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    r = run("reproduce", "ch_coding_bler", "--out", str(blocker / "sub"))
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "not a writable directory" in r.stderr
+
+
+def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path):
+    r = run("reproduce", "ch_coding_bler", "--out", str(tmp_path), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    path = tmp_path / "Data" / "ch_coding_awgn.csv"
+    assert f"CSV: {path}" in r.stdout and "PNG:" in r.stdout
+    assert header(path) == ["SNR", "HAMMING", "HAMMING (SOFT)", "HAMMING_CI95",
+                            "HAMMING (SOFT)_CI95"]  # fmt: skip
+    png = tmp_path / "figures" / "ch_coding_bler.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    _, xs, cols = read_table(path)
+    assert xs == [0, 1, 2, 3, 4, 5]
+    assert all(a > b for a, b in zip(cols["HAMMING"], cols["HAMMING"][1:], strict=False))
+    assert all(s < h for s, h in zip(cols["HAMMING (SOFT)"], cols["HAMMING"], strict=True))
+
+
+def test_same_seed_same_csv_whatever_the_jobs(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    cols = "HAMMING"
+    assert run("reproduce", "ch_coding_bler_bn", "--columns", cols, "--out", str(a),
+               "--no-progress").returncode == 0  # fmt: skip
+    assert run("reproduce", "ch_coding_bler_bn", "--columns", cols, "--out", str(b), "--jobs",
+               "2", "--no-progress").returncode == 0  # fmt: skip
+    for f in ("ch_coding_bn01.csv", "ch_coding_bn02.csv"):
+        assert (a / "Data" / f).read_text() == (b / "Data" / f).read_text()
+
+
+def test_columns_run_merges_into_existing_csv(tmp_path):
+    assert run("reproduce", "ch_coding_bler", "--columns", "HAMMING (SOFT)", "--out",
+               str(tmp_path), "--no-progress").returncode == 0  # fmt: skip
+    assert run("reproduce", "ch_coding_bler", "--columns", "HAMMING", "--out", str(tmp_path),
+               "--no-progress").returncode == 0  # fmt: skip
+    assert header(tmp_path / "Data" / "ch_coding_awgn.csv")[:3] == ["SNR", "HAMMING",
+                                                                    "HAMMING (SOFT)"]  # fmt: skip
+
+
+def test_atomic_write_leaves_nothing_on_failure(tmp_path):
+    target = tmp_path / "x.csv"
+
+    def broken(tmp: Path) -> None:
+        tmp.write_text("half")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(target, broken)
+    assert os.listdir(tmp_path) == []
+    write_table(target, "SNR", [0.0, 1.0], {"A": [0.1, 0.2], "A_CI95": [0.01, 0.02], "B": [1, 2]})
+    assert header(target) == ["SNR", "A", "B", "A_CI95"]
