@@ -51,15 +51,17 @@ def main() -> None:
     assert torch.equal(table_chain(m, errors), m) and torch.equal(matrix_chain(m, errors), m)
 
     sync = torch.cuda.synchronize if args.device.startswith("cuda") else (lambda: None)
+    one_m, one_e = m[:1].clone(), errors[:1].clone()
     rows = []
     for name, chain in (("table (library)", table_chain), ("matrix (baseline)", matrix_chain)):
         t = _best_time(lambda c=chain: (c(m, errors), sync()), args.repeats)
-        one_m, one_e = m[:1].clone(), errors[:1].clone()
         lat = _best_time(lambda c=chain: (c(one_m, one_e), sync()), args.repeats * 50)
         rows.append((name, args.batch / t, lat * 1e6))
 
-    print(f"Hamming(7,4) encode+decode, batch {args.batch:,}, device {args.device}, "
-          f"torch {torch.__version__}, {torch.get_num_threads()} threads, {platform.machine()}")  # fmt: skip
+    print(
+        f"Hamming(7,4) encode+decode, batch {args.batch:,}, device {args.device}, "
+        f"torch {torch.__version__}, {torch.get_num_threads()} threads, {platform.machine()}"
+    )
     print(f"{'implementation':<20}{'messages/s':>16}{'latency of 1 msg (us)':>26}")
     for name, rate, lat in rows:
         print(f"{name:<20}{rate:>16,.0f}{lat:>26.1f}")

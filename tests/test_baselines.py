@@ -58,17 +58,21 @@ def test_value_iteration_solves_the_bellman_equation(delta):
     sol = value_iteration(L, delta)
     C = L * L
     move_next = next_cell_table(L, np.array(MOVE_LIST))
-    noise_next = next_cell_table(L, np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0),
-                                              (-1, -1), (0, -1), (1, -1)]))  # fmt: skip
+    noise_next = next_cell_table(
+        L, np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)])
+    )
     V = sol.steps
     for g in range(C):
         for s in range(C):
             if g == s:
                 assert V[g, s] == 0
                 continue
-            q = [1 + (1 - delta) * V[g, move_next[s, a]]
-                 + delta * np.mean([V[g, noise_next[move_next[s, a], z]] for z in range(8)])
-                 for a in range(16)]  # fmt: skip
+            q = [
+                1
+                + (1 - delta) * V[g, move_next[s, a]]
+                + delta * np.mean([V[g, noise_next[move_next[s, a], z]] for z in range(8)])
+                for a in range(16)
+            ]
             assert V[g, s] == pytest.approx(min(q), abs=1e-8)
             assert q[sol.policy[g, s]] == pytest.approx(min(q), abs=1e-8)
     # Noise can only cost steps.
@@ -82,7 +86,7 @@ def test_value_iteration_delta_zero_is_shortest_path():
 
 @pytest.mark.parametrize(("L", "delta"), [(1, 0.0), (8, 1.5), (8, -0.1)])
 def test_bad_parameters(L, delta):
-    with pytest.raises(ValueError, match="L|delta"):
+    with pytest.raises(ValueError, match=r"L|delta"):
         lower_bound(L, delta)
 
 
@@ -92,7 +96,9 @@ def test_hamming_bler_monte_carlo_matches_closed_form(snr_db):
     exact = bler_hard_awgn(snr_db)
     assert est.n >= 2_000
     assert abs(est.value - exact) <= K_SE * math.sqrt(exact * (1 - exact) / est.n)
-    assert est.ci95 == pytest.approx(1.96 * math.sqrt(est.value * (1 - est.value) / est.n), rel=1e-3)
+    assert est.ci95 == pytest.approx(
+        1.96 * math.sqrt(est.value * (1 - est.value) / est.n), rel=1e-3
+    )
 
 
 def test_soft_ml_on_bursty_noise_beats_hard_and_correlation():

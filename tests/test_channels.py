@@ -153,8 +153,14 @@ def test_burst_batch_shape_change_starts_new_episodes():
     assert ch(torch.zeros(5, 2, 7)).shape == (5, 2, 7)
 
 
-@pytest.mark.parametrize("make", [lambda s: BSC(0.1, seed=s), lambda s: AWGN(3.0, seed=s),
-                                  lambda s: BurstNoise(3.0, 0.2, seed=s)])  # fmt: skip
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda s: BSC(0.1, seed=s),
+        lambda s: AWGN(3.0, seed=s),
+        lambda s: BurstNoise(3.0, 0.2, seed=s),
+    ],
+)
 def test_seeded_determinism_and_multi_agent_shape(make):
     x = bpsk(torch.randint(0, 2, (64, 3, 7), generator=torch.Generator().manual_seed(0)))
     a, b, c = make(11)(x), make(11)(x), make(12)(x)

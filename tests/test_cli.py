@@ -17,9 +17,12 @@ from effcomm.io import atomic_write
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "effcomm.cli", *args], capture_output=True, text=True, cwd=cwd,
+        [sys.executable, "-m", "effcomm.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
         timeout=600,
-    )  # fmt: skip
+    )
 
 
 def header(path: Path) -> list[str]:
@@ -73,8 +76,13 @@ def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path):
     assert r.returncode == 0, r.stderr
     path = tmp_path / "Data" / "ch_coding_awgn.csv"
     assert f"CSV: {path}" in r.stdout and "PNG:" in r.stdout
-    assert header(path) == ["SNR", "HAMMING", "HAMMING (SOFT)", "HAMMING_CI95",
-                            "HAMMING (SOFT)_CI95"]  # fmt: skip
+    assert header(path) == [
+        "SNR",
+        "HAMMING",
+        "HAMMING (SOFT)",
+        "HAMMING_CI95",
+        "HAMMING (SOFT)_CI95",
+    ]
     png = tmp_path / "figures" / "ch_coding_bler.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     _, xs, cols = read_table(path)
@@ -86,21 +94,60 @@ def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path):
 def test_same_seed_same_csv_whatever_the_jobs(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     cols = "HAMMING"
-    assert run("reproduce", "ch_coding_bler_bn", "--columns", cols, "--out", str(a),
-               "--no-progress").returncode == 0  # fmt: skip
-    assert run("reproduce", "ch_coding_bler_bn", "--columns", cols, "--out", str(b), "--jobs",
-               "2", "--no-progress").returncode == 0  # fmt: skip
+    assert (
+        run(
+            "reproduce", "ch_coding_bler_bn", "--columns", cols, "--out", str(a), "--no-progress"
+        ).returncode
+        == 0
+    )
+    assert (
+        run(
+            "reproduce",
+            "ch_coding_bler_bn",
+            "--columns",
+            cols,
+            "--out",
+            str(b),
+            "--jobs",
+            "2",
+            "--no-progress",
+        ).returncode
+        == 0
+    )
     for f in ("ch_coding_bn01.csv", "ch_coding_bn02.csv"):
         assert (a / "Data" / f).read_text() == (b / "Data" / f).read_text()
 
 
 def test_columns_run_merges_into_existing_csv(tmp_path):
-    assert run("reproduce", "ch_coding_bler", "--columns", "HAMMING (SOFT)", "--out",
-               str(tmp_path), "--no-progress").returncode == 0  # fmt: skip
-    assert run("reproduce", "ch_coding_bler", "--columns", "HAMMING", "--out", str(tmp_path),
-               "--no-progress").returncode == 0  # fmt: skip
-    assert header(tmp_path / "Data" / "ch_coding_awgn.csv")[:3] == ["SNR", "HAMMING",
-                                                                    "HAMMING (SOFT)"]  # fmt: skip
+    assert (
+        run(
+            "reproduce",
+            "ch_coding_bler",
+            "--columns",
+            "HAMMING (SOFT)",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ).returncode
+        == 0
+    )
+    assert (
+        run(
+            "reproduce",
+            "ch_coding_bler",
+            "--columns",
+            "HAMMING",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ).returncode
+        == 0
+    )
+    assert header(tmp_path / "Data" / "ch_coding_awgn.csv")[:3] == [
+        "SNR",
+        "HAMMING",
+        "HAMMING (SOFT)",
+    ]
 
 
 def test_atomic_write_leaves_nothing_on_failure(tmp_path):

@@ -122,9 +122,7 @@ def test_hc_mapping_promised_adjacency():
     for a, b in itertools.combinations(range(16), 2):
         (da, la), (db, lb) = _direction_and_length(a), _direction_and_length(b)
         turn = min((da - db) % 8, (db - da) % 8)
-        if da == db:  # same direction, other length
-            assert bits_apart(a, b) == 1
-        elif la == lb and turn == 1:
+        if da == db or (la == lb and turn == 1):  # same direction, other length
             assert bits_apart(a, b) == 1
     similar = 0
     for move, bit in itertools.product(range(16), range(4)):

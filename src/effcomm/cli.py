@@ -64,7 +64,9 @@ def _check_device(device: str) -> str:
         import torch
 
         if not torch.cuda.is_available():
-            raise UsageError("--device cuda: no CUDA device is available (torch.cuda.is_available())")
+            raise UsageError(
+                "--device cuda: no CUDA device is available (torch.cuda.is_available())"
+            )
     return device
 
 
@@ -86,9 +88,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
     out = check_writable(args.out)
     result = reproduce(
-        args.figure, out, fidelity=args.fidelity, columns=columns, seed=args.seed,
-        jobs=args.jobs, device=args.device, progress=not args.no_progress,
-    )  # fmt: skip
+        args.figure,
+        out,
+        fidelity=args.fidelity,
+        columns=columns,
+        seed=args.seed,
+        jobs=args.jobs,
+        device=args.device,
+        progress=not args.no_progress,
+    )
     for note in result.notes:
         print(f"note: {note}")
     if result.skipped:
@@ -113,8 +121,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"effcomm: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("effcomm: interrupted; finished files are complete, the rest were not written",
-              file=sys.stderr)  # fmt: skip
+        print(
+            "effcomm: interrupted; finished files are complete, the rest were not written",
+            file=sys.stderr,
+        )
         return 130
 
 

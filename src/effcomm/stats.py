@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-from typing import NamedTuple
 
 __all__ = ["Estimate", "binomial_estimate", "mean_estimate"]
 

@@ -1,7 +1,6 @@
 """Baselines that need no learning: exact grid-world solutions, separation schemes, Hamming BLER."""
 
 from effcomm.baselines.bler import hamming_bler, simulate_bler
-from effcomm.baselines.separation import HammingSeparation, optimal_separation
 from effcomm.baselines.grid_optimal import (
     GridSolution,
     lower_bound,
@@ -10,6 +9,7 @@ from effcomm.baselines.grid_optimal import (
     shortest_path_steps,
     value_iteration,
 )
+from effcomm.baselines.separation import HammingSeparation, optimal_separation
 
 __all__ = [
     "GridSolution",

@@ -69,11 +69,18 @@ def hamming_bler(
     hidden noise states, see :meth:`~effcomm.channels.BurstNoise.log_likelihood`)."""
     code = Hamming74(device)
     if soft:
+
         def decode(y: Tensor) -> Tensor:
             return code.decode_ml(y, channel)
     else:
         decode = code.decode_hard_symbols
     return simulate_bler(
-        code.modulate, decode, channel, 16, max_errors, max_blocks,
-        generator=generator, device=device,
-    )  # fmt: skip
+        code.modulate,
+        decode,
+        channel,
+        16,
+        max_errors,
+        max_blocks,
+        generator=generator,
+        device=device,
+    )

@@ -32,7 +32,7 @@ class HammingSeparation:
     def __init__(self, policy: np.ndarray | Tensor, mapping: MoveMapping, device="cpu") -> None:
         self.device = torch.device(device)
         self.policy = torch.as_tensor(np.asarray(policy), dtype=torch.long, device=self.device)
-        self.L = int(round(self.policy.shape[0] ** 0.5))
+        self.L = round(self.policy.shape[0] ** 0.5)
         self.mapping = mapping.to(self.device)
         self.code = Hamming74(self.device)
 
@@ -56,6 +56,8 @@ class HammingSeparation:
         return self.decode(env.transmit(self.encode(self.moves(env))))
 
 
-def optimal_separation(L: int, delta: float, mapping: MoveMapping, device="cpu") -> HammingSeparation:
+def optimal_separation(
+    L: int, delta: float, mapping: MoveMapping, device="cpu"
+) -> HammingSeparation:
     """OPT (HC) / OPT (RC): the optimal moves of the noiseless MDP sent with Hamming(7,4)."""
     return HammingSeparation(optimal_policy(L, delta), mapping, device)

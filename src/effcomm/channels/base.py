@@ -36,11 +36,13 @@ def check_probability(name: str, value: float, low: float = 0.0, high: float = 1
 
 
 def check_snr_db(value: float, name: str = "snr_db") -> float:
-    """Validate an SNR in dB: any real number or +inf (a noiseless link); NaN and -inf are errors."""
+    """Validate an SNR in dB: a real number or +inf (noiseless); NaN and -inf are errors."""
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number of dB in (-inf, +inf], got {value!r}") from None
+        raise ValueError(
+            f"{name} must be a real number of dB in (-inf, +inf], got {value!r}"
+        ) from None
     if math.isnan(v) or v == -math.inf:
         raise ValueError(f"{name} must be a real number of dB in (-inf, +inf], got {value!r}")
     return v
@@ -71,7 +73,7 @@ def bpsk(bits: Tensor) -> Tensor:
 
 
 def hard_decision(y: Tensor) -> Tensor:
-    """Hard decision on BPSK channel outputs: ``y < 0`` -> bit 1. ``[..., n]`` -> ``[..., n]`` long."""
+    """Hard decisions on BPSK outputs, ``y < 0`` -> bit 1: ``[..., n]`` -> ``[..., n]`` long."""
     return (y < 0).long()
 
 

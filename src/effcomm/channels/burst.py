@@ -131,7 +131,9 @@ class BurstNoise(Channel):
         if p_b == 1.0 or sigma_b == 0:
             low = target if p_b < 1 else None
             if low is None:
-                raise ValueError("p_b = 1 fixes the expected SNR at -10 log10(sigma_n^2 + sigma_b^2)")
+                raise ValueError(
+                    "p_b = 1 fixes the expected SNR at -10 log10(sigma_n^2 + sigma_b^2)"
+                )
             return cls(low, p_b, sigma_b, seed=seed)
 
         def gap(low_db: float) -> float:
@@ -153,17 +155,20 @@ class BurstNoise(Channel):
         Returns:
             ``[B, K]`` log-likelihoods.
         """
-        var = torch.tensor([self.noise_var, self.noise_var + self.sigma_b**2], dtype=y.dtype,
-                           device=y.device).clamp_min(1e-300)  # fmt: skip
+        var = torch.tensor(
+            [self.noise_var, self.noise_var + self.sigma_b**2], dtype=y.dtype, device=y.device
+        ).clamp_min(1e-300)
         diff = y[:, None, :] - codewords.to(y.dtype)[None, :, :]  # [B, K, M]
         # log N(diff; 0, var_s) for s in (low, high): [B, K, M, 2]
         emit = -0.5 * (diff[..., None].pow(2) / var + torch.log(2 * math.pi * var))
         eps = 1e-300
         pi_h = self.stationary_high
-        log_init = torch.tensor([math.log(max(1 - pi_h, eps)), math.log(max(pi_h, eps))],
-                                dtype=y.dtype, device=y.device)  # fmt: skip
-        trans = torch.tensor([[1 - self.p_lh, self.p_lh], [1 - self.p_hh, self.p_hh]],
-                             dtype=y.dtype, device=y.device)  # fmt: skip
+        log_init = torch.tensor(
+            [math.log(max(1 - pi_h, eps)), math.log(max(pi_h, eps))], dtype=y.dtype, device=y.device
+        )
+        trans = torch.tensor(
+            [[1 - self.p_lh, self.p_lh], [1 - self.p_hh, self.p_hh]], dtype=y.dtype, device=y.device
+        )
         log_trans = trans.clamp_min(eps).log()  # [from, to]
         # The state advances before each use, from a stationary initial state: the first use's
         # state is stationary too.
@@ -195,7 +200,8 @@ class BurstNoise(Channel):
     ) -> Tensor | tuple[Tensor, Tensor]:
         """Transmit ``x: [batch, ..., M]``.
 
-        Returns ``y`` of the same shape, and with ``return_states=True`` also the ``[batch, ..., M]``
+        Returns ``y`` of the same shape, and with ``return_states=True`` also the
+        ``[batch, ..., M]``
         bool noise states (True = high) of the channel uses.
         """
         gen = self._gen(x, generator)

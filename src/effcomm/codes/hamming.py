@@ -127,7 +127,7 @@ class Hamming74:
         return self.hard_table[(word.long() * self._weights).sum(-1)]
 
     def decode_hard_symbols(self, y: Tensor) -> Tensor:
-        """BPSK channel outputs ``[..., 7]`` -> hard decisions (``y < 0`` is 1) -> syndrome decoding."""
+        """BPSK outputs ``[..., 7]`` -> hard decisions (``y < 0`` is 1) -> syndrome decoding."""
         return self.hard_table[((y < 0).long() * self._weights).sum(-1)]
 
     # -- soft decisions -------------------------------------------------------------------------
@@ -160,6 +160,4 @@ class Hamming74:
     def minimum_distance(self) -> int:
         """The minimum Hamming distance between distinct codewords (3 for this code)."""
         cb = self.codebook
-        return min(
-            int((cb[i] ^ cb[j]).sum()) for i, j in itertools.combinations(range(16), 2)
-        )
+        return min(int((cb[i] ^ cb[j]).sum()) for i, j in itertools.combinations(range(16), 2))

@@ -9,11 +9,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from effcomm.experiments.csvio import CI_SUFFIX  # noqa: E402
-from effcomm.experiments.registry import ColumnSpec, CsvSpec, FigureSpec  # noqa: E402
-from effcomm.io import atomic_write  # noqa: E402
+from effcomm.experiments.csvio import CI_SUFFIX
+from effcomm.experiments.registry import ColumnSpec, CsvSpec, FigureSpec
+from effcomm.io import atomic_write
 
 __all__ = ["plot_figure"]
 
@@ -64,10 +64,11 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
             if col.name not in table:
                 continue
             colour, ls, marker = _STYLE.get(col.kind, (None, "-", "."))
-            colour = colour or _MAPPING_COLOUR.get(col.mapping or "", None)
+            colour = colour or _MAPPING_COLOUR.get(col.mapping or "")
             ys = table[col.name]
-            ax.plot(xs, ys, color=colour, linestyle=ls, marker=marker, markersize=4,
-                    label=col.label)  # fmt: skip
+            ax.plot(
+                xs, ys, color=colour, linestyle=ls, marker=marker, markersize=4, label=col.label
+            )
             ci = table.get(col.name + CI_SUFFIX)
             if ci is not None:
                 lo = [y - c for y, c in zip(ys, ci, strict=True)]

@@ -14,7 +14,15 @@ from effcomm.evaluation import episode_lengths
 from effcomm.experiments.registry import ColumnSpec, CsvSpec, Fidelity
 from effcomm.stats import Estimate
 
-__all__ = ["GRID_L", "GRID_T_MAX", "BN_SIGMA_B", "Point", "compute_point", "make_channel", "x_value"]
+__all__ = [
+    "BN_SIGMA_B",
+    "GRID_L",
+    "GRID_T_MAX",
+    "Point",
+    "compute_point",
+    "make_channel",
+    "x_value",
+]
 
 #: Grid size and episode cap of the reproduction (DESIGN.md: inferred, the paper is silent).
 GRID_L = 8
@@ -80,18 +88,27 @@ def compute_point(point: Point) -> tuple[Estimate, dict]:
 
         mapping = hc_mapping() if col.mapping == "HC" else rc_mapping(point.seed)
         env = GuidedRobotVecEnv(
-            point.fidelity.eval_episodes, L=GRID_L, delta=point.delta, t_max=GRID_T_MAX,
-            M=csv.M, channel=make_channel(csv, point.index), guide_inputs="binary",
-            device=device, seed=seed,
-        )  # fmt: skip
+            point.fidelity.eval_episodes,
+            L=GRID_L,
+            delta=point.delta,
+            t_max=GRID_T_MAX,
+            M=csv.M,
+            channel=make_channel(csv, point.index),
+            guide_inputs="binary",
+            device=device,
+            seed=seed,
+        )
         stats = episode_lengths(env, optimal_separation(GRID_L, point.delta, mapping, device))
         return stats.mean, {"truncated": stats.truncated}
     if col.kind in ("HAMMING", "HAMMING_SOFT"):
         gen = torch.Generator(device=device).manual_seed(seed)
         est = hamming_bler(
-            make_channel(csv, point.index), soft=col.kind == "HAMMING_SOFT",
-            max_errors=point.fidelity.bler_max_errors, max_blocks=point.fidelity.bler_max_blocks,
-            generator=gen, device=device,
-        )  # fmt: skip
+            make_channel(csv, point.index),
+            soft=col.kind == "HAMMING_SOFT",
+            max_errors=point.fidelity.bler_max_errors,
+            max_blocks=point.fidelity.bler_max_blocks,
+            generator=gen,
+            device=device,
+        )
         return est, {"blocks": est.n}
     raise RuntimeError(f"no computation for column kind {col.kind!r}")

@@ -16,8 +16,8 @@ __all__ = [
     "REGISTRY",
     "ColumnSpec",
     "CsvSpec",
-    "FigureSpec",
     "Fidelity",
+    "FigureSpec",
     "Needs",
 ]
 
@@ -187,9 +187,16 @@ def _bn_csvs() -> tuple[CsvSpec, ...]:
         for delta, noisy in ((0.0, ""), (_NOISY, "_noisy")):
             panel = f"$\\delta={delta:g}, p_b={p_b:g}$"
             out.append(
-                _grid_csv(f"bn_grid_world{noisy}_{tag}.csv", "bn", _SNR_GRID, delta, lb=False,
-                          p_b=p_b, panel=panel)
-            )  # fmt: skip
+                _grid_csv(
+                    f"bn_grid_world{noisy}_{tag}.csv",
+                    "bn",
+                    _SNR_GRID,
+                    delta,
+                    lb=False,
+                    p_b=p_b,
+                    panel=panel,
+                )
+            )
     return tuple(out)
 
 
@@ -203,40 +210,72 @@ REGISTRY: dict[str, FigureSpec] = {
         FigureSpec(
             "bsc_grid_world",
             "Joint learning over a BSC against separate learning with a (7,4) Hamming code.",
-            (CsvSpec("bsc_grid_world.csv", "PE", "grid", "bsc", _PE, _bsc_columns(),
-                     panel="$\\delta=0$ | $\\delta=0.05$"),),
+            (
+                CsvSpec(
+                    "bsc_grid_world.csv",
+                    "PE",
+                    "grid",
+                    "bsc",
+                    _PE,
+                    _bsc_columns(),
+                    panel="$\\delta=0$ | $\\delta=0.05$",
+                ),
+            ),
         ),
         FigureSpec(
             "awgn_grid_world",
             "Joint learning over an AWGN channel against separate learning with Hamming(7,4).",
             (
                 _grid_csv("awgn_grid_world.csv", "awgn", _SNR_GRID, 0.0, panel="$\\delta=0$"),
-                _grid_csv("awgn_grid_world_noisy.csv", "awgn", _SNR_GRID, _NOISY,
-                          panel="$\\delta=0.05$"),
+                _grid_csv(
+                    "awgn_grid_world_noisy.csv", "awgn", _SNR_GRID, _NOISY, panel="$\\delta=0.05$"
+                ),
             ),
         ),
         FigureSpec(
             "bn_grid_world",
-            "Joint learning over a bursty-noise channel against separate learning with Hamming(7,4).",
+            "Joint learning over a bursty-noise channel against separate learning with "
+            "Hamming(7,4).",
             _bn_csvs(),
         ),
         FigureSpec(
             "bw_affec",
             "Effect of the channel bandwidth M on joint learning over AWGN.",
             (
-                CsvSpec("awgn_grid_world.csv", "SNR", "grid", "awgn", _SNR_GRID,
-                        tuple(c for c in _grid_columns(True, False) if c.kind in ("BINARY", "REAL")),
-                        panel="$M=7$"),
-                CsvSpec("awgn_grid_world_m10.csv", "SNR", "grid", "awgn", _SNR_GRID,
-                        tuple(c for c in _grid_columns(True, False) if c.kind in ("BINARY", "REAL")),
-                        M=10, panel="$M=10$"),
+                CsvSpec(
+                    "awgn_grid_world.csv",
+                    "SNR",
+                    "grid",
+                    "awgn",
+                    _SNR_GRID,
+                    tuple(c for c in _grid_columns(True, False) if c.kind in ("BINARY", "REAL")),
+                    panel="$M=7$",
+                ),
+                CsvSpec(
+                    "awgn_grid_world_m10.csv",
+                    "SNR",
+                    "grid",
+                    "awgn",
+                    _SNR_GRID,
+                    tuple(c for c in _grid_columns(True, False) if c.kind in ("BINARY", "REAL")),
+                    M=10,
+                    panel="$M=10$",
+                ),
             ),
         ),
         FigureSpec(
             "mdp_convergence",
             "Steps per episode over training (M = 7, delta = 0).",
-            (CsvSpec("conv_mdp.csv", "Step", "grid", "mixed", (),
-                     _conv_columns(("BPSK BSC", "REAL AWGN", "BPSK AWGN"), Needs.JOINT)),),
+            (
+                CsvSpec(
+                    "conv_mdp.csv",
+                    "Step",
+                    "grid",
+                    "mixed",
+                    (),
+                    _conv_columns(("BPSK BSC", "REAL AWGN", "BPSK AWGN"), Needs.JOINT),
+                ),
+            ),
         ),
         FigureSpec(
             "bsc_vis",
@@ -246,24 +285,51 @@ REGISTRY: dict[str, FigureSpec] = {
         FigureSpec(
             "ch_coding_bler",
             "BLER of learned codes and Hamming(7,4) over AWGN.",
-            (CsvSpec("ch_coding_awgn.csv", "SNR", "coding", "awgn", _SNR_CODING,
-                     _coding_columns()),),
+            (
+                CsvSpec(
+                    "ch_coding_awgn.csv", "SNR", "coding", "awgn", _SNR_CODING, _coding_columns()
+                ),
+            ),
         ),
         FigureSpec(
             "ch_coding_bler_bn",
             "BLER of learned codes and Hamming(7,4) over bursty noise (sigma_b = 2).",
             (
-                CsvSpec("ch_coding_bn01.csv", "SNR", "coding", "bn", _SNR_CODING,
-                        _coding_columns(), p_b=0.1, panel="$p_b=0.1$"),
-                CsvSpec("ch_coding_bn02.csv", "SNR", "coding", "bn", _SNR_CODING,
-                        _coding_columns(), p_b=0.2, panel="$p_b=0.2$"),
+                CsvSpec(
+                    "ch_coding_bn01.csv",
+                    "SNR",
+                    "coding",
+                    "bn",
+                    _SNR_CODING,
+                    _coding_columns(),
+                    p_b=0.1,
+                    panel="$p_b=0.1$",
+                ),
+                CsvSpec(
+                    "ch_coding_bn02.csv",
+                    "SNR",
+                    "coding",
+                    "bn",
+                    _SNR_CODING,
+                    _coding_columns(),
+                    p_b=0.2,
+                    panel="$p_b=0.2$",
+                ),
             ),
         ),
         FigureSpec(
             "ch_coding_convergence",
             "BLER at 5 dB over training episodes.",
-            (CsvSpec("conv_ch_code.csv", "Step", "coding", "awgn", (),
-                     _conv_columns(("DDPG", "REINFORCE", "A2C"), Needs.CH_CODING)),),
+            (
+                CsvSpec(
+                    "conv_ch_code.csv",
+                    "Step",
+                    "coding",
+                    "awgn",
+                    (),
+                    _conv_columns(("DDPG", "REINFORCE", "A2C"), Needs.CH_CODING),
+                ),
+            ),
         ),
     )
 }

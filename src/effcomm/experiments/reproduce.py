@@ -44,9 +44,7 @@ def figure_spec(name: str) -> FigureSpec:
     try:
         return REGISTRY[name]
     except KeyError:
-        raise UsageError(
-            f"unknown figure {name!r}; valid figures: {', '.join(REGISTRY)}"
-        ) from None
+        raise UsageError(f"unknown figure {name!r}; valid figures: {', '.join(REGISTRY)}") from None
 
 
 def select_columns(fig: FigureSpec, requested: list[str] | None) -> list[ColumnSpec]:
@@ -58,8 +56,9 @@ def select_columns(fig: FigureSpec, requested: list[str] | None) -> list[ColumnS
     if requested is None:
         if not available:
             needs = sorted({c.needs for c in known.values()})
-            raise UsageError(f"figure {fig.name!r} has no column available yet: it needs "
-                             + "; ".join(needs))  # fmt: skip
+            raise UsageError(
+                f"figure {fig.name!r} has no column available yet: it needs " + "; ".join(needs)
+            )
         return [known[n] for n in available]
     chosen = []
     for name in requested:
@@ -81,7 +80,9 @@ def select_columns(fig: FigureSpec, requested: list[str] | None) -> list[ColumnS
 def _file_column_order(file: str) -> list[str]:
     """All registry columns of a CSV file, paper's first then ours, across figures sharing it."""
     names: list[str] = []
-    specs = [c for f in REGISTRY.values() for csv in f.csvs if csv.file == file for c in csv.columns]
+    specs = [
+        c for f in REGISTRY.values() for csv in f.csvs if csv.file == file for c in csv.columns
+    ]
     for extra in (False, True):
         names += [c.name for c in specs if c.extra == extra and c.name not in names]
     return names
@@ -122,12 +123,15 @@ def _merge(path: Path, csv: CsvSpec, xs: list[float], new: dict[str, list[float]
             _, old_xs, old = read_table(path)
         except (ValueError, IndexError):
             old_xs, old = [], {}
-        if len(old_xs) == len(xs) and all(math.isclose(a, b) for a, b in zip(old_xs, xs, strict=True)):
+        if len(old_xs) == len(xs) and all(
+            math.isclose(a, b) for a, b in zip(old_xs, xs, strict=True)
+        ):
             merged.update(old)
     merged.update(new)
     order = _file_column_order(csv.file)
-    names = [n for n in order if n in merged] + [n for n in merged if n not in order and
-                                                  not n.endswith(CI_SUFFIX)]  # fmt: skip
+    names = [n for n in order if n in merged] + [
+        n for n in merged if n not in order and not n.endswith(CI_SUFFIX)
+    ]
     out = {n: merged[n] for n in names}
     out.update({n + CI_SUFFIX: merged[n + CI_SUFFIX] for n in names if n + CI_SUFFIX in merged})
     return out
