@@ -31,7 +31,7 @@ class HammingSeparation:
 
     def __init__(self, policy: np.ndarray | Tensor, mapping: MoveMapping, device="cpu") -> None:
         self.device = torch.device(device)
-        self.policy = torch.as_tensor(np.asarray(policy), dtype=torch.long, device=self.device)
+        self.policy = torch.as_tensor(np.array(policy), dtype=torch.long, device=self.device)
         self.L = round(self.policy.shape[0] ** 0.5)
         self.mapping = mapping.to(self.device)
         self.code = Hamming74(self.device)

@@ -57,7 +57,11 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
     n = len(panels)
     ncols = 2 if n >= 2 else 1
     nrows = math.ceil(n / ncols)
-    figure, axes = plt.subplots(nrows, ncols, figsize=(6.0 * ncols, 4.2 * nrows), squeeze=False)
+    # Grid-world panels share the y axis so that the delta = 0 and 0.05 panels compare by eye.
+    sharey = all(csv.problem == "grid" for csv in fig.csvs)
+    figure, axes = plt.subplots(
+        nrows, ncols, figsize=(6.0 * ncols, 4.2 * nrows), squeeze=False, sharey=sharey
+    )
     for ax, (title, csv, cols) in zip(axes.flat, panels, strict=False):
         x_name, xs, table = tables[csv.file]
         for col in cols:

@@ -1,0 +1,51 @@
+"""OPT (HC) / OPT (RC): optimal moves sent with Hamming(7,4), evaluated in the vectorised env."""
+
+from __future__ import annotations
+
+import pytest
+
+from effcomm.baselines import lower_bound, optimal_separation
+from effcomm.channels import AWGN, BSC, Noiseless
+from effcomm.codes import hc_mapping, rc_mapping
+from effcomm.envs import GuidedRobotVecEnv
+from effcomm.evaluation import episode_lengths
+
+K_SE = 4.0  # tolerance in standard errors; the CI95 half-width is 1.96 SE
+
+
+def _evaluate(channel, delta, mapping, n=8_000, seed=0):
+    env = GuidedRobotVecEnv(n, L=8, delta=delta, channel=channel, seed=seed)
+    return episode_lengths(env, optimal_separation(8, delta, mapping))
+
+
+@pytest.mark.parametrize("delta", [0.0, 0.05, 0.3])
+def test_opt_over_a_perfect_channel_matches_the_exact_lower_bound(delta):
+    """The env's dynamics and value iteration's transition kernel agree: the Monte-Carlo mean of
+    the optimal policy equals the exact LB."""
+    stats = _evaluate(Noiseless(), delta, hc_mapping())
+    se = stats.mean.ci95 / 1.96
+    assert abs(stats.mean.value - lower_bound(8, delta)) <= K_SE * se
+    assert stats.truncated == 0
+
+
+def test_hamming_corrects_single_errors_so_tiny_noise_costs_little():
+    clean = _evaluate(BSC(0.0), 0.0, rc_mapping(0), seed=1)
+    assert clean.lengths.mean() == pytest.approx(lower_bound(8, 0.0), abs=K_SE * clean.mean.ci95)
+
+
+@pytest.mark.parametrize("mapping", [hc_mapping(), rc_mapping(0)])
+def test_channel_noise_costs_steps(mapping):
+    lb = lower_bound(8, 0.0)
+    low, high = _evaluate(BSC(0.05), 0.0, mapping), _evaluate(BSC(0.2), 0.0, mapping)
+    assert low.mean.value > lb
+    assert high.mean.value - high.mean.ci95 > low.mean.value + low.mean.ci95
+    awgn = _evaluate(AWGN(0.0), 0.0, mapping)
+    assert awgn.mean.value - awgn.mean.ci95 > lb
+
+
+def test_hc_beats_rc_at_high_noise():
+    """The hand-crafted association pays off once decoding errors are frequent (p_e = 0.25):
+    both schemes see the same starts (same seed)."""
+    hc = _evaluate(BSC(0.25), 0.0, hc_mapping(), n=20_000, seed=3)
+    rc = _evaluate(BSC(0.25), 0.0, rc_mapping(0), n=20_000, seed=3)
+    assert hc.mean.value + hc.mean.ci95 < rc.mean.value - rc.mean.ci95
