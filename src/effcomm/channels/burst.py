@@ -30,8 +30,10 @@ def _markov_states(prev: Tensor, u: Tensor, p_lh: float, p_hh: float) -> Tensor:
         ``[B, M]`` bool states, one per channel use.
     """
     B, M = u.shape
-    to_h_from_l = u < p_lh  # [B, M]
-    to_h_from_h = u < p_hh
+    to_h_from_h = u < p_hh  # [B, M]
+    if p_lh == p_hh:  # the paper's chain: every map is constant, the states are i.i.d.
+        return to_h_from_h
+    to_h_from_l = u < p_lh
     is_const = to_h_from_l == to_h_from_h
     is_neg = to_h_from_l & ~to_h_from_h
     # Column 0 stands for `prev`, a constant map placed before the first use.
@@ -39,8 +41,10 @@ def _markov_states(prev: Tensor, u: Tensor, p_lh: float, p_hh: float) -> Tensor:
     pos = torch.arange(M + 1, device=u.device).expand(B, M + 1)
     const_pos = torch.where(torch.cat([prev.new_ones(B, 1), is_const], dim=1), pos, 0)
     last_const = const_pos.cummax(dim=1).values  # [B, M+1]
+    if p_lh < p_hh:  # u < p_lh implies u < p_hh: no negations
+        return const_val.gather(1, last_const)[:, 1:]
     neg_count = torch.cat([prev.new_zeros(B, 1, dtype=torch.long), is_neg.long()], dim=1).cumsum(1)
-    parity = (neg_count - neg_count.gather(1, last_const)) % 2
+    parity = (neg_count - neg_count.gather(1, last_const)) & 1
     states = const_val.gather(1, last_const) ^ parity.bool()
     return states[:, 1:]
 
