@@ -9,6 +9,9 @@ the 8 unit displacements, uniformly, and stays put if that would leave the grid.
   programming over the 16 moves.
 - :func:`value_iteration`: the exact expected number of steps of the optimal policy and the policy,
   for any ``delta`` (a stochastic shortest-path problem, solved to a tolerance).
+The tables are numpy and written independently of the env's torch tables on purpose: the test
+that the env's Monte-Carlo mean of the optimal policy equals LB checks one against the other.
+
 - :func:`lower_bound`: LB, the optimal expected steps over the start distribution (scout and
   treasure uniform and distinct): 2.375 for ``L = 8``, ``delta = 0``.
 """
@@ -20,7 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from effcomm.codes.mappings import DIRECTIONS, MOVE_LIST
+from effcomm.envs.moves import MOVE_LIST, NEIGHBOUR_LIST
 
 __all__ = [
     "GridSolution",
@@ -32,7 +35,7 @@ __all__ = [
 ]
 
 _MOVES = np.array(MOVE_LIST, dtype=np.int64)  # [16, 2]
-_NOISE = np.array(DIRECTIONS, dtype=np.int64)  # [8, 2]
+_NOISE = np.array(NEIGHBOUR_LIST, dtype=np.int64)  # [8, 2]
 
 
 def _check_L(L: int) -> int:

@@ -19,27 +19,10 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
+from effcomm.envs.moves import MOVE_LIST
+
 __all__ = ["DIRECTIONS", "MOVE_LIST", "MoveMapping", "hc_mapping", "rc_mapping"]
 
-#: The 16 moves in the paper's order (index = the scout's action).
-MOVE_LIST: list[tuple[int, int]] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (-1, 1),
-    (-1, -1),
-    (1, -1),
-    (2, 0),
-    (-2, 0),
-    (0, 2),
-    (0, -2),
-    (2, 2),
-    (-2, 2),
-    (-2, -2),
-    (2, -2),
-]
 #: Unit directions in angular order (counter-clockwise from east).
 DIRECTIONS: list[tuple[int, int]] = [
     (1, 0),

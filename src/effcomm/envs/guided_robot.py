@@ -29,6 +29,7 @@ from torch import Tensor
 
 from effcomm.channels.base import Channel, check_probability, power_normalize
 from effcomm.channels.noiseless import Noiseless
+from effcomm.envs.moves import MOVE_LIST, NEIGHBOUR_LIST
 
 __all__ = [
     "MOVES",
@@ -41,19 +42,9 @@ __all__ = [
 ]
 
 #: The scout's 16 moves ``[dx, dy]`` in the paper's order (the action set A of the paper).
-MOVES = torch.tensor(
-    [
-        [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [-1, 1], [-1, -1], [1, -1],
-        [2, 0], [-2, 0], [0, 2], [0, -2], [2, 2], [-2, 2], [-2, -2], [2, -2],
-    ],
-    dtype=torch.long,
-)  # fmt: skip
-
+MOVES = torch.tensor(MOVE_LIST, dtype=torch.long)
 #: The 8 transition-noise displacements ``z`` in the paper's order.
-NEIGHBOURS = torch.tensor(
-    [[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [0, -1], [-1, -1], [1, -1]],
-    dtype=torch.long,
-)
+NEIGHBOURS = torch.tensor(NEIGHBOUR_LIST, dtype=torch.long)
 
 # Tables indexed by the state (L^4 pairs) make a step a few gathers. Above these sizes slower
 # arithmetic replaces them: the observation table for L > 12, the next-state table for L > 22
