@@ -1,9 +1,10 @@
-"""Computing one registry point: a (CSV, column, x) cell and its 95% half-width."""
+"""Computing registry columns: tasks of (CSV, column, rows), each value with its 95% half-width."""
 
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import torch
 
@@ -16,11 +17,15 @@ from effcomm.stats import Estimate
 
 __all__ = [
     "BN_SIGMA_B",
+    "COLUMN_KINDS",
     "GRID_L",
     "GRID_T_MAX",
-    "Point",
-    "compute_point",
+    "ROW_KINDS",
+    "Task",
+    "TaskResult",
+    "compute_task",
     "make_channel",
+    "make_tasks",
     "x_value",
 ]
 
@@ -31,12 +36,16 @@ BN_SIGMA_B = 2.0
 
 
 @dataclass(frozen=True)
-class Point:
-    """One cell of a figure CSV: ``csv.points[index]`` of ``column``, under ``seed``."""
+class Task:
+    """A unit of work: some rows of one column of one CSV, under ``seed``.
+
+    Row-wise kinds (LB, OPT, HAMMING) get one task per row, so that rows run in parallel; kinds
+    that train once for a whole column get one task for all its rows.
+    """
 
     csv: CsvSpec
     column: ColumnSpec
-    index: int
+    rows: tuple[int, ...]
     seed: int
     fidelity: Fidelity
     device: str = "cpu"
@@ -45,12 +54,22 @@ class Point:
     def delta(self) -> float:
         return self.csv.delta if self.column.delta is None else self.column.delta
 
-    def rng_seed(self) -> int:
+    def rng_seed(self, row: int) -> int:
         """A seed shared by the columns of one row and setting, so that their comparisons use
         common random numbers (same starts, same channel noise) and results do not depend on the
-        order or the process in which points run."""
-        key = f"{self.seed}|{self.csv.file}|{self.index}|{self.delta}"
+        order or the process in which tasks run."""
+        key = f"{self.seed}|{self.csv.file}|{row}|{self.delta}"
         return zlib.crc32(key.encode())
+
+
+@dataclass
+class TaskResult:
+    """Per row of the task: the estimate and extra facts (e.g. truncated episodes). ``xs`` is set
+    by tasks whose x values are produced, not given (training curves)."""
+
+    values: list[Estimate]
+    infos: list[dict] = field(default_factory=list)
+    xs: list[float] | None = None
 
 
 def make_channel(csv: CsvSpec, index: int) -> Channel:
@@ -74,41 +93,76 @@ def x_value(csv: CsvSpec, index: int) -> float:
     return csv.points[index]
 
 
-def compute_point(point: Point) -> tuple[Estimate, dict]:
-    """Compute one point. Returns the estimate and extra facts (e.g. truncated episodes)."""
-    col, csv = point.column, point.csv
-    if not col.available:
-        raise RuntimeError(f"column {col.name!r} needs {col.needs}")
-    device = torch.device(point.device)
-    seed = point.rng_seed()
-    if col.kind == "LB":
-        return Estimate(lower_bound(GRID_L, point.delta), 0.0, 0), {}
-    if col.kind == "OPT":
-        from effcomm.envs import GuidedRobotVecEnv
+def _lb(task: Task, row: int) -> tuple[Estimate, dict]:
+    return Estimate(lower_bound(GRID_L, task.delta), 0.0, 0), {}
 
-        mapping = hc_mapping() if col.mapping == "HC" else rc_mapping(point.seed)
-        env = GuidedRobotVecEnv(
-            point.fidelity.eval_episodes,
-            L=GRID_L,
-            delta=point.delta,
-            t_max=GRID_T_MAX,
-            M=csv.M,
-            channel=make_channel(csv, point.index),
-            guide_inputs="binary",
-            device=device,
-            seed=seed,
-        )
-        stats = episode_lengths(env, optimal_separation(GRID_L, point.delta, mapping, device))
-        return stats.mean, {"truncated": stats.truncated}
-    if col.kind in ("HAMMING", "HAMMING_SOFT"):
-        gen = torch.Generator(device=device).manual_seed(seed)
-        est = hamming_bler(
-            make_channel(csv, point.index),
-            soft=col.kind == "HAMMING_SOFT",
-            max_errors=point.fidelity.bler_max_errors,
-            max_blocks=point.fidelity.bler_max_blocks,
-            generator=gen,
-            device=device,
-        )
-        return est, {"blocks": est.n}
-    raise RuntimeError(f"no computation for column kind {col.kind!r}")
+
+def _opt(task: Task, row: int) -> tuple[Estimate, dict]:
+    from effcomm.envs import GuidedRobotVecEnv
+
+    device = torch.device(task.device)
+    mapping = hc_mapping() if task.column.mapping == "HC" else rc_mapping(task.seed)
+    env = GuidedRobotVecEnv(
+        task.fidelity.eval_episodes,
+        L=GRID_L,
+        delta=task.delta,
+        t_max=GRID_T_MAX,
+        M=task.csv.M,
+        channel=make_channel(task.csv, row),
+        guide_inputs="binary",
+        device=device,
+        seed=task.rng_seed(row),
+    )
+    stats = episode_lengths(env, optimal_separation(GRID_L, task.delta, mapping, device))
+    return stats.mean, {"truncated": stats.truncated}
+
+
+def _hamming(task: Task, row: int) -> tuple[Estimate, dict]:
+    device = torch.device(task.device)
+    gen = torch.Generator(device=device).manual_seed(task.rng_seed(row))
+    est = hamming_bler(
+        make_channel(task.csv, row),
+        soft=task.column.kind == "HAMMING_SOFT",
+        max_errors=task.fidelity.bler_max_errors,
+        max_blocks=task.fidelity.bler_max_blocks,
+        generator=gen,
+        device=device,
+    )
+    return est, {"blocks": est.n}
+
+
+RowFn = Callable[[Task, int], tuple[Estimate, dict]]
+ColumnFn = Callable[[Task], TaskResult]
+
+#: Column kinds computed row by row (each row an independent task).
+ROW_KINDS: dict[str, RowFn] = {
+    "LB": _lb,
+    "OPT": _opt,
+    "HAMMING": _hamming,
+    "HAMMING_SOFT": _hamming,
+}
+#: Column kinds computed for all rows at once (e.g. trained once, evaluated at every x).
+COLUMN_KINDS: dict[str, ColumnFn] = {}
+
+
+def make_tasks(
+    csv: CsvSpec, column: ColumnSpec, seed: int, fidelity: Fidelity, device: str
+) -> list[Task]:
+    """The tasks that compute ``column`` of ``csv``."""
+    if not column.available:
+        raise RuntimeError(f"column {column.name!r} needs {column.needs}")
+    rows = tuple(range(len(csv.points)))
+    if column.kind in ROW_KINDS:
+        return [Task(csv, column, (i,), seed, fidelity, device) for i in rows]
+    if column.kind in COLUMN_KINDS:
+        return [Task(csv, column, rows, seed, fidelity, device)]
+    raise RuntimeError(f"no computation for column kind {column.kind!r}")
+
+
+def compute_task(task: Task) -> TaskResult:
+    """Run one task (in this process or a worker)."""
+    kind = task.column.kind
+    if kind in COLUMN_KINDS:
+        return COLUMN_KINDS[kind](task)
+    pairs = [ROW_KINDS[kind](task, i) for i in task.rows]
+    return TaskResult([p[0] for p in pairs], [p[1] for p in pairs])

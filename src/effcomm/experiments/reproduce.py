@@ -12,7 +12,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from effcomm.experiments.csvio import CI_SUFFIX, read_table, write_table
-from effcomm.experiments.points import Point, compute_point, x_value
+from effcomm.experiments.points import Task, TaskResult, compute_task, make_tasks, x_value
 from effcomm.experiments.registry import FIDELITIES, REGISTRY, ColumnSpec, CsvSpec, FigureSpec
 
 __all__ = [
@@ -88,22 +88,23 @@ def _file_column_order(file: str) -> list[str]:
     return names
 
 
-def _run_points(points: list[Point], jobs: int, progress: bool, desc: str) -> list:
-    bar = tqdm(total=len(points), desc=desc, unit="pt", disable=not progress, mininterval=0.5)
+def _run_tasks(tasks: list[Task], jobs: int, progress: bool, desc: str) -> list[TaskResult]:
+    total = sum(len(t.rows) for t in tasks)
+    bar = tqdm(total=total, desc=desc, unit="pt", disable=not progress, mininterval=0.5)
     try:
         if jobs <= 1:
             results = []
-            for p in points:
-                results.append(compute_point(p))
-                bar.update()
+            for t in tasks:
+                results.append(compute_task(t))
+                bar.update(len(t.rows))
             return results
         ctx = get_context("spawn")
         with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_worker) as ex:
-            futures = [ex.submit(compute_point, p) for p in points]
+            futures = [ex.submit(compute_task, t) for t in tasks]
             results = []
-            for fut in futures:
+            for t, fut in zip(tasks, futures, strict=True):
                 results.append(fut.result())
-                bar.update()
+                bar.update(len(t.rows))
             return results
     finally:
         bar.close()
@@ -173,30 +174,35 @@ def reproduce(
     result = ReproduceResult()
     result.skipped = [c for c in fig.columns() if c.name not in chosen_names and not c.available]
 
-    points = [
-        Point(csv, col, i, seed, fid, device)
+    tasks = [
+        task
         for csv in fig.csvs
         for col in csv.columns
         if col.name in chosen_names
-        for i in range(len(csv.points))
+        for task in make_tasks(csv, col, seed, fid, device)
     ]
-    values = _run_points(points, jobs, progress, desc=figure)
+    results = _run_tasks(tasks, jobs, progress, desc=figure)
     tables = {}
     for csv in fig.csvs:
         xs = [x_value(csv, i) for i in range(len(csv.points))]
         new: dict[str, list[float]] = {}
-        for p, (est, info) in zip(points, values, strict=True):
-            if p.csv is not csv:
+        for task, res in zip(tasks, results, strict=True):
+            if task.csv is not csv:
                 continue
-            new.setdefault(p.column.name, [math.nan] * len(xs))[p.index] = est.value
-            if p.column.kind != "LB":  # LB is exact
-                ci = new.setdefault(p.column.name + CI_SUFFIX, [math.nan] * len(xs))
-                ci[p.index] = est.ci95
-            if info.get("truncated"):
-                result.notes.append(
-                    f"{csv.file} {p.column.name} {csv.x}={xs[p.index]:g}: "
-                    f"{info['truncated']} episodes hit t_max"
-                )
+            if res.xs is not None:  # a training curve: the task gives the x values
+                xs = list(res.xs)
+            col = task.column.name
+            for row, est, info in zip(
+                task.rows, res.values, res.infos or [{}] * len(task.rows), strict=True
+            ):
+                new.setdefault(col, [math.nan] * len(xs))[row] = est.value
+                if task.column.kind != "LB":  # LB is exact
+                    new.setdefault(col + CI_SUFFIX, [math.nan] * len(xs))[row] = est.ci95
+                if info.get("truncated"):
+                    result.notes.append(
+                        f"{csv.file} {col} {csv.x}={xs[row]:g}: "
+                        f"{info['truncated']} episodes hit t_max"
+                    )
         path = out / "Data" / csv.file
         table = _merge(path, csv, xs, new)
         write_table(path, csv.x, xs, table)
