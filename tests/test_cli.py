@@ -76,10 +76,13 @@ def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path):
     assert r.returncode == 0, r.stderr
     path = tmp_path / "Data" / "ch_coding_awgn.csv"
     assert f"CSV: {path}" in r.stdout and "PNG:" in r.stdout
+    # The paper's column first, ours after it, the 95% half-widths last; the bounds are exact.
     assert header(path) == [
         "SNR",
         "HAMMING",
         "HAMMING (SOFT)",
+        "SP59",
+        "NORMAL APPROX",
         "HAMMING_CI95",
         "HAMMING (SOFT)_CI95",
     ]
@@ -89,6 +92,7 @@ def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path):
     assert xs == [0, 1, 2, 3, 4, 5]
     assert all(a > b for a, b in zip(cols["HAMMING"], cols["HAMMING"][1:], strict=False))
     assert all(s < h for s, h in zip(cols["HAMMING (SOFT)"], cols["HAMMING"], strict=True))
+    assert all(b < s for b, s in zip(cols["SP59"], cols["HAMMING (SOFT)"], strict=True))
 
 
 def test_same_seed_same_csv_whatever_the_jobs(tmp_path):

@@ -28,6 +28,9 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "DDPG": ("tab:gray", "-", "v"),
     "REINFORCE": ("tab:cyan", "-", "^"),
     "A2C": ("tab:purple", "-", "s"),
+    "AE": ("tab:brown", "-", "P"),
+    "SP59": ("tab:red", "--", None),
+    "NORMAL_APPROX": ("tab:gray", "-.", None),
 }
 _MAPPING_COLOUR = {"HC": "tab:green", "RC": "tab:orange"}
 _XLABEL = {"PE": "$p_e$", "SNR": "SNR (dB)", "Step": "Episode"}

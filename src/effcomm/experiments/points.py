@@ -18,6 +18,7 @@ from effcomm.stats import Estimate
 __all__ = [
     "BN_SIGMA_B",
     "COLUMN_KINDS",
+    "EXACT_KINDS",
     "GRID_L",
     "GRID_T_MAX",
     "ROW_KINDS",
@@ -131,6 +132,15 @@ def _hamming(task: Task, row: int) -> tuple[Estimate, dict]:
     return est, {"blocks": est.n}
 
 
+def _bound(task: Task, row: int) -> tuple[Estimate, dict]:
+    from effcomm.baselines.bounds import normal_approx_bler, sp59_bler
+
+    channel = make_channel(task.csv, row)
+    snr_db = channel.low_snr_db if isinstance(channel, BurstNoise) else channel.snr_db
+    fn = sp59_bler if task.column.kind == "SP59" else normal_approx_bler
+    return Estimate(fn(snr_db, n=task.csv.M, num_codewords=16), 0.0, 0), {}
+
+
 RowFn = Callable[[Task, int], tuple[Estimate, dict]]
 ColumnFn = Callable[[Task], TaskResult]
 
@@ -140,7 +150,11 @@ ROW_KINDS: dict[str, RowFn] = {
     "OPT": _opt,
     "HAMMING": _hamming,
     "HAMMING_SOFT": _hamming,
+    "SP59": _bound,
+    "NORMAL_APPROX": _bound,
 }
+#: Kinds that are computed exactly (no Monte Carlo, so no ``_CI95`` column).
+EXACT_KINDS = frozenset({"LB", "SP59", "NORMAL_APPROX"})
 #: Column kinds computed for all rows at once (e.g. trained once, evaluated at every x).
 COLUMN_KINDS: dict[str, ColumnFn] = {}
 

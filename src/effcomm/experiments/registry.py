@@ -165,13 +165,20 @@ def _bsc_columns() -> tuple[ColumnSpec, ...]:
     return (*cols, *noisy, lb_noisy)
 
 
-def _coding_columns() -> tuple[ColumnSpec, ...]:
+def _coding_columns(bn: bool = False) -> tuple[ColumnSpec, ...]:
+    # Over bursty noise the bounds are those of the AWGN channel at the low-noise state's SNR:
+    # that channel is less noisy at every use, so its bound holds for the BN channel too.
+    at = " (AWGN at the low-state SNR)" if bn else ""
     return (
         ColumnSpec("HAMMING", "HAMMING", "HAMMING"),
         ColumnSpec("DDPG", "DDPG", "DDPG", needs=Needs.CH_CODING),
         ColumnSpec("REINFORCE", "REINFORCE", "REINFORCE", needs=Needs.CH_CODING),
         ColumnSpec("A2C", "A2C", "Actor-Critic", needs=Needs.CH_CODING),
         ColumnSpec("HAMMING (SOFT)", "HAMMING_SOFT", "HAMMING (soft ML decoding)", extra=True),
+        ColumnSpec("SP59", "SP59", f"SP59 sphere-packing bound, n = 7{at}", extra=True),
+        ColumnSpec(
+            "NORMAL APPROX", "NORMAL_APPROX", f"Normal approximation, n = 7{at}", extra=True
+        ),
     )
 
 
@@ -301,7 +308,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     "coding",
                     "bn",
                     _SNR_CODING,
-                    _coding_columns(),
+                    _coding_columns(bn=True),
                     p_b=0.1,
                     panel="$p_b=0.1$",
                 ),
@@ -311,7 +318,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     "coding",
                     "bn",
                     _SNR_CODING,
-                    _coding_columns(),
+                    _coding_columns(bn=True),
                     p_b=0.2,
                     panel="$p_b=0.2$",
                 ),

@@ -12,7 +12,14 @@ from pathlib import Path
 from tqdm import tqdm
 
 from effcomm.experiments.csvio import CI_SUFFIX, read_table, write_table
-from effcomm.experiments.points import Task, TaskResult, compute_task, make_tasks, x_value
+from effcomm.experiments.points import (
+    EXACT_KINDS,
+    Task,
+    TaskResult,
+    compute_task,
+    make_tasks,
+    x_value,
+)
 from effcomm.experiments.registry import FIDELITIES, REGISTRY, ColumnSpec, CsvSpec, FigureSpec
 
 __all__ = [
@@ -196,7 +203,7 @@ def reproduce(
                 task.rows, res.values, res.infos or [{}] * len(task.rows), strict=True
             ):
                 new.setdefault(col, [math.nan] * len(xs))[row] = est.value
-                if task.column.kind != "LB":  # LB is exact
+                if task.column.kind not in EXACT_KINDS:
                     new.setdefault(col + CI_SUFFIX, [math.nan] * len(xs))[row] = est.ci95
                 if info.get("truncated"):
                     result.notes.append(
