@@ -72,7 +72,10 @@ def test_unwritable_out_exits_2(tmp_path):
 
 
 def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path):
-    r = run("reproduce", "ch_coding_bler", "--out", str(tmp_path), "--no-progress")
+    cols = "HAMMING,HAMMING (SOFT),SP59,NORMAL APPROX"  # no training here: see test_reproduce
+    r = run(
+        "reproduce", "ch_coding_bler", "--columns", cols, "--out", str(tmp_path), "--no-progress"
+    )
     assert r.returncode == 0, r.stderr
     path = tmp_path / "Data" / "ch_coding_awgn.csv"
     assert f"CSV: {path}" in r.stdout and "PNG:" in r.stdout

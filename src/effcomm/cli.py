@@ -36,6 +36,9 @@ def _build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     rep.add_argument("--device", default="cpu", help="cpu or cuda")
     rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+    cb = sub.add_parser("codebook", help="print and plot the code a channel-coding run learned")
+    cb.add_argument("run_dir", help="a run folder, e.g. results/runs/ch_coding_awgn/a2c/quick-s0")
     return parser
 
 
@@ -102,22 +105,40 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if result.skipped:
         names = ", ".join(c.name for c in result.skipped)
         print(f"skipped (not implemented yet): {names}")
+    if result.gains:
+        print("average SNR gains (dB): over HAMMING | gap to SP59 | gap to AE (KNOWN CHANNEL)")
+        for file, col, g, sp, ae in result.gains:
+            print(f"  {file:<22} {col:<20} {g:+7.2f} | {sp:+7.2f} | {ae:+7.2f}")
     for p in result.csv_paths:
         print(f"CSV: {p}")
+    if result.gains_path:
+        print(f"CSV: {result.gains_path}")
     print(f"PNG: {result.png_path}")
+    return 0
+
+
+def _cmd_codebook(args: argparse.Namespace) -> int:
+    from effcomm.experiments.codebook import codebook_report
+
+    text, png = codebook_report(args.run_dir)
+    print(text)
+    print(f"PNG: {png}")
     return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``effcomm`` console script."""
     from effcomm.experiments.reproduce import UsageError
+    from effcomm.runs import RunError
 
     args = _build_parser().parse_args(argv)
     try:
         if args.command == "list":
             return _cmd_list()
+        if args.command == "codebook":
+            return _cmd_codebook(args)
         return _cmd_reproduce(args)
-    except UsageError as e:
+    except (UsageError, RunError) as e:
         print(f"effcomm: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

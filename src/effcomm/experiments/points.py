@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import re
 import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import torch
 
@@ -13,7 +15,8 @@ from effcomm.channels import AWGN, BSC, BurstNoise, Channel
 from effcomm.codes import hc_mapping, rc_mapping
 from effcomm.evaluation import episode_lengths
 from effcomm.experiments.registry import ColumnSpec, CsvSpec, Fidelity
-from effcomm.stats import Estimate
+from effcomm.runs import save_run
+from effcomm.stats import Estimate, binomial_estimate
 
 __all__ = [
     "BN_SIGMA_B",
@@ -27,6 +30,7 @@ __all__ = [
     "compute_task",
     "make_channel",
     "make_tasks",
+    "run_dir",
     "x_value",
 ]
 
@@ -50,6 +54,8 @@ class Task:
     seed: int
     fidelity: Fidelity
     device: str = "cpu"
+    #: the output folder; trained models go to ``workdir/runs/...``
+    workdir: str = "results"
 
     @property
     def delta(self) -> float:
@@ -141,6 +147,96 @@ def _bound(task: Task, row: int) -> tuple[Estimate, dict]:
     return Estimate(fn(snr_db, n=task.csv.M, num_codewords=16), 0.0, 0), {}
 
 
+def run_dir(task: Task) -> Path:
+    """Where a trained column keeps its model: ``OUT/runs/<csv>/<column>/<fidelity>-s<seed>``."""
+    slug = re.sub(r"[^A-Za-z0-9]+", "_", task.column.name).strip("_").lower()
+    stem = Path(task.csv.file).stem
+    return Path(task.workdir) / "runs" / stem / slug / f"{task.fidelity.name}-s{task.seed}"
+
+
+_CODING_METHODS = {"DDPG": "ddpg", "REINFORCE": "reinforce", "A2C": "a2c", "AE": "ae"}
+#: SNR of the convergence figure (paper: BLER at 5 dB over training).
+CONVERGENCE_SNR_DB = 5.0
+
+
+def _coding_channel_factory(csv: CsvSpec) -> Callable[[float], Channel]:
+    if csv.channel == "bn":
+        return lambda s: BurstNoise.from_expected_snr(s, csv.p_b, BN_SIGMA_B)
+    return AWGN
+
+
+def _learned_code(task: Task) -> TaskResult:
+    """Train one model for the column, then measure its BLER at every row's SNR.
+
+    One model per column, trained over the figure's SNR grid (0..5 dB cycled step by step); the
+    convergence CSV trains at 5 dB and records the BLER over training.
+    """
+    from effcomm.baselines.bler import simulate_bler
+    from effcomm.train.channel_coding import (
+        DEFAULT_TRAIN_SNR_DB,
+        FIDELITY_BUDGETS,
+        train_channel_code,
+    )
+
+    method = _CODING_METHODS[task.column.kind]
+    csv, device = task.csv, torch.device(task.device)
+    factory = _coding_channel_factory(csv)
+    budget = FIDELITY_BUDGETS[task.fidelity.name]
+    seed = zlib.crc32(f"{task.seed}|{csv.file}|{task.column.name}".encode())
+    convergence = not csv.points
+    # History points on multiples of two steps' episodes, so that every method (REINFORCE and
+    # A2C play two batches per step) records at the same episode counts: one shared x column.
+    step = 2 * budget.batch_size
+    eval_every = max(step, round(budget.eval_every / step) * step)
+    code = train_channel_code(
+        method,
+        CONVERGENCE_SNR_DB if convergence else DEFAULT_TRAIN_SNR_DB,
+        channel_factory=factory,
+        fidelity=task.fidelity.name,
+        seed=seed,
+        device=device,
+        eval_snr_db=CONVERGENCE_SNR_DB if convergence else None,
+        eval_every=eval_every,
+    )
+    if convergence:
+        blocks = budget.eval_blocks
+        values = [binomial_estimate(round(b * blocks), blocks) for _, b in code.history]
+        xs = [float(e) for e, _ in code.history]
+        result = TaskResult(values, [{} for _ in values], xs)
+    else:
+        values = []
+        for row in task.rows:
+            gen = torch.Generator(device=device).manual_seed(task.rng_seed(row))
+            values.append(
+                simulate_bler(
+                    code.modulate,
+                    code.decode,
+                    make_channel(csv, row),
+                    16,
+                    task.fidelity.bler_max_errors,
+                    task.fidelity.bler_max_blocks,
+                    generator=gen,
+                    device=device,
+                )
+            )
+        result = TaskResult(values, [{"blocks": v.n} for v in values])
+    config = {
+        "problem": "channel_coding",
+        "csv": csv.file,
+        "column": task.column.name,
+        "method": method,
+        "fidelity": task.fidelity.name,
+        "seed": task.seed,
+        "train_snr_db": list(code.train_snr_db),
+        "p_b": csv.p_b,
+        "channel": csv.channel,
+    }
+    summary = {"episodes": code.episodes, "train_wall_time_s": code.wall_time_s, **code.summary()}
+    save_run(run_dir(task), config, code.state_dict(), {"bler": [v.value for v in values],
+                                                        **summary})  # fmt: skip
+    return result
+
+
 RowFn = Callable[[Task, int], tuple[Estimate, dict]]
 ColumnFn = Callable[[Task], TaskResult]
 
@@ -156,20 +252,25 @@ ROW_KINDS: dict[str, RowFn] = {
 #: Kinds that are computed exactly (no Monte Carlo, so no ``_CI95`` column).
 EXACT_KINDS = frozenset({"LB", "SP59", "NORMAL_APPROX"})
 #: Column kinds computed for all rows at once (e.g. trained once, evaluated at every x).
-COLUMN_KINDS: dict[str, ColumnFn] = {}
+COLUMN_KINDS: dict[str, ColumnFn] = {k: _learned_code for k in _CODING_METHODS}
 
 
 def make_tasks(
-    csv: CsvSpec, column: ColumnSpec, seed: int, fidelity: Fidelity, device: str
+    csv: CsvSpec,
+    column: ColumnSpec,
+    seed: int,
+    fidelity: Fidelity,
+    device: str,
+    workdir: str = "results",
 ) -> list[Task]:
     """The tasks that compute ``column`` of ``csv``."""
     if not column.available:
         raise RuntimeError(f"column {column.name!r} needs {column.needs}")
     rows = tuple(range(len(csv.points)))
     if column.kind in ROW_KINDS:
-        return [Task(csv, column, (i,), seed, fidelity, device) for i in rows]
+        return [Task(csv, column, (i,), seed, fidelity, device, workdir) for i in rows]
     if column.kind in COLUMN_KINDS:
-        return [Task(csv, column, rows, seed, fidelity, device)]
+        return [Task(csv, column, rows or (0,), seed, fidelity, device, workdir)]
     raise RuntimeError(f"no computation for column kind {column.kind!r}")
 
 

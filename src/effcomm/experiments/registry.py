@@ -165,15 +165,22 @@ def _bsc_columns() -> tuple[ColumnSpec, ...]:
     return (*cols, *noisy, lb_noisy)
 
 
+def _coding_learned() -> tuple[ColumnSpec, ...]:
+    return (
+        ColumnSpec("DDPG", "DDPG", "DDPG"),
+        ColumnSpec("REINFORCE", "REINFORCE", "REINFORCE"),
+        ColumnSpec("A2C", "A2C", "Actor-Critic"),
+        ColumnSpec("AE (KNOWN CHANNEL)", "AE", "Autoencoder (known channel)", extra=True),
+    )
+
+
 def _coding_columns(bn: bool = False) -> tuple[ColumnSpec, ...]:
     # Over bursty noise the bounds are those of the AWGN channel at the low-noise state's SNR:
     # that channel is less noisy at every use, so its bound holds for the BN channel too.
     at = " (AWGN at the low-state SNR)" if bn else ""
     return (
         ColumnSpec("HAMMING", "HAMMING", "HAMMING"),
-        ColumnSpec("DDPG", "DDPG", "DDPG", needs=Needs.CH_CODING),
-        ColumnSpec("REINFORCE", "REINFORCE", "REINFORCE", needs=Needs.CH_CODING),
-        ColumnSpec("A2C", "A2C", "Actor-Critic", needs=Needs.CH_CODING),
+        *_coding_learned(),
         ColumnSpec("HAMMING (SOFT)", "HAMMING_SOFT", "HAMMING (soft ML decoding)", extra=True),
         ColumnSpec("SP59", "SP59", f"SP59 sphere-packing bound, n = 7{at}", extra=True),
         ColumnSpec(
@@ -334,7 +341,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     "coding",
                     "awgn",
                     (),
-                    _conv_columns(("DDPG", "REINFORCE", "A2C"), Needs.CH_CODING),
+                    _coding_learned(),
                 ),
             ),
         ),

@@ -12,6 +12,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from effcomm.experiments.csvio import CI_SUFFIX, read_table, write_table
+from effcomm.experiments.gains import gain_rows, write_gains
 from effcomm.experiments.points import (
     EXACT_KINDS,
     Task,
@@ -44,6 +45,8 @@ class ReproduceResult:
     png_path: Path | None = None
     skipped: list[ColumnSpec] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    gains_path: Path | None = None
+    gains: list[list] = field(default_factory=list)
 
 
 def figure_spec(name: str) -> FigureSpec:
@@ -186,22 +189,23 @@ def reproduce(
         for csv in fig.csvs
         for col in csv.columns
         if col.name in chosen_names
-        for task in make_tasks(csv, col, seed, fid, device)
+        for task in make_tasks(csv, col, seed, fid, device, str(out))
     ]
     results = _run_tasks(tasks, jobs, progress, desc=figure)
     tables = {}
     for csv in fig.csvs:
-        xs = [x_value(csv, i) for i in range(len(csv.points))]
+        mine = [(t, r) for t, r in zip(tasks, results, strict=True) if t.csv is csv]
+        if csv.points:
+            xs = [x_value(csv, i) for i in range(len(csv.points))]
+        else:  # training curves: the tasks give the x values (episodes)
+            xs = sorted({x for _, r in mine for x in (r.xs or [])})
+        index = {x: i for i, x in enumerate(xs)}
         new: dict[str, list[float]] = {}
-        for task, res in zip(tasks, results, strict=True):
-            if task.csv is not csv:
-                continue
-            if res.xs is not None:  # a training curve: the task gives the x values
-                xs = list(res.xs)
+        for task, res in mine:
             col = task.column.name
-            for row, est, info in zip(
-                task.rows, res.values, res.infos or [{}] * len(task.rows), strict=True
-            ):
+            rows = task.rows if res.xs is None else [index[x] for x in res.xs]
+            infos = res.infos or [{}] * len(rows)
+            for row, est, info in zip(rows, res.values, infos, strict=True):
                 new.setdefault(col, [math.nan] * len(xs))[row] = est.value
                 if task.column.kind not in EXACT_KINDS:
                     new.setdefault(col + CI_SUFFIX, [math.nan] * len(xs))[row] = est.ci95
@@ -215,6 +219,16 @@ def reproduce(
         write_table(path, csv.x, xs, table)
         tables[csv.file] = (csv.x, xs, table)
         result.csv_paths.append(path)
+
+    gains = [
+        row
+        for csv in fig.csvs
+        if csv.problem == "coding" and csv.points
+        for row in gain_rows(csv.file, *tables[csv.file][1:])
+    ]
+    if gains:
+        result.gains_path = write_gains(out / "Data", gains)
+        result.gains = gains
 
     from effcomm.experiments.plots import plot_figure
 

@@ -1,0 +1,67 @@
+"""Reproduction of trained columns, in-process with a tiny training budget."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from effcomm.experiments.codebook import codebook_report
+from effcomm.experiments.csvio import read_table
+from effcomm.experiments.reproduce import reproduce
+from effcomm.runs import RunError, load_run
+from effcomm.train import channel_coding as cc
+
+
+@pytest.fixture
+def tiny_budget(monkeypatch):
+    tiny = cc.Budget(episodes=100_000, batch_size=2_000, eval_every=50_000, eval_blocks=2_000)
+    monkeypatch.setitem(cc.FIDELITY_BUDGETS, "quick", tiny)
+
+
+def test_learned_coding_columns_train_once_and_are_evaluated_at_every_snr(tmp_path, tiny_budget):
+    res = reproduce(
+        "ch_coding_bler",
+        tmp_path,
+        columns=["HAMMING", "AE (KNOWN CHANNEL)", "SP59"],
+        progress=False,
+    )
+    _, xs, table = read_table(tmp_path / "Data" / "ch_coding_awgn.csv")
+    assert xs == [0, 1, 2, 3, 4, 5]
+    assert all(0 < v < 1 for v in table["AE (KNOWN CHANNEL)"])
+    assert all(c > 0 for c in table["AE (KNOWN CHANNEL)_CI95"])
+    # Plumbing, not learning quality (tests/test_ch_coding_training.py checks that): one model
+    # evaluated at every SNR, so its BLER falls with SNR by more than both intervals.
+    ae, ci = table["AE (KNOWN CHANNEL)"], table["AE (KNOWN CHANNEL)_CI95"]
+    assert ae[-1] + ci[-1] < ae[0] - ci[0]
+    # The gains file holds a row per learned column of the CSV.
+    gains_table = (tmp_path / "Data" / "ch_coding_gains.csv").read_text()
+    assert "ch_coding_awgn.csv,AE (KNOWN CHANNEL)," in gains_table
+    assert [r[1] for r in res.gains] == ["AE (KNOWN CHANNEL)"]
+    run = tmp_path / "runs" / "ch_coding_awgn" / "ae_known_channel" / "quick-s0"
+    config, state, result = load_run(run)
+    assert config["method"] == "ae" and len(result["bler"]) == 6
+    assert state["method"] == "ae" and "transmitter" in state
+    text, png = codebook_report(run)
+    assert "min distance" in text and "Hamming(7,4) BPSK" in text and png.exists()
+
+
+def test_convergence_csv_has_one_x_column_for_all_methods(tmp_path, tiny_budget):
+    cols = ["REINFORCE", "AE (KNOWN CHANNEL)"]
+    reproduce("ch_coding_convergence", tmp_path, columns=cols, progress=False)
+    x_name, xs, table = read_table(tmp_path / "Data" / "conv_ch_code.csv")
+    assert x_name == "Step" and xs == [0, 48_000, 96_000, 100_000]
+    for col in ("REINFORCE", "AE (KNOWN CHANNEL)"):
+        assert not any(math.isnan(v) for v in table[col]), col
+
+
+def test_corrupt_checkpoint_is_reported(tmp_path, tiny_budget):
+    reproduce("ch_coding_bler", tmp_path, columns=["AE (KNOWN CHANNEL)"], progress=False)
+    run = tmp_path / "runs" / "ch_coding_awgn" / "ae_known_channel" / "quick-s0"
+    ckpt = run / "checkpoint.pt"
+    ckpt.write_bytes(ckpt.read_bytes()[:100])
+    with pytest.raises(RunError, match="corrupt"):
+        load_run(run)
+    (run / "result.json").unlink()
+    with pytest.raises(RunError, match="not a finished run"):
+        load_run(run)
