@@ -35,6 +35,12 @@ def _build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
     rep.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     rep.add_argument("--device", default="cpu", help="cpu or cuda")
+    rep.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="torch threads of this process (default: torch's; workers of --jobs use 1)",
+    )
     rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
     cb = sub.add_parser("codebook", help="print and plot the code a channel-coding run learned")
@@ -89,6 +95,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         raise UsageError(f"unknown fidelity {args.fidelity!r}; valid: {', '.join(FIDELITIES)}")
     if args.jobs < 1:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.threads is not None:
+        if args.threads < 1:
+            raise UsageError(f"--threads must be >= 1, got {args.threads}")
+        import torch
+
+        torch.set_num_threads(args.threads)
     out = check_writable(args.out)
     result = reproduce(
         args.figure,
