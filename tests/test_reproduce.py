@@ -51,6 +51,8 @@ def test_convergence_csv_has_one_x_column_for_all_methods(tmp_path, tiny_budget)
     reproduce("ch_coding_convergence", tmp_path, columns=cols, progress=False)
     x_name, xs, table = read_table(tmp_path / "Data" / "conv_ch_code.csv")
     assert x_name == "Step" and xs == [0, 48_000, 96_000, 100_000]
+    lines = (tmp_path / "Data" / "conv_ch_code.csv").read_text().splitlines()
+    assert [line.split(",")[0] for line in lines[1:]] == ["0", "48000", "96000", "100000"]
     for col in ("REINFORCE", "AE (KNOWN CHANNEL)"):
         assert not any(math.isnan(v) for v in table[col]), col
 

@@ -20,6 +20,11 @@ def _fmt(v: float) -> str:
     return "nan" if math.isnan(v) else f"{v:.6g}"
 
 
+def _fmt_x(x: float) -> str:
+    """x values: integers (episode counts) in full, others with 6 significant digits."""
+    return str(int(x)) if float(x).is_integer() else f"{x:.6g}"
+
+
 def write_table(path: Path, x_name: str, xs: list[float], columns: dict[str, list[float]]) -> None:
     """Write atomically. ``columns`` is in output order; CI columns are moved after the values."""
     values = [c for c in columns if not c.endswith(CI_SUFFIX)]
@@ -31,7 +36,7 @@ def write_table(path: Path, x_name: str, xs: list[float], columns: dict[str, lis
             w = csv.writer(f)
             w.writerow([x_name, *order])
             for i, x in enumerate(xs):
-                w.writerow([f"{x:g}", *(_fmt(columns[c][i]) for c in order)])
+                w.writerow([_fmt_x(x), *(_fmt(columns[c][i]) for c in order)])
 
     atomic_write(path, write)
 
