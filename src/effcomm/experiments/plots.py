@@ -71,6 +71,8 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
             if col.name not in table:
                 continue
             colour, ls, marker = _STYLE.get(col.kind, (None, "-", "."))
+            if x_name == "Step":  # training curves: lines only, as in the paper
+                marker = None
             colour = colour or _MAPPING_COLOUR.get(col.mapping or "")
             ys = table[col.name]
             ax.plot(
