@@ -32,6 +32,7 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "SP59": ("tab:red", "--", None),
     "NORMAL_APPROX": ("tab:gray", "-.", None),
 }
+_BOUNDS = frozenset({"SP59", "NORMAL_APPROX"})
 _MAPPING_COLOUR = {"HC": "tab:green", "RC": "tab:orange"}
 _XLABEL = {"PE": "$p_e$", "SNR": "SNR (dB)", "Step": "Episode"}
 
@@ -89,13 +90,19 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
         if csv.problem == "coding":
             ax.set_yscale("log")
             ax.set_ylabel("BLER")
+            # Bounds far below every scheme (BN: taken at the low-state SNR) would squash the
+            # curves; let them run off the axes below a third of the lowest scheme's BLER.
+            schemes = [v for c in cols if c.kind not in _BOUNDS and c.name in table
+                       for v in table[c.name] if v > 0]  # fmt: skip
+            if schemes:
+                ax.set_ylim(bottom=min(schemes) / 3)
         else:
             ax.set_ylabel("Average number of steps")
         if title:
             ax.set_title(title)
         ax.grid(True, which="both", alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=6, loc="best", framealpha=0.7)
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     figure.suptitle(fig.caption, fontsize=10)
