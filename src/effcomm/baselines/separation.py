@@ -31,7 +31,9 @@ class HammingSeparation:
 
     def __init__(self, policy: np.ndarray | Tensor, mapping: MoveMapping, device="cpu") -> None:
         self.device = torch.device(device)
-        self.policy = torch.as_tensor(np.array(policy), dtype=torch.long, device=self.device)
+        if isinstance(policy, np.ndarray):
+            policy = torch.from_numpy(policy.copy())  # the solver's tables are read-only
+        self.policy = policy.to(self.device, torch.long)
         self.L = round(self.policy.shape[0] ** 0.5)
         self.mapping = mapping.to(self.device)
         self.code = Hamming74(self.device)
