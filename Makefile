@@ -11,8 +11,12 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/pip install -q -c constraints.txt -e ".[dev]"
 	touch $(STAMP)
 
+# The demo computes the figure's columns that need no training (about 20 s); the full figure is
+# `effcomm reproduce bsc_grid_world --fidelity quick` (it trains the joint and separate agents).
+DEMO_COLUMNS := OPT (HC),OPT (RC),LB,OPT_NOISY (HC),OPT_NOISY (RC),LB_NOISY
+
 demo: $(STAMP)  ## quick reproduction of one figure
-	$(BIN)/effcomm reproduce bsc_grid_world --fidelity quick --out results/demo
+	$(BIN)/effcomm reproduce bsc_grid_world --fidelity quick --columns "$(DEMO_COLUMNS)" --out results/demo
 
 test: $(STAMP)  ## lint, then the test suite
 	$(BIN)/ruff check .

@@ -67,3 +67,40 @@ def test_corrupt_checkpoint_is_reported(tmp_path, tiny_budget):
     (run / "result.json").unlink()
     with pytest.raises(RunError, match="not a finished run"):
         load_run(run)
+
+
+@pytest.fixture
+def tiny_grid_budget(monkeypatch):
+    from effcomm.train import guided_robot as gr
+
+    monkeypatch.setitem(gr._JOINT_BUDGETS, "quick", (2_000, 64, 1.0, 500.0))
+    monkeypatch.setitem(gr._NOISELESS_BUDGETS, "quick", (2_000, 64, 1.0, 500.0))
+
+
+def test_trained_grid_columns_run_save_and_reload(tmp_path, tiny_grid_budget, capsys):
+    """Plumbing of the grid-world columns on a tiny budget (learning quality is tested in
+    tests/test_guided_robot_training.py): every row evaluated, a run folder per row that
+    `effcomm eval` re-evaluates, and one noiseless DQN shared by HC and RC."""
+    from effcomm.cli import main
+
+    cols = ["BINARY", "HAMMING (HC)", "HAMMING (RC)"]
+    reproduce("bsc_grid_world", tmp_path, columns=cols, progress=False)
+    _, xs, table = read_table(tmp_path / "Data" / "bsc_grid_world.csv")
+    assert len(xs) == 7
+    for col in cols:
+        assert all(1 <= v <= 200 for v in table[col]) and all(c >= 0 for c in table[col + "_CI95"])
+    shared = list((tmp_path / "runs" / "noiseless_dqn").iterdir())
+    assert [p.name for p in shared] == ["quick-s0-delta0"]
+    row = tmp_path / "runs" / "bsc_grid_world" / "binary" / "quick-s0" / "row3"
+    assert main(["eval", str(row), "--episodes", "200"]) == 0
+    assert "steps (95% CI) over 200 episodes" in capsys.readouterr().out
+    assert main(["play", str(row), "--episodes", "1"]) == 0
+    assert "sent" in capsys.readouterr().out
+
+
+def test_mdp_convergence_curve(tmp_path, tiny_grid_budget):
+    reproduce("mdp_convergence", tmp_path, columns=["BPSK BSC"], progress=False)
+    x_name, xs, table = read_table(tmp_path / "Data" / "conv_mdp.csv")
+    assert x_name == "Step" and len(xs) >= 2 and xs == sorted(xs)
+    assert all(1 <= v <= 200 for v in table["BPSK BSC"])
+    assert "BPSK BSC_CI95" not in table  # training-episode means carry no interval

@@ -49,3 +49,51 @@ def test_hc_beats_rc_at_high_noise():
     hc = _evaluate(BSC(0.25), 0.0, hc_mapping(), n=20_000, seed=3)
     rc = _evaluate(BSC(0.25), 0.0, rc_mapping(0), n=20_000, seed=3)
     assert hc.mean.value + hc.mean.ci95 < rc.mean.value - rc.mean.ci95
+
+
+def _exact_mean(sol) -> float:
+    C = sol.steps.shape[0]
+    return float(sol.steps.sum() / (C * (C - 1)))
+
+
+@pytest.mark.parametrize("p_e", [0.1, 0.25])
+def test_channel_aware_tie_break_is_exact_and_no_worse(p_e):
+    """OPT's policy breaks ties between shortest-path moves for the channel: its exact expected
+    steps (value iteration through the Hamming confusion matrix) match the env's Monte Carlo,
+    and are no worse than the lowest-index tie-break evaluated the same way."""
+    import numpy as np
+
+    from effcomm.baselines.grid_optimal import (
+        channel_aware_optimal_policy,
+        hamming_confusion,
+    )
+
+    mapping = hc_mapping()
+    conf = hamming_confusion(p_e, mapping.move_to_message.numpy())
+    np.testing.assert_allclose(conf.sum(1), 1.0)
+    assert conf[0, 0] == pytest.approx((1 - p_e) ** 7 + 7 * p_e * (1 - p_e) ** 6)
+    aware = channel_aware_optimal_policy(8, 0.0, conf)
+    env = GuidedRobotVecEnv(20_000, L=8, channel=BSC(p_e), seed=5)
+    stats = episode_lengths(env, optimal_separation(8, 0.0, mapping, channel=BSC(p_e)))
+    assert abs(stats.mean.value - _exact_mean(aware)) <= K_SE * stats.mean.ci95 / 1.96
+    # The lowest-index tie-break, by Monte Carlo on the same seed.
+    env2 = GuidedRobotVecEnv(20_000, L=8, channel=BSC(p_e), seed=5)
+    by_index = episode_lengths(env2, optimal_separation(8, 0.0, mapping)).mean
+    assert _exact_mean(aware) <= by_index.value + K_SE * by_index.ci95 / 1.96
+
+
+def test_hard_bit_error_probability():
+    import math
+
+    from effcomm.baselines.separation import hard_bit_error_probability
+    from effcomm.channels import BurstNoise
+
+    assert hard_bit_error_probability(BSC(0.2)) == 0.2
+    sigma = math.sqrt(10 ** (-0.3))
+    q = 0.5 * math.erfc(1 / (sigma * math.sqrt(2)))
+    assert hard_bit_error_probability(AWGN(3.0)) == pytest.approx(q)
+    bn = BurstNoise(3.0, 0.2)
+    qh = 0.5 * math.erfc(1 / (math.sqrt(sigma**2 + 4) * math.sqrt(2)))
+    assert hard_bit_error_probability(bn) == pytest.approx(0.8 * q + 0.2 * qh)
+    with pytest.raises(ValueError, match="independent"):
+        hard_bit_error_probability(BurstNoise(3.0, 0.2, p_lh=0.05, p_hh=0.8))

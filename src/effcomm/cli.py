@@ -43,6 +43,16 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
+    ev = sub.add_parser("eval", help="re-evaluate a guided-robot run folder (greedy policies)")
+    ev.add_argument("run_dir", help="e.g. results/runs/bsc_grid_world/binary/quick-s0/row2")
+    ev.add_argument("--episodes", type=int, default=10_000, help="fresh episodes (default 10K)")
+    ev.add_argument("--seed", type=int, default=12345, help="evaluation seed")
+
+    pl = sub.add_parser("play", help="show episodes of a guided-robot run: grid, path, codewords")
+    pl.add_argument("run_dir", help="a guided-robot run folder")
+    pl.add_argument("--episodes", type=int, default=3, help="episodes to show (default 3)")
+    pl.add_argument("--seed", type=int, default=0, help="seed of the episodes")
+
     cb = sub.add_parser("codebook", help="print and plot the code a channel-coding run learned")
     cb.add_argument("run_dir", help="a run folder, e.g. results/runs/ch_coding_awgn/a2c/quick-s0")
     return parser
@@ -129,6 +139,29 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from effcomm.experiments.reproduce import UsageError
+    from effcomm.runs import RunError, is_finished
+
+    if args.episodes < 1:
+        raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
+    if not is_finished(args.run_dir):
+        raise RunError(f"{args.run_dir} is not a finished run folder (no readable result.json)")
+    from effcomm.train.checkpoint import evaluate_run, play_run
+
+    try:
+        if args.command == "play":
+            print(play_run(args.run_dir, episodes=args.episodes, seed=args.seed))
+            return 0
+        stats = evaluate_run(args.run_dir, episodes=args.episodes, seed=args.seed)
+    except (KeyError, ValueError, RuntimeError) as e:
+        raise RunError(f"{args.run_dir} is not a guided-robot run ({e})") from None
+    m = stats.mean
+    print(f"{args.run_dir}: {m.value:.4f} +- {m.ci95:.4f} steps (95% CI) over {m.n} episodes, "
+          f"{stats.truncated} hit t_max")  # fmt: skip
+    return 0
+
+
 def _cmd_codebook(args: argparse.Namespace) -> int:
     from effcomm.experiments.codebook import codebook_report
 
@@ -149,6 +182,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_list()
         if args.command == "codebook":
             return _cmd_codebook(args)
+        if args.command in ("eval", "play"):
+            return _cmd_run(args)
         return _cmd_reproduce(args)
     except (UsageError, RunError) as e:
         print(f"effcomm: error: {e}", file=sys.stderr)

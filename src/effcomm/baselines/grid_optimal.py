@@ -27,6 +27,8 @@ from effcomm.envs.moves import MOVE_LIST, NEIGHBOUR_LIST
 
 __all__ = [
     "GridSolution",
+    "channel_aware_optimal_policy",
+    "hamming_confusion",
     "lower_bound",
     "next_cell_table",
     "optimal_policy",
@@ -132,3 +134,66 @@ def lower_bound(L: int = 8, delta: float = 0.0) -> float:
     steps = value_iteration(L, delta).steps
     C = steps.shape[0]
     return float(steps.sum() / (C * (C - 1)))
+
+
+def hamming_confusion(p: float, mapping_move_to_message: np.ndarray) -> np.ndarray:
+    """``[16, 16]``: P(the scout decodes move b | the guide sends move a) for Hamming(7,4) with
+    syndrome decoding when each of the 7 hard-decided bits flips independently with probability
+    ``p`` (BSC(p), or BPSK over AWGN with ``p = Q(1/sigma)``).
+
+    Exact: a sum over the 128 error patterns.
+    """
+    import torch
+
+    from effcomm.codes import Hamming74, int_to_bits
+
+    if not 0.0 <= p <= 0.5:
+        raise ValueError(f"p must be in [0, 0.5], got {p!r}")
+    code = Hamming74()
+    errors = int_to_bits(torch.arange(128), 7)  # [128, 7]
+    weight = errors.sum(-1).numpy()
+    prob = p**weight * (1.0 - p) ** (7 - weight)  # [128]
+    received = code.codebook[:, None, :] ^ errors[None]  # [16 msgs, 128, 7]
+    decoded = code.decode_hard(received).numpy()  # [16, 128]
+    msg_conf = np.zeros((16, 16))
+    for m in range(16):
+        np.add.at(msg_conf[m], decoded[m], prob)
+    m2m = np.asarray(mapping_move_to_message)
+    return msg_conf[np.ix_(m2m, m2m)]  # rows: sent move, columns: decoded move
+
+
+def channel_aware_optimal_policy(
+    L: int, delta: float, confusion: np.ndarray, tol: float = 1e-9, max_iter: int = 100_000
+) -> GridSolution:
+    """The strongest "optimal actions with Hamming code": among the moves that are optimal for
+    the noiseless MDP, the one whose coded transmission costs the fewest expected steps when the
+    scout executes move b with probability ``confusion[a, b]``.
+
+    Shortest-path moves are often tied (e.g. (1, 0) then (2, 0), or the reverse); this breaks the
+    ties for the channel instead of by index, so the baseline is not weakened by an arbitrary
+    choice. Returns the policy and its exact expected steps over the noisy channel.
+    """
+    L, delta = _check_L(L), _check_delta(delta)
+    base = value_iteration(L, delta)
+    C = L * L
+    move_next = next_cell_table(L, _MOVES)
+    noise_next = next_cell_table(L, _NOISE)
+    q0 = 1.0 + _expected_next(base.steps, move_next, noise_next, delta)  # [C, C, 16]
+    allowed = q0 <= q0.min(-1, keepdims=True) + 1e-9  # the noiseless-optimal moves
+    goal = np.eye(C, dtype=bool)
+    conf = np.asarray(confusion, dtype=np.float64)
+    W = base.steps.copy()
+    for _ in range(max_iter):
+        executed = _expected_next(W, move_next, noise_next, delta)  # [C, C, 16] per executed move
+        q = 1.0 + executed @ conf.T  # q[..., a] = 1 + sum_b conf[a, b] executed[..., b]
+        new = np.where(goal, 0.0, np.where(allowed, q, np.inf).min(-1))
+        diff = np.abs(new - W).max()
+        W = new
+        if diff < tol:
+            break
+    else:
+        raise RuntimeError(f"channel-aware value iteration did not converge in {max_iter} sweeps")
+    executed = _expected_next(W, move_next, noise_next, delta)
+    q = np.where(allowed, 1.0 + executed @ conf.T, np.inf)
+    policy = np.where(goal, 0, np.argmax(q <= q.min(-1, keepdims=True) + 1e-9, axis=-1))
+    return GridSolution(L, delta, W, policy)

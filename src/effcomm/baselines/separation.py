@@ -9,14 +9,21 @@ decisions, decodes the syndrome and maps the message back to a move. With the op
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 from torch import Tensor
 
-from effcomm.baselines.grid_optimal import optimal_policy
+from effcomm.baselines.grid_optimal import (
+    channel_aware_optimal_policy,
+    hamming_confusion,
+    optimal_policy,
+)
+from effcomm.channels import AWGN, BSC, BurstNoise, Channel, Noiseless
 from effcomm.codes import Hamming74, MoveMapping
 
-__all__ = ["HammingSeparation", "optimal_separation"]
+__all__ = ["HammingSeparation", "hard_bit_error_probability", "optimal_separation"]
 
 
 class HammingSeparation:
@@ -58,8 +65,45 @@ class HammingSeparation:
         return self.decode(env.transmit(self.encode(self.moves(env))))
 
 
+def hard_bit_error_probability(channel: Channel) -> float:
+    """The probability that one BPSK symbol's hard decision is wrong, when the decisions of a
+    message are independent: BSC (``p_e``), AWGN (``Q(1/sigma)``) and the paper's bursty noise
+    with ``p_lh = p_hh`` (i.i.d. states, so a mixture of the two states' ``Q``).
+
+    Raises:
+        ValueError: for a channel whose errors are correlated (Gilbert-Elliott with
+            ``p_lh != p_hh``) or unknown.
+    """
+
+    def q_of_var(var: float) -> float:
+        return 0.0 if var == 0 else 0.5 * math.erfc(1.0 / math.sqrt(2.0 * var))
+
+    if isinstance(channel, Noiseless):
+        return 0.0
+    if isinstance(channel, BSC):
+        return channel.p_e
+    if isinstance(channel, AWGN):
+        return q_of_var(channel.noise_var)
+    if isinstance(channel, BurstNoise) and channel.p_lh == channel.p_hh:
+        pi = channel.stationary_high
+        high = q_of_var(channel.noise_var + channel.sigma_b**2)
+        return (1 - pi) * q_of_var(channel.noise_var) + pi * high
+    raise ValueError(f"no independent hard-decision error model for {channel!r}")
+
+
 def optimal_separation(
-    L: int, delta: float, mapping: MoveMapping, device="cpu"
+    L: int, delta: float, mapping: MoveMapping, device="cpu", channel: Channel | None = None
 ) -> HammingSeparation:
-    """OPT (HC) / OPT (RC): the optimal moves of the noiseless MDP sent with Hamming(7,4)."""
-    return HammingSeparation(optimal_policy(L, delta), mapping, device)
+    """OPT (HC) / OPT (RC): the optimal moves of the noiseless MDP sent with Hamming(7,4).
+
+    With ``channel``, ties between optimal moves are broken for that channel (the move whose
+    coded transmission costs the fewest expected steps,
+    :func:`~effcomm.baselines.grid_optimal.channel_aware_optimal_policy`); without it, towards the
+    lowest move index.
+    """
+    if channel is None:
+        return HammingSeparation(optimal_policy(L, delta), mapping, device)
+    p = hard_bit_error_probability(channel)
+    confusion = hamming_confusion(p, mapping.move_to_message.cpu().numpy())
+    policy = channel_aware_optimal_policy(L, delta, confusion).policy
+    return HammingSeparation(policy, mapping, device)

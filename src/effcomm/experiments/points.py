@@ -120,7 +120,8 @@ def _opt(task: Task, row: int) -> tuple[Estimate, dict]:
         device=device,
         seed=task.rng_seed(row),
     )
-    stats = episode_lengths(env, optimal_separation(GRID_L, task.delta, mapping, device))
+    scheme = optimal_separation(GRID_L, task.delta, mapping, device, channel=env.channel)
+    stats = episode_lengths(env, scheme)
     return stats.mean, {"truncated": stats.truncated}
 
 
@@ -269,14 +270,24 @@ def make_tasks(
     rows = tuple(range(len(csv.points)))
     if column.kind in ROW_KINDS:
         return [Task(csv, column, (i,), seed, fidelity, device, workdir) for i in rows]
-    if column.kind in COLUMN_KINDS:
+    if column.kind in COLUMN_KINDS or column.kind in _grid_kinds():
         return [Task(csv, column, rows or (0,), seed, fidelity, device, workdir)]
     raise RuntimeError(f"no computation for column kind {column.kind!r}")
+
+
+def _grid_kinds() -> tuple[str, ...]:
+    from effcomm.experiments.grid_columns import GRID_KINDS
+
+    return GRID_KINDS
 
 
 def compute_task(task: Task) -> TaskResult:
     """Run one task (in this process or a worker)."""
     kind = task.column.kind
+    if kind in _grid_kinds():
+        from effcomm.experiments.grid_columns import grid_column
+
+        return grid_column(task)
     if kind in COLUMN_KINDS:
         return COLUMN_KINDS[kind](task)
     pairs = [ROW_KINDS[kind](task, i) for i in task.rows]

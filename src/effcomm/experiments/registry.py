@@ -133,8 +133,8 @@ _SNR_CODING = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)
 _NOISY = 0.05
 
 
-def _learned(name: str, label: str, needs: str, delta: float | None = None) -> ColumnSpec:
-    return ColumnSpec(name, name.split("_")[0].split(" ")[0], label, delta=delta, needs=needs)
+def _learned(name: str, label: str, delta: float | None = None) -> ColumnSpec:
+    return ColumnSpec(name, name.split("_")[0].split(" ")[0], label, delta=delta)
 
 
 _JOINT_BIN = "Joint learning and communication (BPSK, $M=7$)"
@@ -145,12 +145,12 @@ _LB = "Optimal actions without noise"
 
 
 def _grid_columns(real: bool, lb: bool, delta: float | None = None, suffix: str = "") -> list:
-    cols = [_learned(f"BINARY{suffix}", _JOINT_BIN, Needs.JOINT, delta)]
+    cols = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
     if real:
-        cols.append(_learned("REAL", _JOINT_REAL, Needs.JOINT, delta))
+        cols.append(_learned("REAL", _JOINT_REAL, delta))
     for m in ("HC", "RC"):
         name = f"HAMMING{suffix} ({m})"
-        cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta, Needs.SEPARATE))
+        cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta))
     for m in ("HC", "RC"):
         cols.append(ColumnSpec(f"OPT{suffix} ({m})", "OPT", _OPT.format(m), m, delta))
     if lb:
@@ -214,8 +214,10 @@ def _bn_csvs() -> tuple[CsvSpec, ...]:
     return tuple(out)
 
 
-def _conv_columns(names: tuple[str, ...], needs: str) -> tuple[ColumnSpec, ...]:
-    return tuple(ColumnSpec(n, n, n, needs=needs) for n in names)
+def _conv_columns(names: tuple[str, ...]) -> tuple[ColumnSpec, ...]:
+    labels = {"BPSK BSC": "BPSK BSC ($P_e=0.05$)", "REAL AWGN": "Real AWGN (10 dB)",
+              "BPSK AWGN": "BPSK AWGN (10 dB)"}  # fmt: skip
+    return tuple(ColumnSpec(n, n, labels[n]) for n in names)
 
 
 REGISTRY: dict[str, FigureSpec] = {
@@ -287,7 +289,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     "grid",
                     "mixed",
                     (),
-                    _conv_columns(("BPSK BSC", "REAL AWGN", "BPSK AWGN"), Needs.JOINT),
+                    _conv_columns(("BPSK BSC", "REAL AWGN", "BPSK AWGN")),
                 ),
             ),
         ),

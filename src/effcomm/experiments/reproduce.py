@@ -207,7 +207,7 @@ def reproduce(
             infos = res.infos or [{}] * len(rows)
             for row, est, info in zip(rows, res.values, infos, strict=True):
                 new.setdefault(col, [math.nan] * len(xs))[row] = est.value
-                if task.column.kind not in EXACT_KINDS:
+                if task.column.kind not in EXACT_KINDS and not math.isnan(est.ci95):
                     new.setdefault(col + CI_SUFFIX, [math.nan] * len(xs))[row] = est.ci95
                 if info.get("truncated"):
                     result.notes.append(

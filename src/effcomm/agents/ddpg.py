@@ -1,0 +1,153 @@
+"""DDPG for the real-valued guide (paper eqs. ddpg_critic_loss, ddpg_policy_loss), ``K`` models
+side by side.
+
+The actor ``mu_psi: o -> R^M`` is followed by the power normalisation of eq. power_norm, so the
+guide's action *is* the transmitted message (``||m||^2 = M``); the env's own normalisation is then
+the identity. The critic ``Q_theta(o, m)`` sees the normalised message, and the policy gradient
+flows through the normalisation. Exploration adds Ornstein-Uhlenbeck noise to the actor output
+*before* normalising, as Algorithm "robot_awgn" does.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor, nn
+
+from effcomm.agents.dqn import EnsembleMLP, soft_update
+from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD
+from effcomm.channels.base import power_normalize
+
+__all__ = ["DDPG", "DDPGConfig"]
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    """DDPG hyperparameters; defaults are the paper's networks and rates, and Lillicrap et al.'s
+    OU parameters (the paper does not give them)."""
+
+    #: hidden widths of actor and critic.
+    hidden: tuple[int, ...] = PAPER_HIDDEN
+    #: weights ~ N(0, init_std^2); None = PyTorch's default initialisation.
+    init_std: float | None = PAPER_INIT_STD
+    #: Adam learning rate of the actor.
+    actor_lr: float = 1e-3
+    #: Adam learning rate of the critic.
+    critic_lr: float = 1e-3
+    #: discount factor.
+    gamma: float = 0.99
+    #: soft target rate for actor and critic.
+    tau: float = 0.005
+    #: transitions per minibatch.
+    batch_size: int = 128
+    #: replay buffer size per model.
+    replay_capacity: int = 100_000
+    #: OU mean-reversion rate.
+    ou_theta: float = 0.15
+    #: OU noise scale (in units of the actor output, before normalisation).
+    ou_sigma: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("actor_lr", "critic_lr"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        if not 0.0 <= self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {self.gamma!r}")
+        if not 0.0 <= self.tau <= 1.0:
+            raise ValueError(f"tau must be in [0, 1], got {self.tau!r}")
+        if int(self.batch_size) < 1:
+            raise ValueError(f"batch_size must be >= 1, got {self.batch_size!r}")
+        if int(self.replay_capacity) < 1:
+            raise ValueError(f"replay_capacity must be >= 1, got {self.replay_capacity!r}")
+        if self.ou_theta < 0 or self.ou_sigma < 0:
+            raise ValueError("ou_theta and ou_sigma must be >= 0")
+
+
+class DDPG(nn.Module):
+    """``K`` DDPG guides: actor ``[K, B, obs_dim] -> [K, B, M]``, critic ``[K, B, obs_dim + M]
+    -> [K, B, 1]``, their target copies and two Adam optimisers.
+
+    Args:
+        obs_dim: observation features.
+        M: message length (channel uses).
+        config: hyperparameters.
+        num_models: ``K``.
+        generator: initial weights.
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        M: int,
+        config: DDPGConfig | None = None,
+        num_models: int = 1,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__()
+        self.config = c = config or DDPGConfig()
+        self.M = M
+        self.actor = EnsembleMLP(num_models, obs_dim, M, c.hidden, c.init_std, generator)
+        self.critic = EnsembleMLP(num_models, obs_dim + M, 1, c.hidden, c.init_std, generator)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.actor_lr, foreach=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=c.critic_lr, foreach=True)
+
+    @property
+    def num_models(self) -> int:
+        return self.actor.num_models
+
+    def message(self, obs: Tensor, noise: Tensor | None = None, target: bool = False) -> Tensor:
+        """Power-normalised messages ``[K, N, M]`` of ``obs: [K, N, obs_dim]``, with optional
+        exploration ``noise: [K, N, M]`` added before normalising."""
+        raw = (self.actor_target if target else self.actor)(obs)
+        if noise is not None:
+            raw = raw + noise
+        return power_normalize(raw)
+
+    def value(self, obs: Tensor, message: Tensor, target: bool = False) -> Tensor:
+        """``Q(o, m)``: ``[K, B, obs_dim]``, ``[K, B, M]`` -> ``[K, B]``."""
+        net = self.critic_target if target else self.critic
+        return net(torch.cat([obs, message], dim=-1)).squeeze(-1)
+
+    def losses(
+        self, obs: Tensor, message: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
+    ) -> tuple[Tensor, Tensor]:
+        """Critic loss (eq. ddpg_critic_loss) on the stored messages and policy loss (eq.
+        ddpg_policy_loss), each averaged over the batch: two ``[K]`` tensors.
+
+        The critic regresses ``Q(o, m)`` for the message ``m`` that was sent (the standard DDPG
+        reading of eq. ddpg_critic_loss, whose ``mu_psi(o)`` is the action taken).
+        """
+        with torch.no_grad():
+            next_m = self.message(next_obs, target=True)
+            y = reward + self.config.gamma * self.value(next_obs, next_m, True) * (~done.bool())
+        critic_loss = (y - self.value(obs, message)).pow(2).mean(dim=1)
+        policy_loss = -self.value(obs, self.message(obs)).mean(dim=1)
+        return critic_loss, policy_loss
+
+    def update(
+        self, obs: Tensor, message: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
+    ) -> tuple[Tensor, Tensor]:
+        """One critic step, one actor step (through the updated critic), soft target updates.
+
+        Returns:
+            ``[K]`` critic and policy losses, detached.
+        """
+        with torch.no_grad():
+            next_m = self.message(next_obs, target=True)
+            y = reward + self.config.gamma * self.value(next_obs, next_m, True) * (~done.bool())
+        critic_loss = (y - self.value(obs, message)).pow(2).mean(dim=1)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.sum().backward()
+        self.critic_opt.step()
+        # The critic's parameters get gradients from the policy loss too; only the actor steps.
+        policy_loss = -self.value(obs, self.message(obs)).mean(dim=1)
+        self.actor_opt.zero_grad(set_to_none=True)
+        policy_loss.sum().backward()
+        self.actor_opt.step()
+        soft_update(self.critic_target, self.critic, self.config.tau)
+        soft_update(self.actor_target, self.actor, self.config.tau)
+        return critic_loss.detach(), policy_loss.detach()

@@ -1,0 +1,235 @@
+"""Deep Q-learning (paper eqs. dqn_loss and target_update), for ``K`` models trained side by side.
+
+Every network here is an :class:`EnsembleMLP`: ``K`` independent MLPs whose weights are stacked
+on a leading model dimension, so a forward pass of all of them is one batched matmul per layer
+(``torch.baddbmm``). ``K = 1`` is one ordinary DQN; ``K > 1`` trains, e.g., every point of a
+channel sweep at once. The losses are summed over models, so each model's gradient (and its Adam
+state, which is elementwise) is exactly what it would get trained alone.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor, nn
+
+from effcomm.agents.exploration import epsilon_greedy
+from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD
+
+__all__ = ["DQN", "DQNConfig", "EnsembleMLP", "soft_update"]
+
+
+class EnsembleMLP(nn.Module):
+    """``K`` MLPs ``Linear -> ReLU -> ... -> Linear`` with stacked weights.
+
+    The same architecture and initialisation as :func:`effcomm.agents.nets.mlp`, batched:
+    ``x: [K, B, in_dim] -> [K, B, out_dim]``.
+
+    Args:
+        num_models: ``K``.
+        in_dim, out_dim: input and output features.
+        hidden: hidden widths (the paper: 64, 64).
+        init_std: weights ~ N(0, init_std^2), zero biases (the paper: 0.01); ``None`` is
+            PyTorch's ``nn.Linear`` default (uniform in +-1/sqrt(fan_in), weights and biases).
+        generator: source of the initial weights (the global RNG is never used).
+    """
+
+    def __init__(
+        self,
+        num_models: int,
+        in_dim: int,
+        out_dim: int,
+        hidden: Sequence[int] = PAPER_HIDDEN,
+        init_std: float | None = PAPER_INIT_STD,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__()
+        if num_models < 1 or in_dim < 1 or out_dim < 1 or any(h < 1 for h in hidden):
+            raise ValueError(
+                f"num_models and layer sizes must be >= 1, got {num_models}, "
+                f"{in_dim}, {list(hidden)}, {out_dim}"
+            )
+        if init_std is not None and not init_std > 0:
+            raise ValueError(f"init_std must be > 0 or None, got {init_std!r}")
+        self.num_models, self.in_dim, self.out_dim = num_models, in_dim, out_dim
+        self.hidden = tuple(int(h) for h in hidden)
+        self.init_std = init_std
+        dims = [in_dim, *self.hidden, out_dim]
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for fan_in, fan_out in itertools.pairwise(dims):
+            w = torch.empty(num_models, fan_in, fan_out)
+            b = torch.empty(num_models, 1, fan_out)
+            if init_std is None:
+                bound = 1.0 / math.sqrt(fan_in)
+                w.uniform_(-bound, bound, generator=generator)
+                b.uniform_(-bound, bound, generator=generator)
+            else:
+                w.normal_(0.0, init_std, generator=generator)
+                b.zero_()
+            self.weights.append(nn.Parameter(w))
+            self.biases.append(nn.Parameter(b))
+
+    def forward(self, x: Tensor) -> Tensor:
+        """``x: [K, B, in_dim] -> [K, B, out_dim]``."""
+        n = len(self.weights)
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            x = torch.baddbmm(b, x, w)
+            if i < n - 1:
+                x = torch.relu(x)
+        return x
+
+    def member(self, k: int) -> EnsembleMLP:
+        """A copy of model ``k`` alone, as an ensemble of one."""
+        out = copy.deepcopy(self)
+        out.num_models = 1
+        with torch.no_grad():
+            for p_out, p_in in zip(out.parameters(), self.parameters(), strict=True):
+                p_out.data = p_in.data[k : k + 1].clone()
+        return out
+
+
+@torch.no_grad()
+def soft_update(target: nn.Module, online: nn.Module, tau: float) -> None:
+    """Paper eq. target_update: ``theta^- <- tau theta + (1 - tau) theta^-``."""
+    torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), tau)
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    """DQN hyperparameters; defaults are the paper's (Table "DNN architecture and
+    hyperparameters")."""
+
+    #: hidden layer widths of the Q network.
+    hidden: tuple[int, ...] = PAPER_HIDDEN
+    #: weights ~ N(0, init_std^2); None = PyTorch's default initialisation.
+    init_std: float | None = PAPER_INIT_STD
+    #: Adam learning rate.
+    lr: float = 1e-3
+    #: discount factor gamma.
+    gamma: float = 0.99
+    #: soft target update rate tau (eq. target_update), applied after every gradient step.
+    tau: float = 0.005
+    #: transitions per minibatch.
+    batch_size: int = 128
+    #: replay buffer size per model.
+    replay_capacity: int = 100_000
+    #: double DQN targets (van Hasselt et al.): the online net picks a', the target net values
+    #: it. Off in the paper.
+    double_q: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.lr > 0:
+            raise ValueError(f"lr must be > 0, got {self.lr!r}")
+        if not 0.0 <= self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {self.gamma!r}")
+        if not 0.0 <= self.tau <= 1.0:
+            raise ValueError(f"tau must be in [0, 1], got {self.tau!r}")
+        if int(self.batch_size) < 1:
+            raise ValueError(f"batch_size must be >= 1, got {self.batch_size!r}")
+        if int(self.replay_capacity) < 1:
+            raise ValueError(f"replay_capacity must be >= 1, got {self.replay_capacity!r}")
+        if self.init_std is not None and not self.init_std > 0:
+            raise ValueError(f"init_std must be > 0 or None, got {self.init_std!r}")
+        if any(int(h) < 1 for h in self.hidden):
+            raise ValueError(f"hidden widths must be >= 1, got {self.hidden!r}")
+
+
+class DQN(nn.Module):
+    """``K`` deep Q-networks with target networks and one Adam optimiser.
+
+    Args:
+        obs_dim: observation features.
+        num_actions: ``|A|``.
+        config: hyperparameters.
+        num_models: ``K``.
+        generator: initial weights.
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        num_actions: int,
+        config: DQNConfig | None = None,
+        num_models: int = 1,
+        generator: torch.Generator | None = None,
+    ) -> None:
+        super().__init__()
+        self.config = config or DQNConfig()
+        self.num_actions = num_actions
+        self.q = EnsembleMLP(
+            num_models, obs_dim, num_actions, self.config.hidden, self.config.init_std, generator
+        )
+        self.q_target = copy.deepcopy(self.q).requires_grad_(False)
+        self.optimizer = torch.optim.Adam(self.q.parameters(), lr=self.config.lr, foreach=True)
+
+    @property
+    def num_models(self) -> int:
+        return self.q.num_models
+
+    @torch.no_grad()
+    def act(
+        self, obs: Tensor, epsilon: Tensor | float = 0.0, generator: torch.Generator | None = None
+    ) -> Tensor:
+        """Epsilon-greedy actions ``[K, N]`` for observations ``obs: [K, N, obs_dim]``."""
+        q = self.q(obs)
+        if isinstance(epsilon, float) and epsilon == 0.0:
+            return q.argmax(dim=-1)
+        return epsilon_greedy(q, epsilon, generator)
+
+    @torch.no_grad()
+    def td_target(self, reward: Tensor, next_obs: Tensor, done: Tensor) -> Tensor:
+        """``r + gamma max_a Q^-(o', a)`` (zero bootstrap where ``done``): all ``[K, B]``."""
+        q_next = self.q_target(next_obs)  # [K, B, A]
+        if self.config.double_q:
+            a_next = self.q(next_obs).argmax(dim=-1, keepdim=True)
+            v_next = q_next.gather(-1, a_next).squeeze(-1)
+        else:
+            v_next = q_next.amax(dim=-1)
+        return reward + self.config.gamma * v_next * (~done.bool())
+
+    def loss(
+        self, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
+    ) -> Tensor:
+        """Paper eq. dqn_loss, ``1/2 (y - Q(o, a))^2`` averaged over the batch: ``[K]``.
+
+        Args:
+            obs, next_obs: ``[K, B, obs_dim]``.
+            action: ``[K, B]`` long.
+            reward: ``[K, B]``.
+            done: ``[K, B]`` bool, no bootstrap (the episode terminated).
+        """
+        target = self.td_target(reward, next_obs, done)
+        q = self.q(obs).gather(-1, action.long().unsqueeze(-1)).squeeze(-1)  # [K, B]
+        return 0.5 * (target - q).pow(2).mean(dim=1)
+
+    def update(
+        self,
+        obs: Tensor,
+        action: Tensor,
+        reward: Tensor,
+        next_obs: Tensor,
+        done: Tensor,
+        active: Tensor | None = None,
+    ) -> Tensor:
+        """One gradient step on :meth:`loss` (summed over models), then the soft target update.
+
+        Args:
+            active: optional ``[K]`` bool; models where it is False get a zero gradient (a model
+                that has never been active does not move at all: Adam's step is 0/(0 + eps)).
+
+        Returns:
+            ``[K]`` detached losses before the step.
+        """
+        loss = self.loss(obs, action, reward, next_obs, done)
+        total = loss.sum() if active is None else (loss * active).sum()
+        self.optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        self.optimizer.step()
+        soft_update(self.q_target, self.q, self.config.tau)
+        return loss.detach()

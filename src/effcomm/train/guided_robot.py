@@ -1,0 +1,833 @@
+"""Training the guided-robot agents: joint learning (BINARY, REAL) and the noiseless DQN of the
+separate-learning baselines (paper, Section "Guided Robot with Point-to-Point Communications",
+Algorithms "robot_bsc" and "robot_awgn").
+
+How the paper's algorithm maps onto parallel episodes
+-----------------------------------------------------
+The paper plays one episode at a time and, after each, makes one gradient step per agent on a
+minibatch of 128 from a 100K replay. Here every member of an ensemble of ``K`` models (e.g. the
+points of a channel sweep) plays ``num_envs`` episodes at once in its own
+:class:`~effcomm.envs.guided_robot.GuidedRobotVecEnv`; all ``K`` models step together with one
+batched matmul per layer, and there is no Python loop over episodes.
+
+- **Epsilon** follows the paper's schedule in *finished episodes*: after each vector step a
+  member's counter grows by the number of its episodes that ended, and
+  ``epsilon = eps_end + (eps_0 - eps_end) exp(-episodes / lambda)`` is per member.
+- **Updates**: a credit grows by ``updates_per_episode`` per finished episode (the mean over the
+  members) plus ``updates_per_step`` per vector step; whenever it reaches 1 every agent of every
+  member takes one gradient step on its own minibatch and soft-updates its target. With
+  ``num_envs = 1, updates_per_episode = 1, updates_per_step = 0`` this is exactly the paper's
+  schedule. Large-batch settings use ``updates_per_step`` (a fixed update-to-data ratio).
+- **Budget**: training stops once every member has finished ``episodes`` episodes (or after
+  ``max_seconds``).
+- **Transitions**: the guide stores ``(o1, a1, r, o1', terminated)`` at once (``o1'`` is the
+  env's ``final_observation``). The scout's next observation is the *next* channel output, so its
+  transition is stored one step later, as in the paper's "if t > 1, store". A truncated episode
+  (``t_max``) is not terminal for the guide; for the scout its stored next observation is the
+  first message of the next episode (rare after the first episodes; noted, not corrected).
+- Guide observations are stored as pair ids ``treasure_cell * L^2 + scout_cell`` and expanded to
+  one-hot vectors when sampled, so a 100K replay costs 1.6 MB per model instead of 100 MB.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+import zlib
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from effcomm.agents.ddpg import DDPG, DDPGConfig
+from effcomm.agents.dqn import DQN, DQNConfig, EnsembleMLP
+from effcomm.agents.exploration import EpsilonSchedule, OUNoise
+from effcomm.agents.replay import ReplayBuffer
+from effcomm.channels import AWGN, BSC, BurstNoise, Channel, Noiseless
+from effcomm.channels.base import power_normalize
+from effcomm.envs.guided_robot import GuidedRobotVecEnv, check_int, message_index_to_symbols
+
+__all__ = [
+    "FIDELITIES",
+    "ChannelSpec",
+    "History",
+    "JointConfig",
+    "NoiselessConfig",
+    "TrainedJoint",
+    "TrainedNoiseless",
+    "config_from_dict",
+    "config_to_dict",
+    "default_joint_config",
+    "default_noiseless_config",
+    "guide_observation_table",
+    "sub_seed",
+    "train_joint",
+    "train_noiseless_dqn",
+]
+
+FIDELITIES = ("quick", "default", "paper")
+_CHANNEL_KINDS = ("noiseless", "bsc", "awgn", "bn")
+
+
+def sub_seed(seed: int, *parts: object) -> int:
+    """A 31-bit seed derived from ``seed`` and ``parts`` (CRC32), independent of call order."""
+    return zlib.crc32(repr((int(seed), *parts)).encode()) & 0x7FFFFFFF
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """A channel by value, so a config can be saved as JSON and rebuilt.
+
+    ``kind``: "noiseless", "bsc" (``p_e``), "awgn" (``snr_db``) or "bn" (``snr_db`` of the low
+    state, ``p_b``, ``sigma_b``).
+    """
+
+    kind: str = "noiseless"
+    p_e: float = 0.0
+    snr_db: float = math.inf
+    p_b: float = 0.1
+    sigma_b: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in _CHANNEL_KINDS:
+            raise ValueError(f"channel kind must be one of {_CHANNEL_KINDS}, got {self.kind!r}")
+        self.build()  # validates the parameters with the channel's own messages
+
+    def build(self) -> Channel:
+        """A fresh channel module (its randomness comes from the env's generator)."""
+        if self.kind == "bsc":
+            return BSC(self.p_e)
+        if self.kind == "awgn":
+            return AWGN(self.snr_db)
+        if self.kind == "bn":
+            return BurstNoise(self.snr_db, self.p_b, self.sigma_b)
+        return Noiseless()
+
+    @property
+    def binary_only(self) -> bool:
+        """True when the channel takes +-1 inputs only (BSC)."""
+        return self.kind == "bsc"
+
+    def label(self) -> str:
+        if self.kind == "bsc":
+            return f"BSC(p_e={self.p_e:g})"
+        if self.kind == "awgn":
+            return f"AWGN({self.snr_db:g} dB)"
+        if self.kind == "bn":
+            return f"BN({self.snr_db:g} dB, p_b={self.p_b:g})"
+        return "noiseless"
+
+
+@dataclass(frozen=True)
+class JointConfig:
+    """Joint learning of acting and communicating: one ensemble of ``K = len(channels)`` teams.
+
+    Defaults are the paper's (one episode at a time, one update per episode, 500K episodes).
+    """
+
+    #: "binary": DQN guide over the 2^M BPSK words; "real": DDPG guide with power normalisation.
+    guide: str = "binary"
+    #: one channel per ensemble member.
+    channels: tuple[ChannelSpec, ...] = (ChannelSpec("bsc", p_e=0.0),)
+    #: transition noise per member (one value: the same for all).
+    deltas: tuple[float, ...] = (0.0,)
+    #: grid side.
+    L: int = 8
+    #: channel uses per message.
+    M: int = 7
+    #: episode cap.
+    t_max: int = 200
+    #: guide DQN (``guide="binary"``).
+    guide_dqn: DQNConfig = field(default_factory=DQNConfig)
+    #: guide DDPG (``guide="real"``).
+    guide_ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+    #: scout DQN (16 moves, on the channel output).
+    scout: DQNConfig = field(default_factory=DQNConfig)
+    #: epsilon of both agents (the DQNs), in finished episodes.
+    epsilon: EpsilonSchedule = field(default_factory=EpsilonSchedule)
+    #: finished training episodes per member (the paper: 500K).
+    episodes: int = 500_000
+    #: parallel episodes per member (the paper: 1).
+    num_envs: int = 1
+    #: gradient steps per finished episode (the paper: 1).
+    updates_per_episode: float = 1.0
+    #: gradient steps per vector step.
+    updates_per_step: float = 0.0
+    #: transitions per member in the replay before the first update.
+    learning_starts: int = 128
+    #: the scout's network is frozen (it still acts) until *its member* has finished this many
+    #: episodes, so
+    #: the guide first learns to use the scout's initial code (0 in the paper; see
+    #: bench/README_training.md for why this breaks the co-adaptation deadlock).
+    scout_delay_episodes: int = 0
+    #: start the scout from a random *balanced* code: before training its Q network is fitted
+    #: (``scout_init_steps`` Adam steps) so that its greedy move over the 2^M BPSK words is a
+    #: random assignment using every move equally often. A random network uses only 2-10 of the
+    #: 16 moves, and moves the initial code lacks hardly ever emerge later (off in the paper).
+    scout_init_code: bool = False
+    scout_init_steps: int = 300
+    #: learning rates follow a cosine from their configured value down to this fraction of it
+    #: over training (1.0: constant, the paper).
+    lr_final_ratio: float = 1.0
+    #: record the mean training-episode length every this many episodes (the convergence figure).
+    history_every: int = 1000
+    #: stop after this many seconds of training (None: no limit).
+    max_seconds: float | None = None
+    #: seed of the weights, the exploration and the envs.
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.lr_final_ratio <= 1.0:
+            raise ValueError(f"lr_final_ratio must be in (0, 1], got {self.lr_final_ratio!r}")
+        check_int("scout_delay_episodes", self.scout_delay_episodes, 0)
+        check_int("scout_init_steps", self.scout_init_steps, 0)
+        if self.guide not in ("binary", "real"):
+            raise ValueError(f"guide must be 'binary' or 'real', got {self.guide!r}")
+        if len(self.channels) < 1:
+            raise ValueError("channels must name at least one channel")
+        if len(self.deltas) not in (1, len(self.channels)):
+            raise ValueError(
+                f"deltas must have 1 or len(channels) = {len(self.channels)} entries, "
+                f"got {len(self.deltas)}"
+            )
+        for d in self.deltas:
+            if not 0.0 <= d <= 1.0:
+                raise ValueError(f"deltas entries must be in [0, 1], got {d!r}")
+        if self.guide == "real" and any(c.binary_only for c in self.channels):
+            raise ValueError("guide='real' needs real-input channels; BSC takes +-1 symbols")
+        check_int("L", self.L, 2)
+        check_int("M", self.M, 1, 16)
+        if self.guide == "binary" and self.M > 12:
+            raise ValueError(f"M must be <= 12 for guide='binary' (2^M outputs), got {self.M}")
+        check_int("t_max", self.t_max, 1)
+        check_int("episodes", self.episodes, 1)
+        check_int("num_envs", self.num_envs, 1)
+        check_int("learning_starts", self.learning_starts, 0)
+        check_int("history_every", self.history_every, 1)
+        check_int("seed", self.seed, 0)
+        if self.updates_per_episode < 0 or self.updates_per_step < 0:
+            raise ValueError("updates_per_episode and updates_per_step must be >= 0")
+        if self.updates_per_episode == 0 and self.updates_per_step == 0:
+            raise ValueError("updates_per_episode or updates_per_step must be > 0")
+        if self.max_seconds is not None and not self.max_seconds > 0:
+            raise ValueError(f"max_seconds must be > 0 or None, got {self.max_seconds!r}")
+
+    @property
+    def num_models(self) -> int:
+        return len(self.channels)
+
+    def delta(self, k: int) -> float:
+        return self.deltas[0] if len(self.deltas) == 1 else self.deltas[k]
+
+    def member(self, k: int) -> JointConfig:
+        """The config of member ``k`` alone."""
+        return replace(self, channels=(self.channels[k],), deltas=(self.delta(k),))
+
+
+@dataclass(frozen=True)
+class NoiselessConfig:
+    """The DQN of separate learning: the scout's moves learned on the noiseless MDP
+    (``effcomm/GuidedRobot-v0``), one ensemble member per ``deltas`` entry."""
+
+    deltas: tuple[float, ...] = (0.0,)
+    L: int = 8
+    t_max: int = 200
+    dqn: DQNConfig = field(default_factory=DQNConfig)
+    epsilon: EpsilonSchedule = field(default_factory=EpsilonSchedule)
+    episodes: int = 500_000
+    num_envs: int = 1
+    updates_per_episode: float = 1.0
+    updates_per_step: float = 0.0
+    learning_starts: int = 128
+    lr_final_ratio: float = 1.0
+    history_every: int = 1000
+    max_seconds: float | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.lr_final_ratio <= 1.0:
+            raise ValueError(f"lr_final_ratio must be in (0, 1], got {self.lr_final_ratio!r}")
+        if len(self.deltas) < 1:
+            raise ValueError("deltas must have at least one entry")
+        for d in self.deltas:
+            if not 0.0 <= d <= 1.0:
+                raise ValueError(f"deltas entries must be in [0, 1], got {d!r}")
+        check_int("L", self.L, 2)
+        check_int("t_max", self.t_max, 1)
+        check_int("episodes", self.episodes, 1)
+        check_int("num_envs", self.num_envs, 1)
+        check_int("learning_starts", self.learning_starts, 0)
+        check_int("history_every", self.history_every, 1)
+        check_int("seed", self.seed, 0)
+        if self.updates_per_episode < 0 or self.updates_per_step < 0:
+            raise ValueError("updates_per_episode and updates_per_step must be >= 0")
+        if self.updates_per_episode == 0 and self.updates_per_step == 0:
+            raise ValueError("updates_per_episode or updates_per_step must be > 0")
+
+
+# ----------------------------------------------------------------------------- fidelity budgets
+# Settings that train fast in large batches (bench/README_training.md has the measurements).
+# The paper's N(0, 0.01^2) initialisation and 64-64 layers stay the `paper` default.
+_FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
+
+#: name -> (episodes per member, num_envs, updates_per_step, lambda in episodes) for the joint
+#: and the noiseless trainers.
+_JOINT_BUDGETS: dict[str, tuple[int, int, float, float]] = {
+    "quick": (150_000, 256, 1.0, 20_000.0),
+    "default": (3_000_000, 256, 1.0, 20_000.0),
+}
+_NOISELESS_BUDGETS: dict[str, tuple[int, int, float, float]] = {
+    "quick": (300_000, 256, 1.0, 10_000.0),
+    "default": (3_000_000, 256, 1.0, 30_000.0),
+}
+
+
+def _check_fidelity(fidelity: str) -> None:
+    if fidelity not in FIDELITIES:
+        raise ValueError(f"fidelity must be one of {FIDELITIES}, got {fidelity!r}")
+
+
+def default_joint_config(
+    fidelity: str,
+    channels: tuple[ChannelSpec, ...] = (ChannelSpec("bsc", p_e=0.0),),
+    deltas: tuple[float, ...] = (0.0,),
+    guide: str = "binary",
+    M: int = 7,
+    seed: int = 0,
+    **overrides: Any,
+) -> JointConfig:
+    """The joint-learning config of a fidelity: "paper" is the paper's algorithm (500K episodes,
+    one at a time); "quick" and "default" train in large batches with the settings of
+    ``_FAST_DQN`` (see the module and bench/README_training.md)."""
+    _check_fidelity(fidelity)
+    base = JointConfig(guide=guide, channels=tuple(channels), deltas=tuple(deltas), M=M, seed=seed)
+    if fidelity == "paper":
+        return replace(base, **overrides)
+    episodes, num_envs, ups, lam = _JOINT_BUDGETS[fidelity]
+    cfg = replace(
+        base,
+        guide_dqn=_FAST_DQN,
+        scout=_FAST_DQN,
+        guide_ddpg=DDPGConfig(init_std=None, batch_size=256),
+        epsilon=EpsilonSchedule(decay_episodes=lam),
+        episodes=episodes,
+        num_envs=num_envs,
+        updates_per_episode=0.0,
+        updates_per_step=ups,
+        learning_starts=1024,
+        scout_delay_episodes=30_000,
+        history_every=max(episodes // 100, 1),
+    )
+    return replace(cfg, **overrides)
+
+
+def default_noiseless_config(
+    fidelity: str, deltas: tuple[float, ...] = (0.0,), seed: int = 0, **overrides: Any
+) -> NoiselessConfig:
+    """The noiseless-DQN config of a fidelity (as :func:`default_joint_config`)."""
+    _check_fidelity(fidelity)
+    base = NoiselessConfig(deltas=tuple(deltas), seed=seed)
+    if fidelity == "paper":
+        return replace(base, **overrides)
+    episodes, num_envs, ups, lam = _NOISELESS_BUDGETS[fidelity]
+    cfg = replace(
+        base,
+        dqn=_FAST_DQN,
+        lr_final_ratio=0.1,
+        epsilon=EpsilonSchedule(decay_episodes=lam),
+        episodes=episodes,
+        num_envs=num_envs,
+        updates_per_episode=0.0,
+        updates_per_step=ups,
+        learning_starts=1024,
+        history_every=max(episodes // 100, 1),
+    )
+    return replace(cfg, **overrides)
+
+
+# ------------------------------------------------------------------------------------ helpers
+def guide_observation_table(L: int, device: str | torch.device = "cpu") -> Tensor:
+    """``[L^4, 2 L^2]``: the env's one-hot guide observation of each pair id
+    ``treasure_cell * L^2 + scout_cell`` (``[scout | treasure]``)."""
+    L2 = L * L
+    q = torch.arange(L2 * L2, device=device)
+    table = torch.zeros(L2 * L2, 2 * L2, device=device)
+    table[q, q % L2] = 1.0
+    table[q, L2 + q // L2] = 1.0
+    return table
+
+
+def _pair_ids(env: GuidedRobotVecEnv) -> Tensor:
+    """``[N]`` pair ids of the env's current state."""
+    return env.treasure_cell * (env.L * env.L) + env.scout_cell
+
+
+def _pair_ids_of_obs(obs: Tensor, L: int) -> Tensor:
+    """``[N, 2 L^2]`` one-hot observations -> ``[N]`` pair ids."""
+    L2 = L * L
+    return obs[:, L2:].argmax(dim=1) * L2 + obs[:, :L2].argmax(dim=1)
+
+
+@dataclass
+class History:
+    """Training curve: ``episodes[p]`` finished episodes and ``steps[p, k]`` the mean length of
+    member ``k``'s training episodes that ended since the previous point (the convergence
+    figure's Step and steps columns)."""
+
+    episodes: list[int] = field(default_factory=list)
+    steps: list[list[float]] = field(default_factory=list)
+
+    def member(self, k: int) -> History:
+        return History(list(self.episodes), [[s[k]] for s in self.steps])
+
+    def as_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """``([P], [P, K])`` arrays."""
+        return np.asarray(self.episodes, dtype=np.int64), np.asarray(self.steps, dtype=np.float64)
+
+
+class _Recorder:
+    """Accumulates finished-episode lengths per member on device; syncs only at record points."""
+
+    def __init__(self, K: int, every: int) -> None:
+        self.every = every
+        self.history = History()
+        self.total = torch.zeros(K, dtype=torch.long)
+        self._len_sum = torch.zeros(K, dtype=torch.float64)
+        self._count = torch.zeros(K, dtype=torch.long)
+        self._next = every
+
+    def add(self, episode_length: Tensor) -> Tensor:
+        """``episode_length: [K, N]`` (0 where not done) -> ``[K]`` episodes finished now."""
+        done = episode_length > 0
+        finished = done.sum(dim=1)
+        self.total += finished
+        self._count += finished
+        self._len_sum += episode_length.sum(dim=1).double()
+        return finished
+
+    def maybe_record(self, mean_total: float) -> None:
+        if mean_total >= self._next:
+            steps = (self._len_sum / self._count.clamp_min(1)).tolist()
+            self.history.episodes.append(round(mean_total))
+            self.history.steps.append(steps)
+            self._len_sum.zero_()
+            self._count.zero_()
+            self._next = (math.floor(mean_total / self.every) + 1) * self.every
+
+
+def _progress(cfg, mean_total: float, elapsed: float) -> float:
+    """Fraction of the budget used: episodes or wall time, whichever is further."""
+    frac = mean_total / cfg.episodes
+    if cfg.max_seconds is not None:
+        frac = max(frac, elapsed / cfg.max_seconds)
+    return min(frac, 1.0)
+
+
+def _set_lr(optimizers: list[tuple[torch.optim.Optimizer, float]], ratio: float, frac: float):
+    """Cosine decay from each optimiser's base lr to ``ratio`` times it."""
+    if ratio == 1.0:
+        return
+    scale = ratio + (1.0 - ratio) * 0.5 * (1.0 + math.cos(math.pi * frac))
+    for opt, base in optimizers:
+        for g in opt.param_groups:
+            g["lr"] = base * scale
+
+
+def _fit_balanced_code(scout: DQN, words: Tensor, steps: int, gen: torch.Generator) -> None:
+    """Fit ``scout.q`` (and copy it to the target) so that word ``i`` of ``words: [W, M]`` is
+    greedily decoded to move ``perm_k[i % A]``: Q = 0 for that move, -1 for the others."""
+    K, A = scout.num_models, scout.num_actions
+    W = words.shape[0]
+    perm = torch.stack([torch.randperm(W, generator=gen) for _ in range(K)])  # [K, W]
+    code = perm % A  # [K, W] balanced: each move W / A times (when A divides W)
+    target = torch.full((K, W, A), -1.0).scatter_(2, code.unsqueeze(-1), 0.0)
+    x = words.expand(K, -1, -1)
+    opt = torch.optim.Adam(scout.q.parameters(), lr=3e-3)
+    for _ in range(steps):
+        loss = (scout.q(x) - target).pow(2).mean(dim=(1, 2)).sum()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+    scout.q_target.load_state_dict(scout.q.state_dict())
+
+
+def _updates_due(credit: float, finished_mean: float, cfg) -> tuple[int, float]:
+    credit += cfg.updates_per_step + cfg.updates_per_episode * finished_mean
+    n = int(credit)
+    return n, credit - n
+
+
+# ------------------------------------------------------------------------------ trained agents
+@dataclass
+class TrainedJoint:
+    """A trained guide/scout ensemble (``K`` members, one per channel of the config).
+
+    ``trained[k]`` is member ``k`` alone; :meth:`act` (one member) is the greedy chain
+    guide -> ``env.transmit`` -> scout, usable with :func:`effcomm.evaluation.episode_lengths`.
+
+    Attributes:
+        config: the training config.
+        guide: ``"binary"``: the guide's Q network ``[K, N, 2L^2] -> [K, N, 2^M]``; ``"real"``:
+            its actor ``[K, N, 2L^2] -> [K, N, M]`` (normalised after).
+        scout: the scout's Q network ``[K, N, M] -> [K, N, 16]``.
+        history: training curve.
+        wall_seconds: training time.
+        env_steps: vector steps per member times ``num_envs`` (transitions per member).
+        updates: gradient steps per agent.
+    """
+
+    config: JointConfig
+    guide: EnsembleMLP
+    scout: EnsembleMLP
+    history: History = field(default_factory=History)
+    wall_seconds: float = 0.0
+    env_steps: int = 0
+    updates: int = 0
+
+    def __post_init__(self) -> None:
+        self._obs_table = guide_observation_table(self.config.L)
+        self._symbols = message_index_to_symbols(torch.arange(2**self.config.M), self.config.M)
+
+    def __len__(self) -> int:
+        return self.config.num_models
+
+    def __getitem__(self, k: int) -> TrainedJoint:
+        if not 0 <= k < len(self):
+            raise IndexError(f"member {k} out of range for {len(self)} members")
+        return TrainedJoint(
+            self.config.member(k),
+            self.guide.member(k),
+            self.scout.member(k),
+            self.history.member(k),
+            self.wall_seconds,
+            self.env_steps,
+            self.updates,
+        )
+
+    def _single(self) -> None:
+        if len(self) != 1:
+            raise ValueError(f"act() needs one member; index the {len(self)}-member ensemble")
+
+    def make_env(self, num_envs: int, seed: int | None = None) -> GuidedRobotVecEnv:
+        """A fresh env of this member's setting (channel, delta, L, M, t_max)."""
+        self._single()
+        c = self.config
+        return GuidedRobotVecEnv(
+            num_envs,
+            L=c.L,
+            delta=c.delta(0),
+            t_max=c.t_max,
+            M=c.M,
+            channel=c.channels[0].build(),
+            guide_inputs=c.guide,
+            seed=seed,
+        )
+
+    @torch.no_grad()
+    def message(self, env: GuidedRobotVecEnv) -> Tensor:
+        """The greedy guide's messages ``[N, M]`` for the env's current state."""
+        self._single()
+        obs = self._obs_table.index_select(0, _pair_ids(env).cpu())[None]  # [1, N, 2L^2]
+        out = self.guide(obs)[0]
+        if self.config.guide == "binary":
+            return self._symbols.index_select(0, out.argmax(dim=-1)).to(env.device)
+        return power_normalize(out).to(env.device)
+
+    @torch.no_grad()
+    def decode(self, y: Tensor) -> Tensor:
+        """The greedy scout's moves ``[N]`` for channel outputs ``y: [N, M]``."""
+        self._single()
+        return self.scout(y.cpu()[None].float())[0].argmax(dim=-1).to(y.device)
+
+    def act(self, env: GuidedRobotVecEnv) -> Tensor:
+        """One greedy step of the chain: ``[N]`` moves (calls ``env.transmit``)."""
+        return self.decode(env.transmit(self.message(env)))
+
+    def state(self) -> dict[str, dict[str, Tensor]]:
+        """The networks' state dicts (for :func:`effcomm.train.checkpoint.save_run`)."""
+        return {"guide": self.guide.state_dict(), "scout": self.scout.state_dict()}
+
+
+@dataclass
+class TrainedNoiseless:
+    """The noiseless DQN of separate learning, ``K = len(config.deltas)`` members.
+
+    Attributes:
+        config: the training config.
+        q: Q network ``[K, N, 2L^2] -> [K, N, 16]``.
+        tables: ``[K, L^2, L^2]`` long greedy moves indexed ``[treasure_cell, scout_cell]``
+            (the ``policy`` of :class:`~effcomm.baselines.HammingSeparation`).
+    """
+
+    config: NoiselessConfig
+    q: EnsembleMLP
+    tables: Tensor
+    history: History = field(default_factory=History)
+    wall_seconds: float = 0.0
+    env_steps: int = 0
+    updates: int = 0
+
+    def table(self, k: int = 0) -> Tensor:
+        """``[L^2, L^2]`` policy table of member ``k``."""
+        return self.tables[k]
+
+
+@torch.no_grad()
+def _policy_tables(q: EnsembleMLP, L: int) -> Tensor:
+    obs = guide_observation_table(L)  # [L^4, 2L^2], row = treasure * L^2 + scout
+    moves = q(obs.expand(q.num_models, -1, -1)).argmax(dim=-1)  # [K, L^4]
+    return moves.reshape(q.num_models, L * L, L * L)
+
+
+# ------------------------------------------------------------------------------------ training
+def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
+    """Train ``K`` guide/scout teams side by side (Algorithms "robot_bsc" / "robot_awgn").
+
+    Args:
+        config: see :class:`JointConfig` and the module docstring for the schedule.
+        progress: optional ``progress(episodes_done, seconds, snapshot)`` called at each history
+            point; ``snapshot()`` returns a copy of the agents trained so far (time spent in the
+            callback is not counted as training time).
+
+    Returns:
+        :class:`TrainedJoint` with the online networks.
+    """
+    c = config
+    K, N, L, M = c.num_models, c.num_envs, c.L, c.M
+    L2 = L * L
+    binary = c.guide == "binary"
+    gen = torch.Generator().manual_seed(sub_seed(c.seed, "agents"))
+    envs = []
+    for k in range(K):
+        ch = c.channels[k].build()
+        envs.append(
+            GuidedRobotVecEnv(
+                N, L, c.delta(k), c.t_max, M, ch, c.guide, seed=sub_seed(c.seed, "env", k)
+            )
+        )
+    obs_table = guide_observation_table(L)
+    symbols = message_index_to_symbols(torch.arange(2**M), M)  # [2^M, M]
+    if binary:
+        guide: DQN | DDPG = DQN(2 * L2, 2**M, c.guide_dqn, K, gen)
+        gcfg_batch, gcap = c.guide_dqn.batch_size, c.guide_dqn.replay_capacity
+        action_field = ((), torch.long)
+    else:
+        guide = DDPG(2 * L2, M, c.guide_ddpg, K, gen)
+        gcfg_batch, gcap = c.guide_ddpg.batch_size, c.guide_ddpg.replay_capacity
+        action_field = ((M,), torch.float32)
+        ou = OUNoise((K, N, M), c.guide_ddpg.ou_theta, c.guide_ddpg.ou_sigma, generator=gen)
+    scout = DQN(M, GuidedRobotVecEnv.num_moves, c.scout, K, gen)
+    if c.scout_init_code:
+        _fit_balanced_code(scout, symbols, c.scout_init_steps, gen)
+    if binary:
+        opts = [(guide.optimizer, c.guide_dqn.lr)]
+    else:
+        opts = [
+            (guide.actor_opt, c.guide_ddpg.actor_lr),
+            (guide.critic_opt, c.guide_ddpg.critic_lr),
+        ]
+    opts.append((scout.optimizer, c.scout.lr))
+    gbuf = ReplayBuffer(
+        gcap,
+        {"q": ((), torch.long), "action": action_field, "reward": ((), torch.float32),
+         "next_q": ((), torch.long), "done": ((), torch.bool)},
+        K,
+    )  # fmt: skip
+    sbuf = ReplayBuffer(
+        c.scout.replay_capacity,
+        {"obs": ((M,), torch.float32), "action": ((), torch.long),
+         "reward": ((), torch.float32), "next_obs": ((M,), torch.float32),
+         "done": ((), torch.bool)},
+        K,
+    )  # fmt: skip
+
+    for env in envs:
+        env.reset()
+    rec = _Recorder(K, c.history_every)
+
+    def snapshot(seconds: float) -> TrainedJoint:
+        net = guide.q if binary else guide.actor
+        return TrainedJoint(
+            c, copy.deepcopy(net), copy.deepcopy(scout.q), copy.deepcopy(rec.history),
+            seconds, steps * N, updates,
+        )  # fmt: skip
+
+    pending: tuple[Tensor, Tensor, Tensor, Tensor] | None = None
+    credit, updates, steps = 0.0, 0, 0
+    start = time.perf_counter()
+    while True:
+        q = torch.stack([_pair_ids(e) for e in envs])  # [K, N]
+        o1 = obs_table[q]  # [K, N, 2L^2]
+        eps = c.epsilon(rec.total)  # [K]
+        if binary:
+            a1 = guide.act(o1, eps, gen)  # [K, N]
+            msg = symbols[a1]  # [K, N, M]
+        else:
+            with torch.no_grad():
+                msg = guide.message(o1, ou.sample())
+            a1 = msg
+        y = torch.stack([e.transmit(msg[k]) for k, e in enumerate(envs)])  # [K, N, M]
+        if pending is not None:
+            sbuf.add(obs=pending[0], action=pending[1], reward=pending[2], next_obs=y,
+                     done=pending[3])  # fmt: skip
+        a2 = scout.act(y, eps, gen)  # [K, N]
+        out = [e.step(a2[k]) for k, e in enumerate(envs)]
+        reward = torch.stack([o[1] for o in out])
+        term = torch.stack([o[2] for o in out])
+        next_q = torch.stack([_pair_ids_of_obs(o[4]["final_observation"], L) for o in out])
+        ep_len = torch.stack([o[4]["episode_length"] for o in out])  # [K, N]
+        gbuf.add(q=q, action=a1, reward=reward, next_q=next_q, done=term)
+        pending = (y, a2, reward, term)
+        if not binary:
+            ou.reset(ep_len > 0)
+        steps += 1
+        finished = rec.add(ep_len)
+        n_up, credit = _updates_due(credit, float(finished.double().mean()), c)
+        scout_on = rec.total >= c.scout_delay_episodes  # [K], per member
+        _set_lr(opts, c.lr_final_ratio, _progress(c, float(rec.total.double().mean()),
+                                                  time.perf_counter() - start))  # fmt: skip
+        if len(gbuf) >= max(c.learning_starts, 1) and len(sbuf) >= 1:
+            for _ in range(n_up):
+                b = gbuf.sample(gcfg_batch, gen)
+                guide.update(obs_table[b["q"]], b["action"], b["reward"],
+                             obs_table[b["next_q"]], b["done"])  # fmt: skip
+                if bool(scout_on.any()):
+                    s = sbuf.sample(c.scout.batch_size, gen)
+                    scout.update(s["obs"], s["action"], s["reward"], s["next_obs"], s["done"],
+                                 None if bool(scout_on.all()) else scout_on)  # fmt: skip
+                updates += 1
+        mean_total = float(rec.total.double().mean())
+        before = len(rec.history.episodes)
+        rec.maybe_record(mean_total)
+        elapsed = time.perf_counter() - start
+        if progress is not None and len(rec.history.episodes) > before:
+            t_cb = time.perf_counter()
+            progress(round(mean_total), elapsed, lambda t=elapsed: snapshot(t))
+            start += time.perf_counter() - t_cb  # callback time is not training time
+        if int(rec.total.min()) >= c.episodes:
+            break
+        if c.max_seconds is not None and elapsed >= c.max_seconds:
+            break
+    return snapshot(time.perf_counter() - start)
+
+
+def train_noiseless_dqn(config: NoiselessConfig, progress: Any = None) -> TrainedNoiseless:
+    """Train the DQN of separate learning on the noiseless MDP, ``K = len(deltas)`` side by side.
+
+    The MDP is ``effcomm/GuidedRobot-v0`` (its vectorised core, a
+    :class:`~effcomm.envs.guided_robot.GuidedRobotVecEnv` stepped without a channel). The
+    schedule is that of :func:`train_joint`.
+
+    Returns:
+        :class:`TrainedNoiseless`; ``.tables[k]`` is the ``[L^2, L^2]`` greedy move table to pass
+        to :class:`~effcomm.baselines.HammingSeparation`.
+    """
+    c = config
+    K, N, L = len(c.deltas), c.num_envs, c.L
+    gen = torch.Generator().manual_seed(sub_seed(c.seed, "agents"))
+    envs = [
+        GuidedRobotVecEnv(N, L, d, c.t_max, seed=sub_seed(c.seed, "env", k))
+        for k, d in enumerate(c.deltas)
+    ]
+    obs_table = guide_observation_table(L)
+    dqn = DQN(2 * L * L, GuidedRobotVecEnv.num_moves, c.dqn, K, gen)
+    buf = ReplayBuffer(
+        c.dqn.replay_capacity,
+        {"q": ((), torch.long), "action": ((), torch.long), "reward": ((), torch.float32),
+         "next_q": ((), torch.long), "done": ((), torch.bool)},
+        K,
+    )  # fmt: skip
+    for env in envs:
+        env.reset()
+    rec = _Recorder(K, c.history_every)
+    credit, updates, steps = 0.0, 0, 0
+
+    def snapshot(seconds: float) -> TrainedNoiseless:
+        q_net = copy.deepcopy(dqn.q)
+        return TrainedNoiseless(
+            c, q_net, _policy_tables(q_net, L), copy.deepcopy(rec.history), seconds,
+            steps * N, updates,
+        )  # fmt: skip
+
+    start = time.perf_counter()
+    while True:
+        q = torch.stack([_pair_ids(e) for e in envs])
+        a = dqn.act(obs_table[q], c.epsilon(rec.total), gen)
+        out = [e.step(a[k]) for k, e in enumerate(envs)]
+        reward = torch.stack([o[1] for o in out])
+        term = torch.stack([o[2] for o in out])
+        next_q = torch.stack([_pair_ids_of_obs(o[4]["final_observation"], L) for o in out])
+        buf.add(q=q, action=a, reward=reward, next_q=next_q, done=term)
+        steps += 1
+        finished = rec.add(torch.stack([o[4]["episode_length"] for o in out]))
+        n_up, credit = _updates_due(credit, float(finished.double().mean()), c)
+        _set_lr(
+            [(dqn.optimizer, c.dqn.lr)],
+            c.lr_final_ratio,
+            _progress(c, float(rec.total.double().mean()), time.perf_counter() - start),
+        )
+        if len(buf) >= max(c.learning_starts, 1):
+            for _ in range(n_up):
+                b = buf.sample(c.dqn.batch_size, gen)
+                dqn.update(obs_table[b["q"]], b["action"], b["reward"],
+                           obs_table[b["next_q"]], b["done"])  # fmt: skip
+                updates += 1
+        mean_total = float(rec.total.double().mean())
+        before = len(rec.history.episodes)
+        rec.maybe_record(mean_total)
+        elapsed = time.perf_counter() - start
+        if progress is not None and len(rec.history.episodes) > before:
+            t_cb = time.perf_counter()
+            progress(round(mean_total), elapsed, lambda t=elapsed: snapshot(t))
+            start += time.perf_counter() - t_cb
+        if int(rec.total.min()) >= c.episodes:
+            break
+        if c.max_seconds is not None and elapsed >= c.max_seconds:
+            break
+    return snapshot(time.perf_counter() - start)
+
+
+# ------------------------------------------------------------------------- config round trip
+_NESTED = {
+    "guide_dqn": DQNConfig,
+    "scout": DQNConfig,
+    "dqn": DQNConfig,
+    "guide_ddpg": DDPGConfig,
+    "epsilon": EpsilonSchedule,
+}
+
+
+def _tuples(v: Any) -> Any:
+    return tuple(_tuples(x) for x in v) if isinstance(v, list) else v
+
+
+def config_to_dict(config: JointConfig | NoiselessConfig) -> dict[str, Any]:
+    """JSON-ready dict (``inf`` becomes the string "inf")."""
+    d = asdict(config)
+    d["type"] = type(config).__name__
+    for ch in d.get("channels", []):
+        if math.isinf(ch["snr_db"]):
+            ch["snr_db"] = "inf"
+    return d
+
+
+def config_from_dict(d: dict[str, Any]) -> JointConfig | NoiselessConfig:
+    """Inverse of :func:`config_to_dict`."""
+    d = dict(d)
+    cls = {"JointConfig": JointConfig, "NoiselessConfig": NoiselessConfig}[d.pop("type")]
+    names = {f.name for f in fields(cls)}
+    kw: dict[str, Any] = {}
+    for k, v in d.items():
+        if k not in names:
+            continue
+        if k in _NESTED:
+            sub = {kk: _tuples(vv) for kk, vv in v.items()}
+            kw[k] = _NESTED[k](**sub)
+        elif k == "channels":
+            kw[k] = tuple(ChannelSpec(**{**ch, "snr_db": float(ch["snr_db"])}) for ch in v)
+        else:
+            kw[k] = _tuples(v)
+    return cls(**kw)
