@@ -32,6 +32,7 @@ def _small_noiseless(**kw):
     base = {
         "L": L, "t_max": 50, "episodes": 60_000, "num_envs": 32, "updates_per_step": 2.0,
         "learning_starts": 256, "epsilon": EpsilonSchedule(decay_episodes=3_000),
+        "lr_final_ratio": 1.0,
     }  # fmt: skip
     base.update(kw)
     return default_noiseless_config("quick", deltas=(0.0,), **base)
@@ -64,13 +65,9 @@ def joint():
     return train_joint(_small_joint(L=3, episodes=30_000, scout_delay_episodes=3_000))
 
 
-@pytest.mark.xfail(
-    reason="known shortfall: the large-batch noiseless DQN ends ~18% above LB on L = 4 "
-    "(issue #3 note); the target stays so that a fix shows as XPASS",
-    strict=False,
-)
 def test_noiseless_dqn_near_lb(noiseless):
-    # L = 4, delta = 0: LB = 1.5; within 5% on 4000 episodes (CI about 0.02).
+    # L = 4, delta = 0: LB = 1.45; within 5% on 4000 episodes (CI about 0.02). Constant lr:
+    # with the cosine decay of `quick` this small budget ends at about 1.77.
     lb = lower_bound(L, 0.0)
     assert noiseless.tables.shape == (1, L * L, L * L)
     assert _table_mean(noiseless.table(0)) <= 1.05 * lb

@@ -42,6 +42,7 @@ def save_run(
     """Write a finished run: config (with its hash), checkpoint, then the result."""
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / RESULT).unlink(missing_ok=True)  # a run being rewritten is not finished
     _write_json(run_dir / CONFIG, {**config, "config_hash": config_hash(config)})
     atomic_write(run_dir / CHECKPOINT, lambda tmp: torch.save(state, tmp))
     _write_json(run_dir / RESULT, result)

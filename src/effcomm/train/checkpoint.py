@@ -21,12 +21,12 @@ from typing import Any
 
 import torch
 
+from effcomm import runs
 from effcomm.agents.dqn import EnsembleMLP
 from effcomm.baselines import HammingSeparation
 from effcomm.codes import hc_mapping, rc_mapping
 from effcomm.envs.guided_robot import GuidedRobotVecEnv
 from effcomm.evaluation import EpisodeStats, episode_lengths
-from effcomm.io import atomic_write
 from effcomm.train.guided_robot import (
     ChannelSpec,
     JointConfig,
@@ -54,11 +54,9 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def _write_json(path: Path, obj: Any) -> None:
-    def write(tmp: Path) -> None:
-        tmp.write_text(json.dumps(obj, indent=2, default=_json_default) + "\n")
-
-    atomic_write(path, write)
+def _jsonable(obj: Any) -> Any:
+    """``obj`` with arrays and tensors turned into lists (as JSON will hold it)."""
+    return json.loads(json.dumps(obj, default=_json_default))
 
 
 def save_run(
@@ -78,14 +76,8 @@ def save_run(
     Returns:
         ``run_dir`` as a :class:`~pathlib.Path`.
     """
-    run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "result.json").unlink(missing_ok=True)  # an incomplete rewrite is not complete
-    _write_json(run_dir / "config.json", config)
     cpu = {k: {n: t.detach().cpu() for n, t in sd.items()} for k, sd in state.items()}
-    atomic_write(run_dir / "checkpoint.pt", lambda tmp: torch.save(cpu, tmp))
-    _write_json(run_dir / "result.json", result)
-    return run_dir
+    return runs.save_run(run_dir, _jsonable(config), cpu, _jsonable(result))
 
 
 def save_joint(run_dir: str | Path, trained: TrainedJoint, result: dict[str, Any]) -> Path:
