@@ -19,23 +19,14 @@ import time
 
 import torch
 
+from _timing import best_time
 from effcomm.codes import Hamming74
 from effcomm.train import train_channel_code
 
 
-def _best_time(fn, repeats: int) -> float:
-    fn()  # warm-up
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def _latency(fn, repeats: int, inner: int = 2000) -> float:
     """Best over ``repeats`` of the mean time of ``inner`` calls, in seconds."""
-    return _best_time(lambda: [fn() for _ in range(inner)], repeats) / inner
+    return best_time(lambda: [fn() for _ in range(inner)], repeats) / inner
 
 
 def main() -> None:
@@ -68,7 +59,7 @@ def main() -> None:
     with torch.inference_mode():
         for name, fn in (("learned (A2C) pair", learned), ("Hamming(7,4) syndrome", hamming)):
             lat = _latency(lambda fn=fn: fn(m1), args.repeats)
-            thr = args.batch / _best_time(lambda fn=fn: fn(mb), args.repeats)
+            thr = args.batch / best_time(lambda fn=fn: fn(mb), args.repeats)
             rows.append((name, lat, thr))
             print(
                 f"{name:24s} latency {lat * 1e6:7.2f} us/message   "

@@ -11,21 +11,11 @@ from __future__ import annotations
 
 import argparse
 import platform
-import time
 
 import torch
 
+from _timing import best_time
 from effcomm.codes import Hamming74, int_to_bits
-
-
-def _best_time(fn, repeats: int) -> float:
-    fn()  # warm-up
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def main() -> None:
@@ -54,8 +44,8 @@ def main() -> None:
     one_m, one_e = m[:1].clone(), errors[:1].clone()
     rows = []
     for name, chain in (("table (library)", table_chain), ("matrix (baseline)", matrix_chain)):
-        t = _best_time(lambda c=chain: (c(m, errors), sync()), args.repeats)
-        lat = _best_time(lambda c=chain: (c(one_m, one_e), sync()), args.repeats * 50)
+        t = best_time(lambda c=chain: (c(m, errors), sync()), args.repeats)
+        lat = best_time(lambda c=chain: (c(one_m, one_e), sync()), args.repeats * 50)
         rows.append((name, args.batch / t, lat * 1e6))
 
     print(
