@@ -76,7 +76,7 @@ def test_noiseless_dqn_near_lb(noiseless):
 def test_joint_binary_noiseless_channel_near_lb(joint):
     # L = 3, BSC(0): LB = 1.222; a scout that ignores the guide needs about 10x that. The joint
     # DQNs reach about 1.8 after 8K updates (measured 1.79 +- 0.02 on 4000 episodes): the
-    # guide is limited to the moves of the scout's initial code (bench/README_training.md).
+    # guide is limited to the moves of the scout's initial code (bench/README.md).
     # The bound below is that measurement plus margin, not "near LB".
     lb = lower_bound(3, 0.0)
     m = joint[0]

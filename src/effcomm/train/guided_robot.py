@@ -121,6 +121,28 @@ class ChannelSpec:
         return "noiseless"
 
 
+def _check_schedule(cfg: JointConfig | NoiselessConfig) -> None:
+    """Validate the fields the two trainers' configs share (grid, deltas, budget, schedule)."""
+    if not 0.0 < cfg.lr_final_ratio <= 1.0:
+        raise ValueError(f"lr_final_ratio must be in (0, 1], got {cfg.lr_final_ratio!r}")
+    for d in cfg.deltas:
+        if not 0.0 <= d <= 1.0:
+            raise ValueError(f"deltas entries must be in [0, 1], got {d!r}")
+    check_int("L", cfg.L, 2)
+    check_int("t_max", cfg.t_max, 1)
+    check_int("episodes", cfg.episodes, 1)
+    check_int("num_envs", cfg.num_envs, 1)
+    check_int("learning_starts", cfg.learning_starts, 0)
+    check_int("history_every", cfg.history_every, 1)
+    check_int("seed", cfg.seed, 0)
+    if cfg.updates_per_episode < 0 or cfg.updates_per_step < 0:
+        raise ValueError("updates_per_episode and updates_per_step must be >= 0")
+    if cfg.updates_per_episode == 0 and cfg.updates_per_step == 0:
+        raise ValueError("updates_per_episode or updates_per_step must be > 0")
+    if cfg.max_seconds is not None and not cfg.max_seconds > 0:
+        raise ValueError(f"max_seconds must be > 0 or None, got {cfg.max_seconds!r}")
+
+
 @dataclass(frozen=True)
 class JointConfig:
     """Joint learning of acting and communicating: one ensemble of ``K = len(channels)`` teams.
@@ -161,7 +183,7 @@ class JointConfig:
     #: the scout's network is frozen (it still acts) until *its member* has finished this many
     #: episodes, so
     #: the guide first learns to use the scout's initial code (0 in the paper; see
-    #: bench/README_training.md for why this breaks the co-adaptation deadlock).
+    #: bench/README.md for why this breaks the co-adaptation deadlock).
     scout_delay_episodes: int = 0
     #: start the scout from a random *balanced* code: before training its Q network is fitted
     #: (``scout_init_steps`` Adam steps) so that its greedy move over the 2^M BPSK words is a
@@ -180,8 +202,7 @@ class JointConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.lr_final_ratio <= 1.0:
-            raise ValueError(f"lr_final_ratio must be in (0, 1], got {self.lr_final_ratio!r}")
+        _check_schedule(self)
         check_int("scout_delay_episodes", self.scout_delay_episodes, 0)
         check_int("scout_init_steps", self.scout_init_steps, 0)
         if self.guide not in ("binary", "real"):
@@ -193,27 +214,11 @@ class JointConfig:
                 f"deltas must have 1 or len(channels) = {len(self.channels)} entries, "
                 f"got {len(self.deltas)}"
             )
-        for d in self.deltas:
-            if not 0.0 <= d <= 1.0:
-                raise ValueError(f"deltas entries must be in [0, 1], got {d!r}")
         if self.guide == "real" and any(c.binary_only for c in self.channels):
             raise ValueError("guide='real' needs real-input channels; BSC takes +-1 symbols")
-        check_int("L", self.L, 2)
         check_int("M", self.M, 1, 16)
         if self.guide == "binary" and self.M > 12:
             raise ValueError(f"M must be <= 12 for guide='binary' (2^M outputs), got {self.M}")
-        check_int("t_max", self.t_max, 1)
-        check_int("episodes", self.episodes, 1)
-        check_int("num_envs", self.num_envs, 1)
-        check_int("learning_starts", self.learning_starts, 0)
-        check_int("history_every", self.history_every, 1)
-        check_int("seed", self.seed, 0)
-        if self.updates_per_episode < 0 or self.updates_per_step < 0:
-            raise ValueError("updates_per_episode and updates_per_step must be >= 0")
-        if self.updates_per_episode == 0 and self.updates_per_step == 0:
-            raise ValueError("updates_per_episode or updates_per_step must be > 0")
-        if self.max_seconds is not None and not self.max_seconds > 0:
-            raise ValueError(f"max_seconds must be > 0 or None, got {self.max_seconds!r}")
 
     @property
     def num_models(self) -> int:
@@ -248,28 +253,13 @@ class NoiselessConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.lr_final_ratio <= 1.0:
-            raise ValueError(f"lr_final_ratio must be in (0, 1], got {self.lr_final_ratio!r}")
         if len(self.deltas) < 1:
             raise ValueError("deltas must have at least one entry")
-        for d in self.deltas:
-            if not 0.0 <= d <= 1.0:
-                raise ValueError(f"deltas entries must be in [0, 1], got {d!r}")
-        check_int("L", self.L, 2)
-        check_int("t_max", self.t_max, 1)
-        check_int("episodes", self.episodes, 1)
-        check_int("num_envs", self.num_envs, 1)
-        check_int("learning_starts", self.learning_starts, 0)
-        check_int("history_every", self.history_every, 1)
-        check_int("seed", self.seed, 0)
-        if self.updates_per_episode < 0 or self.updates_per_step < 0:
-            raise ValueError("updates_per_episode and updates_per_step must be >= 0")
-        if self.updates_per_episode == 0 and self.updates_per_step == 0:
-            raise ValueError("updates_per_episode or updates_per_step must be > 0")
+        _check_schedule(self)
 
 
 # ----------------------------------------------------------------------------- fidelity budgets
-# Settings that train fast in large batches (bench/README_training.md has the measurements).
+# Settings that train fast in large batches (bench/README.md has the measurements).
 # The paper's N(0, 0.01^2) initialisation and 64-64 layers stay the `paper` default.
 _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
 
@@ -301,7 +291,7 @@ def default_joint_config(
 ) -> JointConfig:
     """The joint-learning config of a fidelity: "paper" is the paper's algorithm (500K episodes,
     one at a time); "quick" and "default" train in large batches with the settings of
-    ``_FAST_DQN`` (see the module and bench/README_training.md)."""
+    ``_FAST_DQN`` (see the module and bench/README.md)."""
     _check_fidelity(fidelity)
     base = JointConfig(guide=guide, channels=tuple(channels), deltas=tuple(deltas), M=M, seed=seed)
     if fidelity == "paper":
