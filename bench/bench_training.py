@@ -112,7 +112,8 @@ def time_to_quality(budget_s: float) -> None:
         if m <= 1.05 * lb:
             hit.append(seconds)
 
-    cfg = default_noiseless_config("default", episodes=10**9, max_seconds=budget_s,
+    cfg = default_noiseless_config("default", episodes=10**9, env_steps=None,
+                                   max_seconds=budget_s,
                                    history_every=20_000)  # fmt: skip
     train_noiseless_dqn(cfg, progress=check)
     print(f"noiseless DQN within 5% of LB after {hit[0] if hit else float('nan'):.1f}s")
@@ -126,7 +127,8 @@ def time_to_quality(budget_s: float) -> None:
         print(f"  BINARY p_e=0.1 {ep:>8} episodes {seconds:6.1f}s: {v:.4f}")
 
     cfg = default_joint_config("default", (ChannelSpec("bsc", p_e=0.1),), episodes=10**9,
-                               max_seconds=budget_s, history_every=100_000)  # fmt: skip
+                               env_steps=None, max_seconds=budget_s,
+                               history_every=100_000)  # fmt: skip
     tj = train_joint(cfg, progress=rec)
     final = episode_lengths(tj[0].make_env(5_000, seed=7), tj[0].act).mean.value
     within = [s for s, v in curve if v <= 1.05 * final]

@@ -28,7 +28,7 @@ from effcomm.experiments.points import (
 from effcomm.runs import is_finished
 from effcomm.stats import Estimate
 
-__all__ = ["GRID_KINDS", "channel_spec", "grid_column"]
+__all__ = ["GRID_KINDS", "channel_spec", "grid_column", "noiseless_tables", "train_joint_rows"]
 
 #: mdp_convergence: column -> (guide, channel kind, parameter), the paper's legend.
 _CONVERGENCE = {
@@ -64,8 +64,8 @@ def _evaluate(task: Task, act, env_of_row, rows) -> TaskResult:
     return TaskResult(values, infos)
 
 
-def _joint(task: Task) -> TaskResult:
-    from effcomm.train.checkpoint import save_joint
+def train_joint_rows(task: Task):
+    """Train the joint teams of ``task.rows`` as one ensemble: the ``TrainedJoint`` members."""
     from effcomm.train.guided_robot import default_joint_config, train_joint
 
     csv, rows = task.csv, task.rows
@@ -79,19 +79,27 @@ def _joint(task: Task) -> TaskResult:
         seed=_seed(task, csv.file, task.column.name),
     )
     trained = train_joint(cfg)
+    return [trained[i] for i in range(len(rows))]
+
+
+def _joint(task: Task) -> TaskResult:
+    from effcomm.train.checkpoint import save_joint
+
+    csv, rows = task.csv, task.rows
+    members = train_joint_rows(task)
     episodes = task.fidelity.eval_episodes
 
     def env_of_row(row: int):
-        return trained[rows.index(row)].make_env(episodes, seed=task.rng_seed(row))
+        return members[rows.index(row)].make_env(episodes, seed=task.rng_seed(row))
 
-    result = _evaluate(task, lambda row: trained[rows.index(row)].act, env_of_row, rows)
+    result = _evaluate(task, lambda row: members[rows.index(row)].act, env_of_row, rows)
     for row, est, info in zip(rows, result.values, result.infos, strict=True):
-        member = trained[rows.index(row)]
+        member = members[rows.index(row)]
         save_joint(
             run_dir(task) / f"row{row}",
             member,
             {"mean_steps": est.value, "ci95": est.ci95, "episodes": est.n, **info,
-             "x": csv.points[row], "wall_seconds": trained.wall_seconds},
+             "x": csv.points[row], "wall_seconds": member.wall_seconds},
         )  # fmt: skip
     return result
 

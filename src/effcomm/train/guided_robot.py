@@ -18,8 +18,10 @@ batched matmul per layer, and there is no Python loop over episodes.
   member takes one gradient step on its own minibatch and soft-updates its target. With
   ``num_envs = 1, updates_per_episode = 1, updates_per_step = 0`` this is exactly the paper's
   schedule. Large-batch settings use ``updates_per_step`` (a fixed update-to-data ratio).
-- **Budget**: training stops once every member has finished ``episodes`` episodes (or after
-  ``max_seconds``).
+- **Budget**: training stops once every member has finished ``episodes`` episodes, or has made
+  ``env_steps`` env steps (all members step together, so they all make the same number), or
+  after ``max_seconds``. The ``quick`` and ``default`` budgets are in env steps: a member stuck in
+  200-step episodes would otherwise hold the whole ensemble back.
 - **Transitions**: the guide stores ``(o1, a1, r, o1', terminated)`` at once (``o1'`` is the
   env's ``final_observation``). The scout's next observation is the *next* channel output, so its
   transition is stored one step later, as in the paper's "if t > 1, store". A truncated episode
@@ -141,6 +143,8 @@ def _check_schedule(cfg: JointConfig | NoiselessConfig) -> None:
         raise ValueError("updates_per_episode or updates_per_step must be > 0")
     if cfg.max_seconds is not None and not cfg.max_seconds > 0:
         raise ValueError(f"max_seconds must be > 0 or None, got {cfg.max_seconds!r}")
+    if cfg.env_steps is not None:
+        check_int("env_steps", cfg.env_steps, 1)
 
 
 @dataclass(frozen=True)
@@ -172,6 +176,9 @@ class JointConfig:
     epsilon: EpsilonSchedule = field(default_factory=EpsilonSchedule)
     #: finished training episodes per member (the paper: 500K).
     episodes: int = 500_000
+    #: also stop after this many env steps (transitions) per member, None: no limit. A member
+    #: stuck in long episodes then cannot hold the whole ensemble back.
+    env_steps: int | None = None
     #: parallel episodes per member (the paper: 1).
     num_envs: int = 1
     #: gradient steps per finished episode (the paper: 1).
@@ -243,6 +250,7 @@ class NoiselessConfig:
     dqn: DQNConfig = field(default_factory=DQNConfig)
     epsilon: EpsilonSchedule = field(default_factory=EpsilonSchedule)
     episodes: int = 500_000
+    env_steps: int | None = None
     num_envs: int = 1
     updates_per_episode: float = 1.0
     updates_per_step: float = 0.0
@@ -263,15 +271,18 @@ class NoiselessConfig:
 # The paper's N(0, 0.01^2) initialisation and 64-64 layers stay the `paper` default.
 _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
 
-#: name -> (episodes per member, num_envs, updates_per_step, lambda in episodes) for the joint
-#: and the noiseless trainers.
-_JOINT_BUDGETS: dict[str, tuple[int, int, float, float]] = {
-    "quick": (150_000, 256, 1.0, 20_000.0),
-    "default": (3_000_000, 256, 1.0, 20_000.0),
+#: name -> (episodes, env steps per member, num_envs, updates_per_step, lambda in episodes, scout
+#: delay in episodes). The env-step budget binds: at 1 update of 256 per vector step of 256 envs,
+#: a 14-member bsc_grid_world ensemble takes about 2 ms per member-update on one core
+#: (bench/README.md), so ``quick`` (1M env steps, ~3.9K updates) keeps the largest figure
+#: (bn_grid_world, 72 members) within 10 minutes on 2 cores, and ``default`` (12M) within an hour.
+_JOINT_BUDGETS: dict[str, tuple[int, int, int, float, float, int]] = {
+    "quick": (10**9, 1_000_000, 256, 1.0, 10_000.0, 3_000),
+    "default": (10**9, 12_000_000, 256, 1.0, 20_000.0, 30_000),
 }
-_NOISELESS_BUDGETS: dict[str, tuple[int, int, float, float]] = {
-    "quick": (300_000, 256, 1.0, 10_000.0),
-    "default": (3_000_000, 256, 1.0, 30_000.0),
+_NOISELESS_BUDGETS: dict[str, tuple[int, int, int, float, float]] = {
+    "quick": (300_000, 2_000_000, 256, 1.0, 10_000.0),
+    "default": (3_000_000, 12_000_000, 256, 1.0, 30_000.0),
 }
 
 
@@ -296,7 +307,7 @@ def default_joint_config(
     base = JointConfig(guide=guide, channels=tuple(channels), deltas=tuple(deltas), M=M, seed=seed)
     if fidelity == "paper":
         return replace(base, **overrides)
-    episodes, num_envs, ups, lam = _JOINT_BUDGETS[fidelity]
+    episodes, env_steps, num_envs, ups, lam, delay = _JOINT_BUDGETS[fidelity]
     cfg = replace(
         base,
         guide_dqn=_FAST_DQN,
@@ -304,12 +315,13 @@ def default_joint_config(
         guide_ddpg=DDPGConfig(init_std=None, batch_size=256),
         epsilon=EpsilonSchedule(decay_episodes=lam),
         episodes=episodes,
+        env_steps=env_steps,
         num_envs=num_envs,
         updates_per_episode=0.0,
         updates_per_step=ups,
         learning_starts=1024,
-        scout_delay_episodes=30_000,
-        history_every=max(episodes // 100, 1),
+        scout_delay_episodes=delay,
+        history_every=max(env_steps // 2_000, 1),
     )
     return replace(cfg, **overrides)
 
@@ -322,13 +334,14 @@ def default_noiseless_config(
     base = NoiselessConfig(deltas=tuple(deltas), seed=seed)
     if fidelity == "paper":
         return replace(base, **overrides)
-    episodes, num_envs, ups, lam = _NOISELESS_BUDGETS[fidelity]
+    episodes, env_steps, num_envs, ups, lam = _NOISELESS_BUDGETS[fidelity]
     cfg = replace(
         base,
         dqn=_FAST_DQN,
         lr_final_ratio=0.1,
         epsilon=EpsilonSchedule(decay_episodes=lam),
         episodes=episodes,
+        env_steps=env_steps,
         num_envs=num_envs,
         updates_per_episode=0.0,
         updates_per_step=ups,
@@ -408,9 +421,11 @@ class _Recorder:
             self._next = (math.floor(mean_total / self.every) + 1) * self.every
 
 
-def _progress(cfg, mean_total: float, elapsed: float) -> float:
-    """Fraction of the budget used: episodes or wall time, whichever is further."""
+def _progress(cfg, mean_total: float, elapsed: float, env_steps: int = 0) -> float:
+    """Fraction of the budget used: episodes, env steps or wall time, whichever is furthest."""
     frac = mean_total / cfg.episodes
+    if cfg.env_steps is not None:
+        frac = max(frac, env_steps / cfg.env_steps)
     if cfg.max_seconds is not None:
         frac = max(frac, elapsed / cfg.max_seconds)
     return min(frac, 1.0)
@@ -677,8 +692,10 @@ def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
         finished = rec.add(ep_len)
         n_up, credit = _updates_due(credit, float(finished.double().mean()), c)
         scout_on = rec.total >= c.scout_delay_episodes  # [K], per member
-        _set_lr(opts, c.lr_final_ratio, _progress(c, float(rec.total.double().mean()),
-                                                  time.perf_counter() - start))  # fmt: skip
+        frac = _progress(
+            c, float(rec.total.double().mean()), time.perf_counter() - start, steps * N
+        )
+        _set_lr(opts, c.lr_final_ratio, frac)
         if len(gbuf) >= max(c.learning_starts, 1) and len(sbuf) >= 1:
             for _ in range(n_up):
                 b = gbuf.sample(gcfg_batch, gen)
@@ -698,6 +715,8 @@ def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
             progress(round(mean_total), elapsed, lambda t=elapsed: snapshot(t))
             start += time.perf_counter() - t_cb  # callback time is not training time
         if int(rec.total.min()) >= c.episodes:
+            break
+        if c.env_steps is not None and steps * N >= c.env_steps:
             break
         if c.max_seconds is not None and elapsed >= c.max_seconds:
             break
@@ -757,7 +776,7 @@ def train_noiseless_dqn(config: NoiselessConfig, progress: Any = None) -> Traine
         _set_lr(
             [(dqn.optimizer, c.dqn.lr)],
             c.lr_final_ratio,
-            _progress(c, float(rec.total.double().mean()), time.perf_counter() - start),
+            _progress(c, float(rec.total.double().mean()), time.perf_counter() - start, steps * N),
         )
         if len(buf) >= max(c.learning_starts, 1):
             for _ in range(n_up):
@@ -774,6 +793,8 @@ def train_noiseless_dqn(config: NoiselessConfig, progress: Any = None) -> Traine
             progress(round(mean_total), elapsed, lambda t=elapsed: snapshot(t))
             start += time.perf_counter() - t_cb
         if int(rec.total.min()) >= c.episodes:
+            break
+        if c.env_steps is not None and steps * N >= c.env_steps:
             break
         if c.max_seconds is not None and elapsed >= c.max_seconds:
             break
