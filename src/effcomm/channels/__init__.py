@@ -11,6 +11,8 @@ from effcomm.channels.base import (
 )
 from effcomm.channels.bsc import BSC
 from effcomm.channels.burst import BurstNoise
+from effcomm.channels.erasure import Erasure
+from effcomm.channels.mac import MultipleAccessAWGN
 from effcomm.channels.noiseless import Noiseless
 
 __all__ = [
@@ -18,6 +20,8 @@ __all__ = [
     "BSC",
     "BurstNoise",
     "Channel",
+    "Erasure",
+    "MultipleAccessAWGN",
     "Noiseless",
     "bpsk",
     "hard_decision",

@@ -1,0 +1,33 @@
+"""The framework examples run end to end as subprocesses with a tiny budget (smoke tests)."""
+
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ["--episodes", "16", "--eval-episodes", "16", "--mc", "500"]
+
+
+@pytest.mark.parametrize(
+    "script, rows",
+    [("speaker_listener_noise", 18), ("mac_interference", 6)],
+)
+def test_example_runs(script, rows, tmp_path):
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / f"{script}.py"), *TINY, "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / f"{script}.png").stat().st_size > 10_000
+    with (tmp_path / f"{script}.csv").open() as f:
+        assert len(list(csv.DictReader(f))) == rows
