@@ -35,7 +35,8 @@ def test_list_names_every_figure_and_availability():
     assert r.returncode == 0
     for name in REGISTRY:
         assert name in r.stdout
-    assert "OPT (HC)" in r.stdout and "available" in r.stdout and "needs" in r.stdout
+    assert "OPT (HC)" in r.stdout and "available" in r.stdout
+    assert "bsc_vis" in r.stdout and "figure only" in r.stdout
 
 
 @pytest.mark.parametrize(
@@ -46,7 +47,7 @@ def test_list_names_every_figure_and_availability():
         (["reproduce", "bsc_grid_world", "--fidelity", "fast"], "valid: quick, default, paper"),
         (["reproduce", "bsc_grid_world", "--jobs", "0"], "--jobs must be >= 1"),
         (["reproduce", "bsc_grid_world", "--device", "tpu"], "--device must be cpu or cuda"),
-        (["reproduce", "bsc_vis"], "needs joint learning"),
+        (["reproduce", "bsc_vis", "--columns", "BINARY"], "--columns cannot be used"),
         (["reproduce", "bsc_grid_world", "--threads", "0"], "--threads must be >= 1"),
         (["eval", "/nonexistent/run"], "not a finished run folder"),
         (["codebook", "/nonexistent/run"], "not a run folder"),

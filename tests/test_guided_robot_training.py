@@ -149,6 +149,9 @@ def test_bad_parameters_raise_value_error_naming_them():
         ({"scout_delay_episodes": -1}, "scout_delay_episodes"),
         ({"lr_final_ratio": 0.0}, "lr_final_ratio"),
         ({"updates_per_episode": 0.0, "updates_per_step": 0.0}, "updates_per"),
+        ({"env_steps": 0}, "env_steps"),
+        ({"scout_init_code": "golay"}, "scout_init_code"),
+        ({"scout_init_code": "hamming", "M": 5}, "scout_init_code"),
     ]:
         with pytest.raises(ValueError, match=name):
             JointConfig(**kw)
@@ -162,3 +165,77 @@ def test_bad_parameters_raise_value_error_naming_them():
         default_joint_config("fast", (ChannelSpec(),))
     with pytest.raises(ValueError, match="deltas"):
         NoiselessConfig(deltas=(2.0,))
+
+
+def test_env_step_budget_stops_every_member_at_the_same_count():
+    # p_e = 0.5: the scout cannot learn anything, episodes stay long; the budget still binds.
+    cfg = _small_joint(
+        channels=(ChannelSpec("bsc", p_e=0.0), ChannelSpec("bsc", p_e=0.5)),
+        episodes=10**9, env_steps=32 * 300,
+    )  # fmt: skip
+    tj = train_joint(cfg)
+    assert tj.env_steps == 32 * 300
+
+
+def test_hamming_initial_code_is_syndrome_decoding_then_a_permutation():
+    from effcomm.codes import Hamming74
+    from effcomm.envs.guided_robot import message_index_to_symbols
+    from effcomm.train.guided_robot import _initial_code
+
+    words = message_index_to_symbols(torch.arange(128), 7)
+    gen = torch.Generator().manual_seed(0)
+    code = _initial_code("hamming", words, K=3, A=16, gen=gen)  # [3, 128]
+    message = Hamming74().decode_hard_symbols(words)
+    for k in range(3):
+        # each message's 8 words share one move, and the 16 messages use the 16 moves
+        moves = [set(code[k][message == m].tolist()) for m in range(16)]
+        assert all(len(v) == 1 for v in moves)
+        assert sorted(v.pop() for v in moves) == list(range(16))
+    balanced = _initial_code(True, words, K=1, A=16, gen=gen)
+    assert torch.equal(torch.bincount(balanced[0], minlength=16), torch.full((16,), 8))
+
+
+def test_scout_fitted_to_the_hamming_code_decodes_it():
+    cfg = _small_joint(scout_init_code="hamming", scout_init_steps=1000, episodes=10**9,
+                       env_steps=32, L=4)  # fmt: skip
+    tj = train_joint(cfg)[0]
+    from effcomm.codes import Hamming74
+    from effcomm.envs.guided_robot import message_index_to_symbols
+
+    words = message_index_to_symbols(torch.arange(128), 7)
+    moves = tj.decode(words)
+    message = Hamming74().decode_hard_symbols(words)
+    agree = sum(len(set(moves[message == m].tolist())) == 1 for m in range(16))
+    assert agree == 16
+
+
+def test_interrupted_joint_training_resumes_bit_for_bit(tmp_path):
+    from effcomm.runs import Checkpointer, MetricsLog
+
+    for guide, ch in (("binary", ChannelSpec("bsc", p_e=0.1)),
+                      ("real", ChannelSpec("bn", snr_db=5.0))):  # fmt: skip
+        cfg = _small_joint(guide=guide, channels=(ch,), episodes=10**9, env_steps=32 * 200,
+                           scout_delay_episodes=0, history_every=10)  # fmt: skip
+        whole = train_joint(cfg)
+        folder = tmp_path / guide
+        ck = Checkpointer(folder / "train_state.pt", every_s=None, every_steps=25, tag="t")
+
+        points = len(whole.history.episodes)
+        assert points >= 4
+        seen = []
+
+        def stop(ep, s, snap, seen=seen, points=points):
+            seen.append(ep)
+            if len(seen) == points // 2:  # interrupted halfway, after some checkpoints
+                raise KeyboardInterrupt
+
+        with pytest.raises(KeyboardInterrupt):
+            train_joint(cfg, progress=stop, checkpoint=ck, metrics=MetricsLog(folder))
+        assert ck.saves >= 1
+        resumed = train_joint(cfg, checkpoint=ck, metrics=MetricsLog(folder))
+        for a, b in zip(whole.guide.parameters(), resumed.guide.parameters(), strict=True):
+            assert torch.equal(a, b)
+        for a, b in zip(whole.scout.parameters(), resumed.scout.parameters(), strict=True):
+            assert torch.equal(a, b)
+        assert whole.history.episodes == resumed.history.episodes
+        assert (folder / "metrics.csv").read_text().count("\n") == len(whole.history.episodes) + 1

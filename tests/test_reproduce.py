@@ -73,8 +73,9 @@ def test_corrupt_checkpoint_is_reported(tmp_path, tiny_budget):
 def tiny_grid_budget(monkeypatch):
     from effcomm.train import guided_robot as gr
 
-    monkeypatch.setitem(gr._JOINT_BUDGETS, "quick", (2_000, 10**9, 64, 1.0, 500.0, 500))
-    monkeypatch.setitem(gr._NOISELESS_BUDGETS, "quick", (2_000, 10**9, 64, 1.0, 500.0))
+    # (episodes, env steps per member, num_envs, updates per step, epsilon decay[, scout delay])
+    monkeypatch.setitem(gr._JOINT_BUDGETS, "quick", (10**9, 20_000, 64, 1.0, 500.0, 500))
+    monkeypatch.setitem(gr._NOISELESS_BUDGETS, "quick", (10**9, 20_000, 64, 1.0, 500.0))
 
 
 def test_trained_grid_columns_run_save_and_reload(tmp_path, tiny_grid_budget, capsys):

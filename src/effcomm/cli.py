@@ -1,11 +1,13 @@
-"""The ``effcomm`` command line: ``effcomm list`` and ``effcomm reproduce FIGURE``.
+"""The ``effcomm`` command line: ``list``, ``reproduce FIGURE|all``, ``status OUT``, ``report OUT``.
 
-Bad input exits with status 2 and one line on stderr, without a traceback.
+Bad input exits with status 2 and one line on stderr, without a traceback; a sweep in which some
+points failed exits with status 1 after writing the others; Ctrl-C exits with status 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -28,7 +30,9 @@ def _build_parser() -> argparse.ArgumentParser:
     sub.add_parser("list", help="the figures, their CSV files and columns, and what is available")
 
     rep = sub.add_parser("reproduce", help="write a figure's CSVs (OUT/Data) and PNG (OUT/figures)")
-    rep.add_argument("figure", help="the paper's figure label, e.g. bsc_grid_world (see `list`)")
+    rep.add_argument(
+        "figure", help="the paper's figure label, e.g. bsc_grid_world (see `list`), or all"
+    )
     rep.add_argument("--columns", help='comma-separated columns, e.g. "OPT (HC),LB"')
     rep.add_argument("--fidelity", default="quick", help=f"one of {', '.join(FIDELITIES)}")
     rep.add_argument("--out", default="results", help="output folder (default: results)")
@@ -41,7 +45,32 @@ def _build_parser() -> argparse.ArgumentParser:
         default=None,
         help="torch threads of this process (default: torch's; workers of --jobs use 1)",
     )
+    rep.add_argument(
+        "--seeds",
+        type=int,
+        default=1,
+        help="seeds per point: the CSV holds their mean and a t-interval (default 1)",
+    )
+    rep.add_argument("--backend", default="local", help="local (default) or ray")
+    rep.add_argument(
+        "--address",
+        default=None,
+        help="Ray cluster address, e.g. auto or ray://head:10001 (--backend ray)",
+    )
     rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+    st = sub.add_parser("status", help="done, running, failed and missing points of a sweep")
+    st.add_argument("out", help="the sweep's output folder (its --out)")
+    st.add_argument("--verbose", "-v", action="store_true", help="list every unfinished point")
+
+    rp = sub.add_parser("report", help="write OUT/REPORT.md: figures and the paper's claims")
+    rp.add_argument("out", help="the output folder of a reproduction")
+    rp.add_argument(
+        "--time",
+        action="store_true",
+        help="first time encode-decode of OUT's A2C code and of Hamming(7,4) "
+        "(writes OUT/bench/encode_decode.json)",
+    )
 
     ev = sub.add_parser("eval", help="re-evaluate a guided-robot run folder (greedy policies)")
     ev.add_argument("run_dir", help="e.g. results/runs/bsc_grid_world/binary/quick-s0/row2")
@@ -55,6 +84,10 @@ def _build_parser() -> argparse.ArgumentParser:
 
     cb = sub.add_parser("codebook", help="print and plot the code a channel-coding run learned")
     cb.add_argument("run_dir", help="a run folder, e.g. results/runs/ch_coding_awgn/a2c/quick-s0")
+
+    from effcomm.comm.cli import add_train_parser
+
+    add_train_parser(sub)
     return parser
 
 
@@ -64,7 +97,9 @@ def _cmd_list() -> int:
     for fig in REGISTRY.values():
         print(f"{fig.name}: {fig.caption}")
         if fig.needs:
-            print(f"  (figure only) needs {fig.needs}")
+            print(f"  needs {fig.needs}")
+        if not fig.csvs:
+            print("  (figure only, no CSV) drawn from the bsc_grid_world agents of the same OUT")
         for csv in fig.csvs:
             print(f"  Data/{csv.file}  x = {csv.x}")
             for col in csv.columns:
@@ -89,22 +124,28 @@ def _check_device(device: str) -> str:
     return device
 
 
-def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from effcomm.experiments.reproduce import check_writable, reproduce
+def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
+    from effcomm.experiments.reproduce import (
+        UsageError,
+        check_options,
+        check_writable,
+        figure_spec,
+        reproduce,
+        reproduce_all,
+        select_columns,
+    )
 
     columns = None
     if args.columns is not None:
         columns = [c.strip() for c in args.columns.split(",") if c.strip()]
     _check_device(args.device)
-    from effcomm.experiments.registry import FIDELITIES
-    from effcomm.experiments.reproduce import UsageError, figure_spec, select_columns
-
     # Validate everything before touching --out.
-    select_columns(figure_spec(args.figure), columns)
-    if args.fidelity not in FIDELITIES:
-        raise UsageError(f"unknown fidelity {args.fidelity!r}; valid: {', '.join(FIDELITIES)}")
-    if args.jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.figure in ("all", "bsc_vis"):
+        if columns is not None:
+            raise UsageError(f"--columns cannot be used with `reproduce {args.figure}`")
+    else:
+        select_columns(figure_spec(args.figure), columns)
+    check_options(args.fidelity, args.jobs, args.seeds, args.backend, args.address)
     if args.threads is not None:
         if args.threads < 1:
             raise UsageError(f"--threads must be >= 1, got {args.threads}")
@@ -112,20 +153,33 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
         torch.set_num_threads(args.threads)
     out = check_writable(args.out)
-    result = reproduce(
-        args.figure,
-        out,
+    options = dict(
         fidelity=args.fidelity,
-        columns=columns,
         seed=args.seed,
         jobs=args.jobs,
         device=args.device,
         progress=not args.no_progress,
+        seeds=args.seeds,
+        backend=args.backend,
+        address=args.address,
+        command=["effcomm", *argv],
     )
+    try:
+        if args.figure == "all":
+            result = reproduce_all(out, **options)
+        else:
+            result = reproduce(args.figure, out, columns=columns, **options)
+    except KeyboardInterrupt:
+        print(
+            f"effcomm: interrupted; finished points are kept in {out / 'runs'}: run the same "
+            "command again to resume",
+            file=sys.stderr,
+        )
+        return 130
     for note in result.notes:
         print(f"note: {note}")
     if result.skipped:
-        names = ", ".join(c.name for c in result.skipped)
+        names = ", ".join(dict.fromkeys(c.name for c in result.skipped))
         print(f"skipped (not implemented yet): {names}")
     if result.gains:
         print("average SNR gains (dB): over HAMMING | gap to SP59 | gap to AE (KNOWN CHANNEL)")
@@ -135,7 +189,46 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         print(f"CSV: {p}")
     if result.gains_path:
         print(f"CSV: {result.gains_path}")
-    print(f"PNG: {result.png_path}")
+    for p in result.png_paths:
+        print(f"PNG: {p}")
+    failed = len(result.failures)
+    print(f"points: {result.cached} reused, {result.computed} computed, {failed} failed")
+    if result.failures:
+        for fail in result.failures:
+            print(fail, file=sys.stderr)
+        print(
+            f"effcomm: {len(result.failures)} task(s) failed; the other points are written. "
+            "Fix the cause and run the same command again: finished points are reused.",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _cmd_status(args: argparse.Namespace) -> int:
+    from effcomm.experiments.status import format_status, sweep_status
+
+    print(format_status(sweep_status(args.out), verbose=args.verbose))
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from effcomm.experiments.report import write_report
+
+    if args.time:
+        from effcomm.experiments.timing import time_encode_decode
+
+        t = time_encode_decode(args.out)
+        print(
+            f"encode+decode per message: learned {t['learned_us']:.2f} us, "
+            f"Hamming(7,4) {t['hamming_us']:.2f} us ({t['run']})"
+        )
+    path, claims = write_report(args.out)
+    for title, beyond in (("paper's claims", False), ("beyond the paper", True)):
+        rows = [c for c in claims if c.beyond == beyond]
+        counts = [f"{sum(c.status == s for c in rows)} {s}" for s in ("PASS", "FAIL", "NOT RUN")]
+        print(f"{title}: {', '.join(counts)}")
+    print(f"REPORT: {path}")
     return 0
 
 
@@ -157,8 +250,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except (KeyError, ValueError, RuntimeError) as e:
         raise RunError(f"{args.run_dir} is not a guided-robot run ({e})") from None
     m = stats.mean
-    print(f"{args.run_dir}: {m.value:.4f} +- {m.ci95:.4f} steps (95% CI) over {m.n} episodes, "
-          f"{stats.truncated} hit t_max")  # fmt: skip
+    print(
+        f"{args.run_dir}: {m.value:.4f} +- {m.ci95:.4f} steps (95% CI) over {m.n} episodes, "
+        f"{stats.truncated} hit t_max"
+    )
     return 0
 
 
@@ -176,15 +271,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     from effcomm.experiments.reproduce import UsageError
     from effcomm.runs import RunError
 
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = _build_parser().parse_args(argv)
     try:
         if args.command == "list":
             return _cmd_list()
+        if args.command == "status":
+            return _cmd_status(args)
+        if args.command == "report":
+            return _cmd_report(args)
         if args.command == "codebook":
             return _cmd_codebook(args)
         if args.command in ("eval", "play"):
             return _cmd_run(args)
-        return _cmd_reproduce(args)
+        if args.command == "train":
+            from effcomm.comm.cli import run_train
+
+            try:
+                return run_train(args)
+            except ValueError as e:  # bad option values, named by the message
+                raise UsageError(str(e)) from None
+        return _cmd_reproduce(args, argv)
     except (UsageError, RunError) as e:
         print(f"effcomm: error: {e}", file=sys.stderr)
         return 2
@@ -194,6 +301,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 130
+    except BrokenPipeError:  # the reader went away (`effcomm status OUT | head`)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except OSError as e:  # e.g. a full disk or a folder that became unwritable mid-run
+        where = f" ({e.filename})" if e.filename else ""
+        print(
+            f"effcomm: error: cannot write{where}: {e.strerror or e}; finished points are kept",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":

@@ -112,6 +112,12 @@ class DDPG(nn.Module):
         net = self.critic_target if target else self.critic
         return net(torch.cat([obs, message], dim=-1)).squeeze(-1)
 
+    @torch.no_grad()
+    def td_target(self, reward: Tensor, next_obs: Tensor, done: Tensor) -> Tensor:
+        """``r + gamma Q^-(o', mu^-(o'))`` (zero bootstrap where ``done``): all ``[K, B]``."""
+        next_m = self.message(next_obs, target=True)
+        return reward + self.config.gamma * self.value(next_obs, next_m, True) * (~done.bool())
+
     def losses(
         self, obs: Tensor, message: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
     ) -> tuple[Tensor, Tensor]:
@@ -121,9 +127,7 @@ class DDPG(nn.Module):
         The critic regresses ``Q(o, m)`` for the message ``m`` that was sent (the standard DDPG
         reading of eq. ddpg_critic_loss, whose ``mu_psi(o)`` is the action taken).
         """
-        with torch.no_grad():
-            next_m = self.message(next_obs, target=True)
-            y = reward + self.config.gamma * self.value(next_obs, next_m, True) * (~done.bool())
+        y = self.td_target(reward, next_obs, done)
         critic_loss = (y - self.value(obs, message)).pow(2).mean(dim=1)
         policy_loss = -self.value(obs, self.message(obs)).mean(dim=1)
         return critic_loss, policy_loss
@@ -136,9 +140,7 @@ class DDPG(nn.Module):
         Returns:
             ``[K]`` critic and policy losses, detached.
         """
-        with torch.no_grad():
-            next_m = self.message(next_obs, target=True)
-            y = reward + self.config.gamma * self.value(next_obs, next_m, True) * (~done.bool())
+        y = self.td_target(reward, next_obs, done)
         critic_loss = (y - self.value(obs, message)).pow(2).mean(dim=1)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.sum().backward()

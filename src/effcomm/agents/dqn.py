@@ -32,7 +32,8 @@ class EnsembleMLP(nn.Module):
 
     Args:
         num_models: ``K``.
-        in_dim, out_dim: input and output features.
+        in_dim: input features.
+        out_dim: output features.
         hidden: hidden widths (the paper: 64, 64).
         init_std: weights ~ N(0, init_std^2), zero biases (the paper: 0.01); ``None`` is
             PyTorch's ``nn.Linear`` default (uniform in +-1/sqrt(fan_in), weights and biases).
@@ -194,17 +195,28 @@ class DQN(nn.Module):
         return reward + self.config.gamma * v_next * (~done.bool())
 
     def loss(
-        self, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
+        self,
+        obs: Tensor,
+        action: Tensor,
+        reward: Tensor,
+        next_obs: Tensor | None,
+        done: Tensor,
+        target: Tensor | None = None,
     ) -> Tensor:
         """Paper eq. dqn_loss, ``1/2 (y - Q(o, a))^2`` averaged over the batch: ``[K]``.
 
         Args:
-            obs, next_obs: ``[K, B, obs_dim]``.
+            obs: ``[K, B, obs_dim]``.
+            next_obs: ``[K, B, obs_dim]`` (unused when ``target`` is given).
             action: ``[K, B]`` long.
             reward: ``[K, B]``.
             done: ``[K, B]`` bool, no bootstrap (the episode terminated).
+            target: ``[K, B]`` a given regression target ``y`` instead of the TD target (e.g. a
+                centralised critic's ``r + gamma V(s')``); ``reward``, ``next_obs`` and ``done``
+                are then unused.
         """
-        target = self.td_target(reward, next_obs, done)
+        if target is None:
+            target = self.td_target(reward, next_obs, done)
         q = self.q(obs).gather(-1, action.long().unsqueeze(-1)).squeeze(-1)  # [K, B]
         return 0.5 * (target - q).pow(2).mean(dim=1)
 
@@ -213,20 +225,22 @@ class DQN(nn.Module):
         obs: Tensor,
         action: Tensor,
         reward: Tensor,
-        next_obs: Tensor,
+        next_obs: Tensor | None,
         done: Tensor,
         active: Tensor | None = None,
+        target: Tensor | None = None,
     ) -> Tensor:
         """One gradient step on :meth:`loss` (summed over models), then the soft target update.
 
         Args:
             active: optional ``[K]`` bool; models where it is False get a zero gradient (a model
                 that has never been active does not move at all: Adam's step is 0/(0 + eps)).
+            target: optional ``[K, B]`` regression target (see :meth:`loss`).
 
         Returns:
             ``[K]`` detached losses before the step.
         """
-        loss = self.loss(obs, action, reward, next_obs, done)
+        loss = self.loss(obs, action, reward, next_obs, done, target)
         total = loss.sum() if active is None else (loss * active).sum()
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()

@@ -9,9 +9,13 @@ from __future__ import annotations
 
 import itertools
 import math
+from typing import TYPE_CHECKING
 
 import torch
 from torch import Tensor
+
+if TYPE_CHECKING:
+    from effcomm.channels import Channel
 
 __all__ = [
     "G",
@@ -144,7 +148,7 @@ class Hamming74:
         """
         return (y @ self.symbols.to(y.dtype).T).argmax(-1)
 
-    def decode_ml(self, y: Tensor, channel) -> Tensor:
+    def decode_ml(self, y: Tensor, channel: Channel) -> Tensor:
         """Maximum-likelihood decoding with a known channel: ``argmax_m log p(y | s_m)``.
 
         Args:

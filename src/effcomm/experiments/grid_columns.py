@@ -9,6 +9,7 @@ noiseless DQN of separate learning is trained once per (delta, fidelity, seed) a
 
 from __future__ import annotations
 
+import sys
 import zlib
 from pathlib import Path
 
@@ -64,9 +65,19 @@ def _evaluate(task: Task, act, env_of_row, rows) -> TaskResult:
     return TaskResult(values, infos)
 
 
-def train_joint_rows(task: Task):
-    """Train the joint teams of ``task.rows`` as one ensemble: the ``TrainedJoint`` members."""
-    from effcomm.train.guided_robot import default_joint_config, train_joint
+#: seconds between training-state checkpoints of a joint-learning column (resume after a kill).
+CHECKPOINT_EVERY_S = 120.0
+
+
+def train_joint_rows(task: Task, resumable: bool = False):
+    """Train the joint teams of ``task.rows`` as one ensemble: the ``TrainedJoint`` members.
+
+    With ``resumable``, the training state is checkpointed in the task's run folder
+    (``train_state.pt``, removed by the caller once the result is saved) and an interrupted
+    training resumes from it; ``metrics.csv`` logs the training curve.
+    """
+    from effcomm.runs import Checkpointer, MetricsLog, config_hash
+    from effcomm.train.guided_robot import config_to_dict, default_joint_config, train_joint
 
     csv, rows = task.csv, task.rows
     guide = "real" if task.column.kind == "REAL" else "binary"
@@ -78,15 +89,30 @@ def train_joint_rows(task: Task):
         M=csv.M,
         seed=_seed(task, csv.file, task.column.name),
     )
-    trained = train_joint(cfg)
+    if not resumable:
+        trained = train_joint(cfg)
+    else:
+        folder = run_dir(task)
+        ckpt = Checkpointer(folder / TRAIN_STATE, every_s=CHECKPOINT_EVERY_S,
+                            tag=config_hash(config_to_dict(cfg)), on_note=_note)  # fmt: skip
+        metrics = MetricsLog(folder)
+        trained = train_joint(cfg, checkpoint=ckpt, metrics=metrics)
+        metrics.close()
     return [trained[i] for i in range(len(rows))]
+
+
+TRAIN_STATE = "train_state.pt"
+
+
+def _note(line: str) -> None:
+    print(f"note: {line}", file=sys.stderr)
 
 
 def _joint(task: Task) -> TaskResult:
     from effcomm.train.checkpoint import save_joint
 
     csv, rows = task.csv, task.rows
-    members = train_joint_rows(task)
+    members = train_joint_rows(task, resumable=True)
     episodes = task.fidelity.eval_episodes
 
     def env_of_row(row: int):
@@ -101,6 +127,7 @@ def _joint(task: Task) -> TaskResult:
             {"mean_steps": est.value, "ci95": est.ci95, "episodes": est.n, **info,
              "x": csv.points[row], "wall_seconds": member.wall_seconds},
         )  # fmt: skip
+    (run_dir(task) / TRAIN_STATE).unlink(missing_ok=True)  # the result is saved
     return result
 
 

@@ -52,6 +52,29 @@ def _panels(fig: FigureSpec) -> list[tuple[str, CsvSpec, list[ColumnSpec]]]:
     return panels
 
 
+def _clip_grid_axis(ax, csv: CsvSpec, cols: list[ColumnSpec], table: dict) -> None:
+    """Keep the baselines readable: a team stuck at t_max (~200 steps) would squash them. The
+    axis stops at 3x the largest baseline value; points above it are marked on the top edge."""
+    if csv.x == "Step":
+        return
+    base = [v for c in cols if c.kind in ("OPT", "HAMMING_DQN", "LB") and c.name in table
+            for v in table[c.name] if not math.isnan(v)]  # fmt: skip
+    if not base:
+        return
+    top = 3.0 * max(base)
+    clipped = False
+    for line in list(ax.get_lines()):
+        above = [x for x, y in zip(line.get_xdata(), line.get_ydata(), strict=True) if y > top]
+        if above:
+            clipped = True
+            ax.plot(above, [top] * len(above), linestyle="none", marker="^", ms=7,
+                    color=line.get_color())  # fmt: skip
+    if clipped:
+        ax.set_ylim(0, top * 1.02)
+        ax.text(0.01, 0.99, f"^: above {top:.0f} steps (see the CSV)", transform=ax.transAxes,
+                fontsize=6, va="top")  # fmt: skip
+
+
 def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
     """Draw ``fig`` from ``tables[file] = (x_name, xs, {column: values})`` and save it atomically.
 
@@ -75,17 +98,22 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
             if x_name == "Step":  # training curves: lines only, as in the paper
                 marker = None
             colour = colour or _MAPPING_COLOUR.get(col.mapping or "")
-            ys = table[col.name]
+            # Rows not computed (NaN, e.g. trained columns at `quick` on every other SNR) are
+            # left out, so the line joins the computed points.
+            keep = [i for i, y in enumerate(table[col.name]) if not math.isnan(y)]
+            px = [xs[i] for i in keep]
+            ys = [table[col.name][i] for i in keep]
             ax.plot(
-                xs, ys, color=colour, linestyle=ls, marker=marker, markersize=4, label=col.label
+                px, ys, color=colour, linestyle=ls, marker=marker, markersize=4, label=col.label
             )
             ci = table.get(col.name + CI_SUFFIX)
             if ci is not None:
+                ci = [0.0 if math.isnan(ci[i]) else ci[i] for i in keep]
                 lo = [y - c for y, c in zip(ys, ci, strict=True)]
                 hi = [y + c for y, c in zip(ys, ci, strict=True)]
                 if csv.problem == "coding":
                     lo = [max(v, 1e-12) for v in lo]
-                ax.fill_between(xs, lo, hi, color=colour, alpha=0.15, linewidth=0)
+                ax.fill_between(px, lo, hi, color=colour, alpha=0.15, linewidth=0)
         ax.set_xlabel(_XLABEL.get(x_name, x_name))
         if csv.problem == "coding":
             ax.set_yscale("log")
@@ -98,6 +126,7 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
                 ax.set_ylim(bottom=min(schemes) / 3)
         else:
             ax.set_ylabel("Average number of steps")
+            _clip_grid_axis(ax, csv, cols, table)
         if title:
             ax.set_title(title)
         ax.grid(True, which="both", alpha=0.3)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import sys
 import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,7 +16,7 @@ from effcomm.channels import AWGN, BSC, BurstNoise, Channel
 from effcomm.codes import hc_mapping, rc_mapping
 from effcomm.evaluation import episode_lengths
 from effcomm.experiments.registry import ColumnSpec, CsvSpec, Fidelity
-from effcomm.runs import save_run
+from effcomm.runs import Checkpointer, MetricsLog, config_hash, save_run
 from effcomm.stats import Estimate, binomial_estimate
 
 __all__ = [
@@ -189,6 +190,15 @@ def _learned_code(task: Task) -> TaskResult:
     # A2C play two batches per step) records at the same episode counts: one shared x column.
     step = 2 * budget.batch_size
     eval_every = max(step, round(budget.eval_every / step) * step)
+    folder = run_dir(task)
+    # The checkpoint of another training config (budget, seed, device) is not resumed from.
+    setting = {"method": method, "csv": csv.file, "channel": csv.channel, "p_b": csv.p_b}
+    budget_of = {"seed": seed, "budget": list(budget.__dict__.values()), "device": task.device}
+    tag = config_hash({**setting, **budget_of, "fidelity": task.fidelity.name})
+    checkpoint = Checkpointer(
+        folder / TRAIN_STATE, every_s=CHECKPOINT_EVERY_S, tag=tag, on_note=_note
+    )
+    metrics = MetricsLog(folder)
     code = train_channel_code(
         method,
         CONVERGENCE_SNR_DB if convergence else DEFAULT_TRAIN_SNR_DB,
@@ -198,7 +208,10 @@ def _learned_code(task: Task) -> TaskResult:
         device=device,
         eval_snr_db=CONVERGENCE_SNR_DB if convergence else None,
         eval_every=eval_every,
+        checkpoint=checkpoint,
+        metrics=metrics,
     )
+    metrics.close()
     if convergence:
         blocks = budget.eval_blocks
         values = [binomial_estimate(round(b * blocks), blocks) for _, b in code.history]
@@ -233,9 +246,19 @@ def _learned_code(task: Task) -> TaskResult:
         "channel": csv.channel,
     }
     summary = {"episodes": code.episodes, "train_wall_time_s": code.wall_time_s, **code.summary()}
-    save_run(run_dir(task), config, code.state_dict(), {"bler": [v.value for v in values],
-                                                        **summary})  # fmt: skip
+    save_run(folder, config, code.state_dict(), {"bler": [v.value for v in values], **summary})
+    checkpoint.clear()
     return result
+
+
+#: the training-state checkpoint of a trained column (removed once its result is saved).
+TRAIN_STATE = "train_state.pt"
+#: seconds between training-state checkpoints.
+CHECKPOINT_EVERY_S = 60.0
+
+
+def _note(line: str) -> None:
+    print(f"note: {line}", file=sys.stderr)
 
 
 RowFn = Callable[[Task, int], tuple[Estimate, dict]]
@@ -270,6 +293,8 @@ def make_tasks(
     rows = tuple(range(len(csv.points)))
     if column.kind in ROW_KINDS:
         return [Task(csv, column, (i,), seed, fidelity, device, workdir) for i in rows]
+    if column.kind in ("BINARY", "REAL") and csv.x == "SNR":
+        rows = rows[:: fidelity.joint_snr_stride]
     if column.kind in COLUMN_KINDS or column.kind in _grid_kinds():
         return [Task(csv, column, rows or (0,), seed, fidelity, device, workdir)]
     raise RuntimeError(f"no computation for column kind {column.kind!r}")

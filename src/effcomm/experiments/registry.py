@@ -113,16 +113,26 @@ class Fidelity:
         eval_episodes: grid-world evaluation episodes per point (the paper: 10K).
         bler_max_errors: BLER Monte Carlo stops at this many block errors...
         bler_max_blocks: ...or at this many blocks.
+        joint_snr_stride: the joint-learning columns (BINARY, REAL) of the grid-world SNR
+            sweeps are trained at every this-many-th SNR (the others stay empty in the CSV):
+            ``quick`` trains 5 of the 9, which keeps bn_grid_world within 10 minutes.
     """
 
     name: str
     eval_episodes: int
     bler_max_errors: int
     bler_max_blocks: int
+    joint_snr_stride: int = 1
 
 
 FIDELITIES: dict[str, Fidelity] = {
-    "quick": Fidelity("quick", eval_episodes=2_000, bler_max_errors=200, bler_max_blocks=100_000),
+    "quick": Fidelity(
+        "quick",
+        eval_episodes=2_000,
+        bler_max_errors=200,
+        bler_max_blocks=100_000,
+        joint_snr_stride=2,
+    ),
     "default": Fidelity("default", 10_000, 200, 10_000_000),
     "paper": Fidelity("paper", 10_000, 200, 10_000_000),
 }
@@ -296,7 +306,6 @@ REGISTRY: dict[str, FigureSpec] = {
         FigureSpec(
             "bsc_vis",
             "Codewords sent and path taken, separate (HC) against joint, M = 7, p_e = 0.2.",
-            needs=Needs.JOINT,
         ),
         FigureSpec(
             "ch_coding_bler",

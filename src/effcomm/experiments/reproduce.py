@@ -1,36 +1,47 @@
-"""``effcomm reproduce``: compute a figure's points, write its CSVs and its PNG."""
+"""``effcomm reproduce``: compute a figure's points (or every figure's), write CSVs and PNGs.
+
+A reproduction is a sweep of tasks (:mod:`effcomm.experiments.sweep`): each task has a point
+folder under ``OUT/runs`` holding its config hash and result, so a rerun skips finished points
+and an interrupted sweep resumes. The CSVs are built from the stored results.
+"""
 
 from __future__ import annotations
 
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 
-from tqdm import tqdm
-
+from effcomm.experiments.aggregate import column_values
+from effcomm.experiments.backends import BACKENDS, task_key
 from effcomm.experiments.csvio import CI_SUFFIX, read_table, write_table
 from effcomm.experiments.gains import gain_rows, write_gains
-from effcomm.experiments.points import (
-    EXACT_KINDS,
-    Task,
-    TaskResult,
-    compute_task,
-    make_tasks,
-    x_value,
+from effcomm.experiments.points import EXACT_KINDS, Task, make_tasks, x_value
+from effcomm.experiments.registry import (
+    FIDELITIES,
+    REGISTRY,
+    ColumnSpec,
+    CsvSpec,
+    Fidelity,
+    FigureSpec,
 )
-from effcomm.experiments.registry import FIDELITIES, REGISTRY, ColumnSpec, CsvSpec, FigureSpec
+from effcomm.experiments.sweep import Failure, SweepRun, record_sweep, run_sweep
 
 __all__ = [
+    "MAX_SEEDS",
     "ReproduceResult",
     "UsageError",
+    "check_options",
     "check_writable",
     "figure_spec",
+    "plan_tasks",
     "reproduce",
+    "reproduce_all",
     "select_columns",
 ]
+
+#: the most seeds per point ``--seeds`` accepts.
+MAX_SEEDS = 1000
 
 
 class UsageError(ValueError):
@@ -47,6 +58,10 @@ class ReproduceResult:
     notes: list[str] = field(default_factory=list)
     gains_path: Path | None = None
     gains: list[list] = field(default_factory=list)
+    png_paths: list[Path] = field(default_factory=list)
+    failures: list[Failure] = field(default_factory=list)
+    cached: int = 0
+    computed: int = 0
 
 
 def figure_spec(name: str) -> FigureSpec:
@@ -98,34 +113,6 @@ def _file_column_order(file: str) -> list[str]:
     return names
 
 
-def _run_tasks(tasks: list[Task], jobs: int, progress: bool, desc: str) -> list[TaskResult]:
-    total = sum(len(t.rows) for t in tasks)
-    bar = tqdm(total=total, desc=desc, unit="pt", disable=not progress, mininterval=0.5)
-    try:
-        if jobs <= 1:
-            results = []
-            for t in tasks:
-                results.append(compute_task(t))
-                bar.update(len(t.rows))
-            return results
-        ctx = get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_worker) as ex:
-            futures = [ex.submit(compute_task, t) for t in tasks]
-            results = []
-            for t, fut in zip(tasks, futures, strict=True):
-                results.append(fut.result())
-                bar.update(len(t.rows))
-            return results
-    finally:
-        bar.close()
-
-
-def _init_worker() -> None:
-    import torch
-
-    torch.set_num_threads(1)
-
-
 def _merge(path: Path, csv: CsvSpec, xs: list[float], new: dict[str, list[float]]):
     """Keep the columns of an existing CSV at ``path`` (same x values) that were not recomputed."""
     merged: dict[str, list[float]] = {}
@@ -148,77 +135,73 @@ def _merge(path: Path, csv: CsvSpec, xs: list[float], new: dict[str, list[float]
     return out
 
 
-def reproduce(
-    figure: str,
-    out: str | Path,
-    fidelity: str = "quick",
-    columns: list[str] | None = None,
-    seed: int = 0,
-    jobs: int = 1,
-    device: str = "cpu",
-    progress: bool = True,
-) -> ReproduceResult:
-    """Reproduce one figure of the registry into ``out/Data`` and ``out/figures``.
-
-    Args:
-        figure: the paper's figure label without ``fig:`` (see :data:`REGISTRY`).
-        out: output folder.
-        fidelity: "quick", "default" or "paper" (see :data:`FIDELITIES`).
-        columns: the columns to compute; default: all that are available now.
-        seed: base seed; the same seed gives the same CSV on CPU, whatever ``jobs``.
-        jobs: worker processes.
-        device: "cpu" or "cuda".
-
-    Raises:
-        UsageError: unknown figure, column or fidelity, or a column not available yet.
-    """
-    fig = figure_spec(figure)
-    if fidelity not in FIDELITIES:
-        raise UsageError(f"unknown fidelity {fidelity!r}; valid: {', '.join(FIDELITIES)}")
-    if jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {jobs}")
-    chosen = select_columns(fig, columns)
-    chosen_names = {c.name for c in chosen}
-    fid = FIDELITIES[fidelity]
-    out = Path(out)
-    result = ReproduceResult()
-    result.skipped = [c for c in fig.columns() if c.name not in chosen_names and not c.available]
-
-    tasks = [
+def plan_tasks(
+    fig: FigureSpec,
+    columns: list[ColumnSpec],
+    seeds: list[int],
+    fidelity: Fidelity,
+    device: str,
+    out: Path,
+) -> list[Task]:
+    """The tasks of ``columns`` of ``fig``, for every seed (exact columns: the first seed only,
+    their value does not depend on it)."""
+    names = {c.name for c in columns}
+    return [
         task
         for csv in fig.csvs
         for col in csv.columns
-        if col.name in chosen_names
-        for task in make_tasks(csv, col, seed, fid, device, str(out))
+        if col.name in names
+        for s in (seeds[:1] if col.kind in EXACT_KINDS else seeds)
+        for task in make_tasks(csv, col, s, fidelity, device, str(out))
     ]
-    results = _run_tasks(tasks, jobs, progress, desc=figure)
+
+
+def check_options(fidelity: str, jobs: int, seeds: int, backend: str, address) -> None:
+    """:class:`UsageError` naming the first bad option and its valid range."""
+    if fidelity not in FIDELITIES:
+        raise UsageError(f"unknown fidelity {fidelity!r}; valid: {', '.join(FIDELITIES)}")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {jobs}")
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= MAX_SEEDS:
+        raise UsageError(f"--seeds must be an integer in 1..{MAX_SEEDS}, got {seeds}")
+    if backend not in BACKENDS:
+        raise UsageError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if address is not None and backend != "ray":
+        raise UsageError("--address needs --backend ray")
+    if backend == "ray":
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:
+            raise UsageError(
+                '--backend ray needs the ray package: pip install "effcomm[ray]" (ray>=2.9)'
+            )
+
+
+def _write_figure(
+    fig: FigureSpec, tasks: list[Task], sweep: SweepRun, out: Path, result: ReproduceResult
+) -> None:
+    """Write the figure's CSVs (mean over seeds), gains and PNG from the sweep's results."""
     tables = {}
     for csv in fig.csvs:
-        mine = [(t, r) for t, r in zip(tasks, results, strict=True) if t.csv is csv]
+        mine = [(t, sweep.results.get(task_key(t))) for t in tasks if t.csv is csv]
         if csv.points:
             xs = [x_value(csv, i) for i in range(len(csv.points))]
         else:  # training curves: the tasks give the x values (episodes)
-            xs = sorted({x for _, r in mine for x in (r.xs or [])})
+            xs = sorted({x for _, r in mine if r is not None for x in (r.xs or [])})
         index = {x: i for i, x in enumerate(xs)}
         new: dict[str, list[float]] = {}
-        for task, res in mine:
-            col = task.column.name
-            rows = task.rows if res.xs is None else [index[x] for x in res.xs]
-            infos = res.infos or [{}] * len(rows)
-            for row, est, info in zip(rows, res.values, infos, strict=True):
-                new.setdefault(col, [math.nan] * len(xs))[row] = est.value
-                if task.column.kind not in EXACT_KINDS and not math.isnan(est.ci95):
-                    new.setdefault(col + CI_SUFFIX, [math.nan] * len(xs))[row] = est.ci95
-                if info.get("truncated"):
-                    result.notes.append(
-                        f"{csv.file} {col} {csv.x}={xs[row]:g}: "
-                        f"{info['truncated']} episodes hit t_max"
-                    )
+        for col in csv.columns:
+            seeded = [(t, r) for t, r in mine if t.column.name == col.name]
+            if seeded:
+                values, notes = column_values(seeded, xs, index)
+                new.update(values)
+                result.notes += notes
         path = out / "Data" / csv.file
         table = _merge(path, csv, xs, new)
         write_table(path, csv.x, xs, table)
         tables[csv.file] = (csv.x, xs, table)
-        result.csv_paths.append(path)
+        if path not in result.csv_paths:
+            result.csv_paths.append(path)
 
     gains = [
         row
@@ -228,11 +211,163 @@ def reproduce(
     ]
     if gains:
         result.gains_path = write_gains(out / "Data", gains)
-        result.gains = gains
+        result.gains += gains
 
     from effcomm.experiments.plots import plot_figure
 
     result.png_path = plot_figure(fig, tables, out / "figures" / f"{fig.name}.png")
+    result.png_paths.append(result.png_path)
+
+
+def _dedupe(tasks: list[Task]) -> list[Task]:
+    seen: dict[str, Task] = {}
+    for t in tasks:
+        seen.setdefault(task_key(t), t)
+    return list(seen.values())
+
+
+def _reproduce(
+    plan: list[tuple[FigureSpec, list[ColumnSpec]]],
+    out: str | Path,
+    fidelity: str,
+    seed: int,
+    seeds: int,
+    jobs: int,
+    device: str,
+    progress: bool,
+    backend: str,
+    address: str | None,
+    command: list[str] | None,
+    desc: str,
+    result: ReproduceResult,
+) -> ReproduceResult:
+    check_options(fidelity, jobs, seeds, backend, address)
+    fid = FIDELITIES[fidelity]
+    out = Path(out)
+    seed_list = list(range(seed, seed + seeds))
+    per_figure = [(fig, plan_tasks(fig, cols, seed_list, fid, device, out)) for fig, cols in plan]
+    tasks = _dedupe([t for _, ts in per_figure for t in ts])
+    record_sweep(out, tasks, command)
+    sweep = run_sweep(
+        tasks, backend=backend, jobs=jobs, address=address, progress=progress, desc=desc
+    )
+    result.notes += sweep.notes
+    result.failures = sweep.failures
+    result.cached, result.computed = sweep.cached, sweep.computed
+    for fig, ts in per_figure:
+        _write_figure(fig, ts, sweep, out, result)
+    return result
+
+
+def reproduce(
+    figure: str,
+    out: str | Path,
+    fidelity: str = "quick",
+    columns: list[str] | None = None,
+    seed: int = 0,
+    jobs: int = 1,
+    device: str = "cpu",
+    progress: bool = True,
+    seeds: int = 1,
+    backend: str = "local",
+    address: str | None = None,
+    command: list[str] | None = None,
+) -> ReproduceResult:
+    """Reproduce one figure of the registry into ``out/Data`` and ``out/figures``.
+
+    Every task keeps its point folder under ``out/runs`` (:mod:`effcomm.experiments.store`);
+    a rerun reuses the finished ones, so an interrupted sweep resumes where it stopped.
+
+    Args:
+        figure: the paper's figure label without ``fig:`` (see :data:`REGISTRY`).
+        out: output folder.
+        fidelity: "quick", "default" or "paper" (see :data:`FIDELITIES`).
+        columns: the columns to compute; default: all that are available now.
+        seed: base seed; the same seed gives the same CSV on CPU, whatever ``jobs``.
+        jobs: worker processes of the local backend.
+        device: "cpu" or "cuda".
+        seeds: seeds per point (``seed .. seed + seeds - 1``); with more than one, the CSV holds
+            their mean and ``_CI95`` the t-distribution 95% half-width across seeds.
+        backend: "local" or "ray" (see :mod:`effcomm.experiments.backends`).
+        address: the Ray cluster to connect to (default: a local Ray instance).
+        command: the command line, recorded in ``out/sweep.json``.
+
+    Returns:
+        A :class:`ReproduceResult`; ``failures`` lists the tasks that failed (their CSV cells
+        are NaN), the other points are written.
+
+    Raises:
+        UsageError: unknown figure, column, fidelity or backend, or a column not available yet.
+    """
+    fig = figure_spec(figure)
+    if fig.name == "bsc_vis":
+        return _bsc_vis(out, fidelity, seed, device, columns, ReproduceResult())
+    chosen = select_columns(fig, columns)
+    chosen_names = {c.name for c in chosen}
+    result = ReproduceResult()
+    result.skipped = [c for c in fig.columns() if c.name not in chosen_names and not c.available]
+    return _reproduce(
+        [(fig, chosen)], out, fidelity, seed, seeds, jobs, device, progress, backend, address,
+        command, figure, result,
+    )  # fmt: skip
+
+
+def reproduce_all(
+    out: str | Path,
+    fidelity: str = "quick",
+    seed: int = 0,
+    jobs: int = 1,
+    device: str = "cpu",
+    progress: bool = True,
+    seeds: int = 1,
+    backend: str = "local",
+    address: str | None = None,
+    command: list[str] | None = None,
+) -> ReproduceResult:
+    """Every figure of the registry with every column available now, as one sweep.
+
+    Figures that need what is not implemented (``FigureSpec.needs``) are skipped with a note;
+    points shared by figures (``awgn_grid_world.csv`` of ``awgn_grid_world`` and ``bw_affec``)
+    are computed once. Arguments as :func:`reproduce`.
+    """
+    plan = []
+    result = ReproduceResult()
+    for fig in REGISTRY.values():
+        if fig.name == "bsc_vis":
+            continue  # drawn after the sweep, from the bsc_grid_world agents
+        if fig.needs is not None:
+            result.notes.append(f"figure {fig.name} skipped: it needs {fig.needs}")
+            continue
+        cols = [c for c in fig.columns() if c.available]
+        result.skipped += [c for c in fig.columns() if not c.available]
+        if not cols:
+            result.notes.append(f"figure {fig.name} skipped: no column is available yet")
+            continue
+        plan.append((fig, cols))
+    result = _reproduce(
+        plan, out, fidelity, seed, seeds, jobs, device, progress, backend, address, command,
+        "all", result,
+    )  # fmt: skip
+    vis = _bsc_vis(out, fidelity, seed, device, None, ReproduceResult())
+    result.notes += vis.notes
+    result.png_paths.append(vis.png_path)
+    return result
+
+
+def _bsc_vis(
+    out, fidelity: str, seed: int, device: str, columns, result: ReproduceResult
+) -> ReproduceResult:
+    """The bsc_vis drawing (no CSV): :mod:`effcomm.experiments.bsc_vis`."""
+    from effcomm.experiments.bsc_vis import reproduce_bsc_vis
+
+    if columns:
+        raise UsageError("figure 'bsc_vis' has no columns; drop --columns")
+    if fidelity not in FIDELITIES:
+        raise UsageError(f"unknown fidelity {fidelity!r}; valid: {', '.join(FIDELITIES)}")
+    vis = reproduce_bsc_vis(out, fidelity, seed, device)
+    result.png_path = vis.png_path
+    result.png_paths.append(vis.png_path)
+    result.notes += [*vis.notes, f"episodes as text: {vis.text_path}"]
     return result
 
 

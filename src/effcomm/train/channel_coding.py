@@ -42,6 +42,7 @@ from effcomm.baselines.bler import simulate_bler
 from effcomm.channels import AWGN, Channel
 from effcomm.codes import Hamming74
 from effcomm.envs.channel_coding import ChannelCodingVecEnv
+from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
 
 __all__ = [
     "COLUMNS",
@@ -287,6 +288,31 @@ class TrainedCode:
         )
 
 
+class _Metered:
+    """An env proxy that sums the rewards and correct decisions of the episodes played (the
+    training cross-entropy and BLER for the metrics), without changing anything else."""
+
+    def __init__(self, env: ChannelCodingVecEnv) -> None:
+        self._env = env
+        self.reset_meter()
+
+    def reset_meter(self) -> None:
+        self.reward_sum = torch.zeros((), dtype=torch.float64, device=self._env.device)
+        self.correct_sum = torch.zeros((), dtype=torch.float64, device=self._env.device)
+        self.episodes = 0
+
+    def __getattr__(self, name: str):
+        return getattr(self._env, name)
+
+    def step(self, receiver_output: Tensor):
+        out = self._env.step(receiver_output)
+        if receiver_output.dtype.is_floating_point:  # rewards are log-probabilities
+            self.reward_sum += out[1].detach().sum(dtype=torch.float64)
+        self.correct_sum += out[4]["correct"].sum(dtype=torch.float64)
+        self.episodes += self._env.num_envs
+        return out
+
+
 def _check_int(name: str, value, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
@@ -311,6 +337,8 @@ def train_channel_code(
     target_bler: float | None = None,
     B: int = 4,
     M: int = 7,
+    checkpoint: Checkpointer | None = None,
+    metrics: MetricsLog | None = None,
 ) -> TrainedCode:
     """Train one transmitter/receiver pair of ``method`` on the one-step channel-coding game.
 
@@ -331,6 +359,12 @@ def train_channel_code(
             True return stops training.
         target_bler: stop at the first history point with BLER <= target (for time-to-target).
         B, M: bits per message and channel uses.
+        checkpoint: saves the whole training state (networks, optimisers, replays, generators,
+            history) periodically; if it holds a state, training resumes from it and ends as an
+            uninterrupted run would, bit for bit on CPU.
+        metrics: logs at each history point (every ``eval_every`` episodes) ``eval_bler``,
+            ``train_ce`` and ``train_bler`` (the cross-entropy and BLER of the episodes played
+            since the last row), ``lr``, ``exploration_std`` (DDPG) and ``train_seconds``.
 
     Returns:
         The :class:`TrainedCode`, with its history ``[(episodes, BLER)]``.
@@ -365,8 +399,10 @@ def train_channel_code(
     device = torch.device(device)
 
     envs = [
-        ChannelCodingVecEnv(
-            batch_size, B, M, factory(s), device=device, seed=_sub_seed(seed, "env", i) % 2**31
+        _Metered(
+            ChannelCodingVecEnv(
+                batch_size, B, M, factory(s), device=device, seed=_sub_seed(seed, "env", i) % 2**31
+            )
         )
         for i, s in enumerate(snrs)
     ]
@@ -402,13 +438,55 @@ def train_channel_code(
         stop = eval_callback(done, est.value) if eval_callback is not None else None
         return bool(stop) or (target_bler is not None and est.value <= target_bler)
 
+    def log(done: int) -> None:
+        if metrics is None:
+            return
+        played = sum(e.episodes for e in envs)
+        row: dict[str, float] = {}
+        if history and history[-1][0] == done:
+            row["eval_bler"] = history[-1][1]
+        if played:
+            row["train_ce"] = -float(sum(e.reward_sum for e in envs)) / played
+            row["train_bler"] = 1.0 - float(sum(e.correct_sum for e in envs)) / played
+        row["lr"] = learner.optimizers()[0].param_groups[0]["lr"]
+        if isinstance(learner, DDPGLearner):
+            row["exploration_std"] = learner.exploration_scale(done) * config.exploration_std
+        row["train_seconds"] = train_time
+        metrics.log(done, **row)
+        for e in envs:
+            e.reset_meter()
+
+    def train_state() -> dict:
+        return {
+            "loop": {"done": done, "train_time": train_time, "next_eval": next_eval, "step": step},
+            "history": [list(h) for h in history],
+            "learner": capture_state(learner),
+            "envs": [capture_state(e._env) for e in envs],
+            "meters": [capture_state(e, 1) for e in envs],
+            "metrics": metrics.state() if metrics is not None else [],
+        }
+
     done = 0
     train_time = 0.0
     next_eval = 0
     step = 0
+    resumed = checkpoint.load() if checkpoint is not None else None
+    if resumed is not None:
+        loop = resumed["loop"]
+        done, train_time = int(loop["done"]), float(loop["train_time"])
+        next_eval, step = int(loop["next_eval"]), int(loop["step"])
+        history[:] = [(int(e), float(b)) for e, b in resumed["history"]]
+        restore_state(learner, resumed["learner"])
+        for e, st, meter in zip(envs, resumed["envs"], resumed["meters"], strict=True):
+            restore_state(e._env, st)
+            restore_state(e, meter)
+        if metrics is not None:
+            metrics.load_state(resumed["metrics"])
     while done < episodes:
         if done >= next_eval:
-            if evaluate(done):
+            stop = evaluate(done)
+            log(done)
+            if stop:
                 break
             next_eval += eval_every
         t0 = time.perf_counter()
@@ -416,8 +494,11 @@ def train_channel_code(
         done += learner.step(envs[step % len(envs)], done)
         train_time += time.perf_counter() - t0
         step += 1
+        if checkpoint is not None:
+            checkpoint.maybe_save(step, train_state)
     else:
         evaluate(done)
+        log(done)
     return TrainedCode(
         learner.transmitter, learner.receiver, method, config, snrs, done, history, train_time
     )

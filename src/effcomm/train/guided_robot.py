@@ -51,6 +51,7 @@ from effcomm.agents.replay import ReplayBuffer
 from effcomm.channels import AWGN, BSC, BurstNoise, Channel, Noiseless
 from effcomm.channels.base import power_normalize
 from effcomm.envs.guided_robot import GuidedRobotVecEnv, check_int, message_index_to_symbols
+from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
 
 __all__ = [
     "FIDELITIES",
@@ -174,6 +175,16 @@ class JointConfig:
     scout: DQNConfig = field(default_factory=DQNConfig)
     #: epsilon of both agents (the DQNs), in finished episodes.
     epsilon: EpsilonSchedule = field(default_factory=EpsilonSchedule)
+    #: the scout's own epsilon schedule (None: ``epsilon``, as the paper). A scout that explores
+    #: less makes the guide's reward less noisy.
+    scout_epsilon: EpsilonSchedule | None = None
+    #: the scout's regression target. ``"own"``: the paper's independent DQN,
+    #: ``r + gamma max_a Q_scout(y', a)`` on the next channel output. ``"guide"``: centralised
+    #: training, decentralised execution: ``r + gamma V(s')`` with ``V`` the guide's target value
+    #: of the next full state (its double-DQN value, or DDPG's target critic), so that the
+    #: scout, which sees only ``y``, does not bootstrap through an aliased observation. The scout
+    #: still acts on ``y`` alone.
+    scout_target: str = "own"
     #: finished training episodes per member (the paper: 500K).
     episodes: int = 500_000
     #: also stop after this many env steps (transitions) per member, None: no limit. A member
@@ -196,7 +207,10 @@ class JointConfig:
     #: (``scout_init_steps`` Adam steps) so that its greedy move over the 2^M BPSK words is a
     #: random assignment using every move equally often. A random network uses only 2-10 of the
     #: 16 moves, and moves the initial code lacks hardly ever emerge later (off in the paper).
-    scout_init_code: bool = False
+    #: ``"hamming"``: fit it instead to syndrome decoding of Hamming(7,4) (of the first 7 channel
+    #: uses when M > 7) followed by a random permutation of the 16 moves: an RC-like code that
+    #: the team then adapts (M >= 7).
+    scout_init_code: bool | str = False
     scout_init_steps: int = 300
     #: learning rates follow a cosine from their configured value down to this fraction of it
     #: over training (1.0: constant, the paper).
@@ -214,6 +228,15 @@ class JointConfig:
         check_int("scout_init_steps", self.scout_init_steps, 0)
         if self.guide not in ("binary", "real"):
             raise ValueError(f"guide must be 'binary' or 'real', got {self.guide!r}")
+        if self.scout_target not in ("own", "guide"):
+            raise ValueError(f"scout_target must be 'own' or 'guide', got {self.scout_target!r}")
+        if self.scout_init_code not in (False, True, "balanced", "hamming"):
+            raise ValueError(
+                "scout_init_code must be False, True/'balanced' or 'hamming', "
+                f"got {self.scout_init_code!r}"
+            )
+        if self.scout_init_code == "hamming" and self.M < 7:
+            raise ValueError(f"scout_init_code='hamming' needs M >= 7, got M = {self.M}")
         if len(self.channels) < 1:
             raise ValueError("channels must name at least one channel")
         if len(self.deltas) not in (1, len(self.channels)):
@@ -270,6 +293,11 @@ class NoiselessConfig:
 # Settings that train fast in large batches (bench/README.md has the measurements).
 # The paper's N(0, 0.01^2) initialisation and 64-64 layers stay the `paper` default.
 _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
+#: The scout of ``quick``/``default`` starts from a Hamming(7,4) decoder and learns 10x more
+#: slowly than the guide (two timescales). Measured at 300 s (bench/README.md, "Joint-learning
+#: variants"): from a random scout the team deadlocks at p_e = 0.2 and ends 31% above LB at
+#: p_e = 0; from the Hamming decoder at full speed it still deadlocks at p_e = 0.2.
+_FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
 
 #: name -> (episodes, env steps per member, num_envs, updates_per_step, lambda in episodes, scout
 #: delay in episodes). The env-step budget binds: at 1 update of 256 per vector step of 256 envs,
@@ -281,7 +309,7 @@ _JOINT_BUDGETS: dict[str, tuple[int, int, int, float, float, int]] = {
     "default": (10**9, 12_000_000, 256, 1.0, 20_000.0, 30_000),
 }
 _NOISELESS_BUDGETS: dict[str, tuple[int, int, int, float, float]] = {
-    "quick": (300_000, 2_000_000, 256, 1.0, 10_000.0),
+    "quick": (300_000, 10_000_000, 256, 1.0, 10_000.0),
     "default": (3_000_000, 12_000_000, 256, 1.0, 30_000.0),
 }
 
@@ -311,7 +339,9 @@ def default_joint_config(
     cfg = replace(
         base,
         guide_dqn=_FAST_DQN,
-        scout=_FAST_DQN,
+        scout=_FAST_SCOUT,
+        scout_init_code="hamming" if M >= 7 else "balanced",
+        scout_init_steps=1000,
         guide_ddpg=DDPGConfig(init_std=None, batch_size=256),
         epsilon=EpsilonSchedule(decay_episodes=lam),
         episodes=episodes,
@@ -441,13 +471,27 @@ def _set_lr(optimizers: list[tuple[torch.optim.Optimizer, float]], ratio: float,
             g["lr"] = base * scale
 
 
-def _fit_balanced_code(scout: DQN, words: Tensor, steps: int, gen: torch.Generator) -> None:
-    """Fit ``scout.q`` (and copy it to the target) so that word ``i`` of ``words: [W, M]`` is
-    greedily decoded to move ``perm_k[i % A]``: Q = 0 for that move, -1 for the others."""
-    K, A = scout.num_models, scout.num_actions
+def _initial_code(kind: bool | str, words: Tensor, K: int, A: int, gen) -> Tensor:
+    """``[K, W]`` the move each of the ``W`` words should decode to, per member."""
     W = words.shape[0]
+    if kind == "hamming":
+        from effcomm.codes import Hamming74
+
+        message = Hamming74().decode_hard_symbols(words[:, :7])  # [W] in 0..15
+        return torch.stack([torch.randperm(A, generator=gen)[message] for _ in range(K)])
     perm = torch.stack([torch.randperm(W, generator=gen) for _ in range(K)])  # [K, W]
-    code = perm % A  # [K, W] balanced: each move W / A times (when A divides W)
+    return perm % A  # balanced: each move W / A times (when A divides W)
+
+
+def _fit_initial_code(
+    scout: DQN, words: Tensor, kind: bool | str, steps: int, gen: torch.Generator
+) -> None:
+    """Fit ``scout.q`` (and copy it to the target) so that each word of ``words: [W, M]`` is
+    greedily decoded to its move of :func:`_initial_code`: Q = 0 for that move, -1 for the
+    others."""
+    K, A = scout.num_models, scout.num_actions
+    code = _initial_code(kind, words, K, A, gen)
+    W = words.shape[0]
     target = torch.full((K, W, A), -1.0).scatter_(2, code.unsqueeze(-1), 0.0)
     x = words.expand(K, -1, -1)
     opt = torch.optim.Adam(scout.q.parameters(), lr=3e-3)
@@ -588,7 +632,12 @@ def _policy_tables(q: EnsembleMLP, L: int) -> Tensor:
 
 
 # ------------------------------------------------------------------------------------ training
-def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
+def train_joint(
+    config: JointConfig,
+    progress: Any = None,
+    checkpoint: Checkpointer | None = None,
+    metrics: MetricsLog | None = None,
+) -> TrainedJoint:
     """Train ``K`` guide/scout teams side by side (Algorithms "robot_bsc" / "robot_awgn").
 
     Args:
@@ -596,6 +645,11 @@ def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
         progress: optional ``progress(episodes_done, seconds, snapshot)`` called at each history
             point; ``snapshot()`` returns a copy of the agents trained so far (time spent in the
             callback is not counted as training time).
+        checkpoint: saves the whole training state (networks, optimisers, replays, envs and
+            their channels, generators) periodically and resumes from it: an interrupted run
+            continues bit for bit on CPU (give it a tag that identifies the config).
+        metrics: logs, at each history point, the members' mean training-episode length,
+            epsilon, updates and training seconds.
 
     Returns:
         :class:`TrainedJoint` with the online networks.
@@ -626,7 +680,7 @@ def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
         ou = OUNoise((K, N, M), c.guide_ddpg.ou_theta, c.guide_ddpg.ou_sigma, generator=gen)
     scout = DQN(M, GuidedRobotVecEnv.num_moves, c.scout, K, gen)
     if c.scout_init_code:
-        _fit_balanced_code(scout, symbols, c.scout_init_steps, gen)
+        _fit_initial_code(scout, symbols, c.scout_init_code, c.scout_init_steps, gen)
     if binary:
         opts = [(guide.optimizer, c.guide_dqn.lr)]
     else:
@@ -641,11 +695,12 @@ def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
          "next_q": ((), torch.long), "done": ((), torch.bool)},
         K,
     )  # fmt: skip
+    central = c.scout_target == "guide"
+    next_field = {"next_q": ((), torch.long)} if central else {"next_obs": ((M,), torch.float32)}
     sbuf = ReplayBuffer(
         c.scout.replay_capacity,
         {"obs": ((M,), torch.float32), "action": ((), torch.long),
-         "reward": ((), torch.float32), "next_obs": ((M,), torch.float32),
-         "done": ((), torch.bool)},
+         "reward": ((), torch.float32), **next_field, "done": ((), torch.bool)},
         K,
     )  # fmt: skip
 
@@ -663,10 +718,43 @@ def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
     pending: tuple[Tensor, Tensor, Tensor, Tensor] | None = None
     credit, updates, steps = 0.0, 0, 0
     start = time.perf_counter()
+
+    def train_state() -> dict[str, Any]:
+        return {
+            "guide": guide.state_dict(), "scout": scout.state_dict(),
+            "optimizers": [o.state_dict() for o, _ in opts],
+            "gbuf": capture_state(gbuf), "sbuf": capture_state(sbuf), "rec": capture_state(rec),
+            "envs": [capture_state(e) for e in envs], "gen": gen.get_state(),
+            "ou": None if binary else capture_state(ou),
+            "pending": None if pending is None else list(pending),
+            "credit": credit, "updates": updates, "steps": steps,
+            "seconds": time.perf_counter() - start,
+            "metrics": None if metrics is None else metrics.state(),
+        }  # fmt: skip
+
+    saved = None if checkpoint is None else checkpoint.load()
+    if saved is not None:
+        guide.load_state_dict(saved["guide"])
+        scout.load_state_dict(saved["scout"])
+        for (opt, _), sd in zip(opts, saved["optimizers"], strict=True):
+            opt.load_state_dict(sd)
+        for obj, key in ((gbuf, "gbuf"), (sbuf, "sbuf"), (rec, "rec")):
+            restore_state(obj, saved[key])
+        for env, st in zip(envs, saved["envs"], strict=True):
+            restore_state(env, st)
+        gen.set_state(saved["gen"])
+        if not binary:
+            restore_state(ou, saved["ou"])
+        pending = None if saved["pending"] is None else tuple(saved["pending"])
+        credit, updates, steps = saved["credit"], saved["updates"], saved["steps"]
+        start -= saved["seconds"]
+        if metrics is not None and saved["metrics"] is not None:
+            metrics.load_state(saved["metrics"])
     while True:
         q = torch.stack([_pair_ids(e) for e in envs])  # [K, N]
         o1 = obs_table[q]  # [K, N, 2L^2]
         eps = c.epsilon(rec.total)  # [K]
+        eps_scout = eps if c.scout_epsilon is None else c.scout_epsilon(rec.total)
         if binary:
             a1 = guide.act(o1, eps, gen)  # [K, N]
             msg = symbols[a1]  # [K, N, M]
@@ -678,14 +766,17 @@ def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
         if pending is not None:
             sbuf.add(obs=pending[0], action=pending[1], reward=pending[2], next_obs=y,
                      done=pending[3])  # fmt: skip
-        a2 = scout.act(y, eps, gen)  # [K, N]
+        a2 = scout.act(y, eps_scout, gen)  # [K, N]
         out = [e.step(a2[k]) for k, e in enumerate(envs)]
         reward = torch.stack([o[1] for o in out])
         term = torch.stack([o[2] for o in out])
         next_q = torch.stack([_pair_ids_of_obs(o[4]["final_observation"], L) for o in out])
         ep_len = torch.stack([o[4]["episode_length"] for o in out])  # [K, N]
         gbuf.add(q=q, action=a1, reward=reward, next_q=next_q, done=term)
-        pending = (y, a2, reward, term)
+        if central:  # the scout's transition is complete now: its target needs only s'
+            sbuf.add(obs=y, action=a2, reward=reward, next_q=next_q, done=term)
+        else:
+            pending = (y, a2, reward, term)
         if not binary:
             ou.reset(ep_len > 0)
         steps += 1
@@ -703,17 +794,33 @@ def train_joint(config: JointConfig, progress: Any = None) -> TrainedJoint:
                              obs_table[b["next_q"]], b["done"])  # fmt: skip
                 if bool(scout_on.any()):
                     s = sbuf.sample(c.scout.batch_size, gen)
-                    scout.update(s["obs"], s["action"], s["reward"], s["next_obs"], s["done"],
-                                 None if bool(scout_on.all()) else scout_on)  # fmt: skip
+                    active = None if bool(scout_on.all()) else scout_on
+                    if central:
+                        y_t = guide.td_target(s["reward"], obs_table[s["next_q"]], s["done"])
+                        scout.update(s["obs"], s["action"], s["reward"], None, s["done"],
+                                     active, target=y_t)  # fmt: skip
+                    else:
+                        scout.update(s["obs"], s["action"], s["reward"], s["next_obs"],
+                                     s["done"], active)  # fmt: skip
                 updates += 1
         mean_total = float(rec.total.double().mean())
         before = len(rec.history.episodes)
         rec.maybe_record(mean_total)
         elapsed = time.perf_counter() - start
+        if metrics is not None and len(rec.history.episodes) > before:
+            metrics.log(
+                round(mean_total),
+                mean_steps=float(np.mean(rec.history.steps[-1])),
+                epsilon=float(eps.mean()),
+                updates=updates,
+                train_seconds=elapsed,
+            )
         if progress is not None and len(rec.history.episodes) > before:
             t_cb = time.perf_counter()
             progress(round(mean_total), elapsed, lambda t=elapsed: snapshot(t))
             start += time.perf_counter() - t_cb  # callback time is not training time
+        if checkpoint is not None:
+            checkpoint.maybe_save(steps, train_state)
         if int(rec.total.min()) >= c.episodes:
             break
         if c.env_steps is not None and steps * N >= c.env_steps:
@@ -803,6 +910,7 @@ def train_noiseless_dqn(config: NoiselessConfig, progress: Any = None) -> Traine
 
 # ------------------------------------------------------------------------- config round trip
 _NESTED = {
+    "scout_epsilon": EpsilonSchedule,
     "guide_dqn": DQNConfig,
     "scout": DQNConfig,
     "dqn": DQNConfig,
@@ -834,7 +942,7 @@ def config_from_dict(d: dict[str, Any]) -> JointConfig | NoiselessConfig:
     for k, v in d.items():
         if k not in names:
             continue
-        if k in _NESTED:
+        if k in _NESTED and v is not None:
             sub = {kk: _tuples(vv) for kk, vv in v.items()}
             kw[k] = _NESTED[k](**sub)
         elif k == "channels":

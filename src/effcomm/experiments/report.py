@@ -1,0 +1,533 @@
+"""``effcomm report OUT``: ``OUT/REPORT.md``, every figure of OUT and the paper's claims checked
+against OUT's CSVs, each PASS, FAIL or NOT RUN.
+
+Every check compares point estimates averaged over the x grid (the rows where both curves have a
+value); the table gives the numbers behind each verdict. A claim is NOT RUN when a CSV or column
+it needs is missing, and PASS only when every panel that was run passes. Grid-world values are
+average steps (lower is better); channel-coding gains are average SNR gains in dB from
+``Data/ch_coding_gains.csv`` (:mod:`effcomm.experiments.gains`).
+
+The encode-decode time claim reads ``OUT/bench/encode_decode.json``,
+``{"learned_us": ..., "hamming_us": ...}`` (microseconds per message of the learned code and of
+Hamming(7,4), written by ``effcomm report OUT --time``, :mod:`effcomm.experiments.timing`);
+without it the claim is NOT RUN.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from effcomm.experiments.csvio import read_table
+from effcomm.experiments.gains import GAINS_FILE
+from effcomm.experiments.registry import REGISTRY
+from effcomm.io import atomic_write
+
+__all__ = ["PAPER_GAINS_DB", "REPORT_FILE", "Claim", "evaluate_claims", "write_report"]
+
+REPORT_FILE = "REPORT.md"
+BENCH_FILE = "bench/encode_decode.json"
+#: the paper's average gains over Hamming(7,4) on AWGN, dB.
+PAPER_GAINS_DB = {"DDPG": 1.24, "REINFORCE": 2.58, "A2C": 3.70}
+#: the paper's encode-decode time increase of the learned scheme over Hamming(7,4).
+PAPER_TIME_RATIO = 323 / 286
+#: our threshold for "close to the known-channel autoencoder" (dB).
+AE_GAP_DB = 1.0
+#: our tolerance for "no scheme beats SP59" (dB; interpolation and Monte-Carlo error).
+SP59_TOLERANCE_DB = 0.1
+
+PASS, FAIL, NOT_RUN = "PASS", "FAIL", "NOT RUN"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One row of the claims table."""
+
+    claim: str
+    data: str
+    ours: str
+    paper: str
+    status: str
+    beyond: bool = False
+
+
+Table = tuple[list[float], dict[str, list[float]]]
+
+
+class _Data:
+    """The CSVs of ``OUT/Data``, read once each (None when missing or unreadable)."""
+
+    def __init__(self, out: Path) -> None:
+        self.dir = out / "Data"
+        self._cache: dict[str, Table | None] = {}
+
+    def table(self, file: str) -> Table | None:
+        if file not in self._cache:
+            try:
+                _, xs, cols = read_table(self.dir / file)
+                self._cache[file] = (xs, cols)
+            except (OSError, ValueError, IndexError):
+                self._cache[file] = None
+        return self._cache[file]
+
+    def gains(self) -> dict[tuple[str, str], dict[str, float]]:
+        """``(file, column) -> {GAIN_OVER_HAMMING_DB: ..., ...}``."""
+        try:
+            with (self.dir / GAINS_FILE).open(newline="") as f:
+                rows = list(csv.DictReader(f))
+        except OSError:
+            return {}
+        out = {}
+        for r in rows:
+            vals = {k: _float(v) for k, v in r.items() if k not in ("FILE", "COLUMN")}
+            out[(r["FILE"], r["COLUMN"])] = vals
+        return out
+
+
+def _float(v: str | None) -> float:
+    try:
+        return float(v) if v is not None else math.nan
+    except ValueError:
+        return math.nan
+
+
+def _best(table: dict[str, list[float]], cols: Sequence[str]) -> list[float] | None:
+    """Row-wise minimum over the available ``cols`` (None if none is there)."""
+    have = [table[c] for c in cols if c in table]
+    if not have:
+        return None
+    out = []
+    for vals in zip(*have, strict=True):
+        finite = [v for v in vals if math.isfinite(v)]
+        out.append(min(finite) if finite else math.nan)
+    return out
+
+
+def _mean_diff(a: list[float], b: list[float], rows: Sequence[int] | None = None) -> float:
+    """Mean of ``a - b`` over ``rows`` (default all) where both are finite; NaN if none."""
+    rows = range(len(a)) if rows is None else rows
+    d = [a[i] - b[i] for i in rows if math.isfinite(a[i]) and math.isfinite(b[i])]
+    return sum(d) / len(d) if d else math.nan
+
+
+def _verdict(ok: list[bool | None]) -> str:
+    """PASS if every check run passed, FAIL if one failed, NOT RUN if none ran."""
+    ran = [o for o in ok if o is not None]
+    if not ran:
+        return NOT_RUN
+    return PASS if all(ran) else FAIL
+
+
+def _fmt(v: float, unit: str = "") -> str:
+    return "n/a" if not math.isfinite(v) else f"{v:+.2f}{unit}"
+
+
+# ------------------------------------------------------------------------------ grid world
+_SEP = ("HAMMING (HC)", "HAMMING (RC)")
+_JOINT = ("BINARY", "REAL")
+
+
+def _grid_panels(channel: str) -> list[tuple[str, tuple[str, ...], tuple[str, ...], str]]:
+    """(file, joint columns, separate columns, panel) for the claim "joint beats separate"."""
+    if channel == "bsc":
+        return [
+            ("bsc_grid_world.csv", ("BINARY",), _SEP, "δ=0"),
+            (
+                "bsc_grid_world.csv",
+                ("BINARY_NOISY",),
+                ("HAMMING_NOISY (HC)", "HAMMING_NOISY (RC)"),
+                "δ=0.05",
+            ),
+        ]
+    if channel == "awgn":
+        return [
+            ("awgn_grid_world.csv", _JOINT, _SEP, "δ=0"),
+            ("awgn_grid_world_noisy.csv", _JOINT, _SEP, "δ=0.05"),
+        ]
+    return [
+        (f"bn_grid_world{n}_{p}.csv", _JOINT, _SEP, f"δ={d}, p_b={pb}")
+        for p, pb in (("p01", 0.1), ("p02", 0.2))
+        for n, d in (("", 0), ("_noisy", 0.05))
+    ]
+
+
+def _noisy_rows(file: str, xs: list[float]) -> list[int]:
+    """Rows with channel noise (the BSC's p_e = 0 row is noiseless: no gap to measure there)."""
+    return [i for i, x in enumerate(xs) if not (file.startswith("bsc") and x == 0)]
+
+
+def _gap(data: _Data, file: str, joint, sep) -> tuple[float, float, float] | None:
+    """(mean best separate, mean best joint, mean gap) in steps, or None if not run."""
+    t = data.table(file)
+    if t is None:
+        return None
+    xs, table = t
+    j, s = _best(table, joint), _best(table, sep)
+    if j is None or s is None:
+        return None
+    rows = _noisy_rows(file, xs)
+    zero = [0.0] * len(xs)
+    gap = _mean_diff(s, j, rows)
+    return _mean_diff(s, zero, rows), _mean_diff(j, zero, rows), gap
+
+
+def _joint_beats_separate(data: _Data, channel: str, name: str) -> Claim:
+    parts, ok = [], []
+    for file, joint, sep, panel in _grid_panels(channel):
+        g = _gap(data, file, joint, sep)
+        if g is None or not math.isfinite(g[2]):
+            continue
+        parts.append(f"{panel}: joint {g[1]:.2f} vs separate {g[0]:.2f} steps")
+        ok.append(g[2] > 0)
+    files = sorted({p[0] for p in _grid_panels(channel)})
+    return Claim(
+        f"Joint learning beats separate learning (Hamming(7,4)) over {name}",
+        ", ".join(files),
+        "; ".join(parts) or "not run",
+        "joint below separate at every noisy point",
+        _verdict(ok),
+    )
+
+
+def _real_vs_bpsk(data: _Data) -> list[Claim]:
+    parts, ok, low_parts, low_ok = [], [], [], []
+    for file, panel in (("awgn_grid_world.csv", "δ=0"), ("awgn_grid_world_noisy.csv", "δ=0.05")):
+        t = data.table(file)
+        if t is None or "BINARY" not in t[1] or "REAL" not in t[1]:
+            continue
+        xs, table = t
+        gain = _mean_diff(table["BINARY"], table["REAL"])
+        if not math.isfinite(gain):
+            continue
+        parts.append(f"{panel}: BPSK − REAL = {gain:+.2f} steps")
+        ok.append(gain > 0)
+        half = len(xs) // 2
+        lo = _mean_diff(table["BINARY"], table["REAL"], range(half))
+        hi = _mean_diff(table["BINARY"], table["REAL"], range(half, len(xs)))
+        low_parts.append(f"{panel}: gain {_fmt(lo)} at SNR ≤ {xs[half - 1]:g} dB, {_fmt(hi)} above")
+        low_ok.append(lo > hi if math.isfinite(lo) and math.isfinite(hi) else None)
+    src = "awgn_grid_world.csv, awgn_grid_world_noisy.csv"
+    return [
+        Claim(
+            "REAL channel inputs beat BPSK (joint learning, AWGN)",
+            src,
+            "; ".join(parts) or "not run",
+            "REAL below BINARY",
+            _verdict(ok),
+        ),
+        Claim(
+            "REAL's gain over BPSK is largest at low SNR",
+            src,
+            "; ".join(low_parts) or "not run",
+            "largest gap at low SNR",
+            _verdict(low_ok),
+        ),
+    ]
+
+
+def _bursty_gap(data: _Data) -> Claim:
+    parts, ok = [], []
+    for noisy, panel in (("", "δ=0"), ("_noisy", "δ=0.05")):
+        awgn = _gap(data, f"awgn_grid_world{noisy}.csv", _JOINT, _SEP)
+        if awgn is None or not math.isfinite(awgn[2]):
+            continue
+        for p in ("p01", "p02"):
+            bn = _gap(data, f"bn_grid_world{noisy}_{p}.csv", _JOINT, _SEP)
+            if bn is None or not math.isfinite(bn[2]):
+                continue
+            parts.append(f"{panel} {p}: BN gap {bn[2]:+.2f} vs AWGN gap {awgn[2]:+.2f} steps")
+            ok.append(bn[2] > awgn[2])
+    return Claim(
+        "The gain of joint learning over separation is larger with bursty noise",
+        "awgn_grid_world*.csv, bn_grid_world*.csv",
+        "; ".join(parts) or "not run",
+        "more pronounced improvement over separation with BN",
+        _verdict(ok),
+    )
+
+
+def _bandwidth(data: _Data) -> Claim:
+    m7, m10 = data.table("awgn_grid_world.csv"), data.table("awgn_grid_world_m10.csv")
+    parts, ok = [], []
+    if m7 is not None and m10 is not None and len(m7[0]) == len(m10[0]):
+        for col in _JOINT:
+            if col in m7[1] and col in m10[1]:
+                d = _mean_diff(m7[1][col], m10[1][col])
+                if math.isfinite(d):
+                    parts.append(f"{col}: M=7 − M=10 = {d:+.2f} steps")
+                    ok.append(d > 0)
+    return Claim(
+        "M = 10 channel uses beat M = 7",
+        "awgn_grid_world.csv, awgn_grid_world_m10.csv",
+        "; ".join(parts) or "not run",
+        "fewer steps with M = 10",
+        _verdict(ok),
+    )
+
+
+# --------------------------------------------------------------------------- channel coding
+_NO_OVERLAP = "not comparable: its BLER curve does not overlap HAMMING's (e.g. it did not learn)"
+
+
+def _gain(gains, file: str, col: str) -> float | None:
+    """The gain over HAMMING of ``col`` in ``file``: None if not run, -inf if the column ran
+    but its curve cannot be compared with HAMMING's (a flat, untrained curve)."""
+    row = gains.get((file, col))
+    if row is None:
+        return None
+    g = row.get("GAIN_OVER_HAMMING_DB", math.nan)
+    return g if math.isfinite(g) else -math.inf
+
+
+def _gain_text(g: float) -> str:
+    return _NO_OVERLAP if g == -math.inf else f"{g:+.2f} dB average SNR gain"
+
+
+def _gain_claims(data: _Data) -> list[Claim]:
+    gains = data.gains()
+    claims = []
+    awgn = "ch_coding_awgn.csv"
+    for col, paper in PAPER_GAINS_DB.items():
+        g = _gain(gains, awgn, col)
+        status = NOT_RUN if g is None else (PASS if g > 0 else FAIL)
+        ours = "not run" if g is None else _gain_text(g)
+        claims.append(
+            Claim(
+                f"{col} beats Hamming(7,4) over AWGN",
+                f"{GAINS_FILE} ({awgn})",
+                ours,
+                f"{paper:+.2f} dB",
+                status,
+            )
+        )
+    parts, ok = [], []
+    for file in ("ch_coding_bn01.csv", "ch_coding_bn02.csv"):
+        for col in PAPER_GAINS_DB:
+            g = _gain(gains, file, col)
+            if g is not None:
+                shown = "not comparable" if g == -math.inf else f"{g:+.2f} dB"
+                parts.append(f"{file[10:14]} {col} {shown}")
+                ok.append(g > 0)
+    claims.append(
+        Claim(
+            "The learned codes beat Hamming(7,4) over bursty noise",
+            f"{GAINS_FILE} (ch_coding_bn0*.csv)",
+            "; ".join(parts) or "not run",
+            "improved performance with the learning algorithms",
+            _verdict(ok),
+        )
+    )
+    g = {c: _gain(gains, awgn, c) for c in PAPER_GAINS_DB}
+    if all(v is not None for v in g.values()):
+        status = PASS if g["A2C"] > g["REINFORCE"] > g["DDPG"] else FAIL
+        ours = ", ".join(
+            f"{c} {v:+.2f} dB" if v > -math.inf else f"{c} not comparable" for c, v in g.items()
+        )
+    else:
+        status, ours = NOT_RUN, "not run"
+    claims.append(
+        Claim(
+            "A2C beats REINFORCE beats DDPG (AWGN)",
+            f"{GAINS_FILE} ({awgn})",
+            ours,
+            "3.70 > 2.58 > 1.24 dB",
+            status,
+        )
+    )
+    return claims
+
+
+def _first_step_below(xs: list[float], ys: list[float], level: float) -> float:
+    for x, y in zip(xs, ys, strict=True):
+        if math.isfinite(y) and y <= level:
+            return x
+    return math.inf
+
+
+def _convergence(data: _Data) -> Claim:
+    t = data.table("conv_ch_code.csv")
+    cols = ("DDPG", "REINFORCE", "A2C")
+    if t is None or not all(c in t[1] for c in cols):
+        return Claim(
+            "A2C converges fastest (BLER at 5 dB over training)",
+            "conv_ch_code.csv",
+            "not run",
+            "A2C converges the quickest",
+            NOT_RUN,
+        )
+    xs, table = t
+    # The BLER level every method reaches: the worst of the methods' best BLERs.
+    level = max(min((v for v in table[c] if math.isfinite(v)), default=math.inf) for c in cols)
+    steps = {c: _first_step_below(xs, table[c], level) for c in cols}
+    ok = math.isfinite(steps["A2C"]) and steps["A2C"] <= min(steps["DDPG"], steps["REINFORCE"])
+    ours = f"episodes to BLER ≤ {level:.3g}: " + ", ".join(
+        f"{c} {s:,.0f}" for c, s in steps.items()
+    )
+    return Claim(
+        "A2C converges fastest (BLER at 5 dB over training)",
+        "conv_ch_code.csv",
+        ours,
+        "A2C converges the quickest",
+        PASS if ok else FAIL,
+    )
+
+
+def _timing(out: Path) -> Claim:
+    name = "The learned code's encode-decode time is within 13% of Hamming(7,4)'s"
+    paper = f"323 vs 286 µs (+{PAPER_TIME_RATIO - 1:.0%})"
+    try:
+        bench = json.loads((out / BENCH_FILE).read_text())
+        learned, hamming = float(bench["learned_us"]), float(bench["hamming_us"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return Claim(name, BENCH_FILE, "not run (no bench result)", paper, NOT_RUN)
+    ratio = learned / hamming
+    ours = f"{learned:.2f} vs {hamming:.2f} µs ({ratio - 1:+.0%})"
+    return Claim(name, BENCH_FILE, ours, paper, PASS if ratio <= 1.13 else FAIL)
+
+
+# -------------------------------------------------------------------------------- beyond
+def _beyond(data: _Data) -> list[Claim]:
+    gains = data.gains()
+    sp, ok = [], []
+    ae, ae_ok = [], []
+    for (file, col), g in sorted(gains.items()):
+        v = g.get("GAP_TO_SP59_DB", math.nan)
+        if math.isfinite(v):
+            sp.append(f"{file.removesuffix('.csv')[10:]} {col} {v:+.2f} dB")
+            ok.append(v >= -SP59_TOLERANCE_DB)
+        a = g.get("GAP_TO_AE_DB", math.nan)
+        if col == "A2C" and math.isfinite(a):
+            ae.append(f"{file.removesuffix('.csv')[10:]} {a:+.2f} dB")
+            ae_ok.append(a <= AE_GAP_DB)
+    claims = [
+        Claim(
+            "No learned code beats the SP59 sphere-packing bound (sanity)",
+            GAINS_FILE,
+            "gap to SP59: " + "; ".join(sp) if sp else "not run",
+            "(beyond the paper)",
+            _verdict(ok),
+            beyond=True,
+        ),
+        Claim(
+            f"A2C is within {AE_GAP_DB:g} dB of AE (KNOWN CHANNEL)",
+            GAINS_FILE,
+            "gap to AE: " + "; ".join(ae) if ae else "not run",
+            "(beyond the paper)",
+            _verdict(ae_ok),
+            beyond=True,
+        ),
+    ]
+    t = data.table("ch_coding_awgn.csv")
+    if t is not None and "HAMMING" in t[1] and "HAMMING (SOFT)" in t[1]:
+        d = _mean_diff(t[1]["HAMMING"], t[1]["HAMMING (SOFT)"])
+        soft_ok = all(s < h for s, h in zip(t[1]["HAMMING (SOFT)"], t[1]["HAMMING"], strict=True))
+        claims.append(
+            Claim(
+                "Soft-decision ML decoding beats syndrome decoding at every SNR",
+                "ch_coding_awgn.csv",
+                f"mean BLER difference {d:.3g}",
+                "(beyond the paper)",
+                PASS if soft_ok else FAIL,
+                beyond=True,
+            )
+        )
+    else:
+        claims.append(
+            Claim(
+                "Soft-decision ML decoding beats syndrome decoding at every SNR",
+                "ch_coding_awgn.csv",
+                "not run",
+                "(beyond the paper)",
+                NOT_RUN,
+                beyond=True,
+            )
+        )
+    return claims
+
+
+def evaluate_claims(out: str | Path) -> list[Claim]:
+    """Check the paper's claims (and ours) against the CSVs of ``out``."""
+    out = Path(out)
+    data = _Data(out)
+    checks: list[Callable[[], list[Claim]]] = [
+        lambda: [_joint_beats_separate(data, "bsc", "the BSC")],
+        lambda: [_joint_beats_separate(data, "awgn", "AWGN")],
+        lambda: [_joint_beats_separate(data, "bn", "bursty noise")],
+        lambda: _real_vs_bpsk(data),
+        lambda: [_bursty_gap(data)],
+        lambda: [_bandwidth(data)],
+        lambda: _gain_claims(data),
+        lambda: [_convergence(data)],
+        lambda: [_timing(out)],
+        lambda: _beyond(data),
+    ]
+    return [c for check in checks for c in check()]
+
+
+def _md(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def _table(claims: list[Claim]) -> list[str]:
+    lines = ["| # | Claim | Data | Ours | Paper | Status |", "|---|---|---|---|---|---|"]
+    for i, c in enumerate(claims, 1):
+        cells = (c.claim, c.data, c.ours, c.paper, f"**{c.status}**")
+        lines.append(f"| {i} | " + " | ".join(_md(x) for x in cells) + " |")
+    return lines
+
+
+def _figures(out: Path) -> list[Path]:
+    """The PNGs of ``OUT/figures``, registry order first, then any others by name."""
+    pngs = {p.stem: p for p in sorted((out / "figures").glob("*.png"))}
+    ordered = [pngs.pop(name) for name in REGISTRY if name in pngs]
+    return ordered + list(pngs.values())
+
+
+def write_report(out: str | Path) -> tuple[Path, list[Claim]]:
+    """Write ``OUT/REPORT.md`` (atomically); returns its path and the claims.
+
+    Raises:
+        UsageError: ``out`` is not a folder.
+    """
+    from effcomm.experiments.reproduce import UsageError
+
+    out = Path(out)
+    if not out.is_dir():
+        raise UsageError(f"{out} is not a folder (the --out of a reproduction)")
+    claims = evaluate_claims(out)
+    paper = [c for c in claims if not c.beyond]
+    ours = [c for c in claims if c.beyond]
+    counts = ", ".join(f"{sum(c.status == s for c in paper)} {s}" for s in (PASS, FAIL, NOT_RUN))
+    lines = [
+        "# Reproduction report",
+        "",
+        f"Folder `{out}`, written {time.strftime('%Y-%m-%d %H:%M:%S %Z')} by `effcomm report`.",
+        "",
+        "## The paper's claims",
+        "",
+        f"{counts}. Each check compares point estimates averaged over the x grid (see "
+        "`effcomm.experiments.report` for the exact rule of each row); NOT RUN means a CSV or "
+        "column it needs is missing from `Data/`.",
+        "",
+        *_table(paper),
+        "",
+        "## Beyond the paper",
+        "",
+        *_table(ours),
+        "",
+        "## Figures",
+        "",
+    ]
+    figures = _figures(out)
+    for png in figures:
+        lines += [f"### {png.stem}", "", f"![{png.stem}]({png.relative_to(out).as_posix()})", ""]
+    if not figures:
+        lines += ["No figure in `figures/` yet.", ""]
+    text = "\n".join(lines)
+    path = atomic_write(out / REPORT_FILE, lambda tmp: tmp.write_text(text))
+    return path, claims

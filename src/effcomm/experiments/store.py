@@ -1,0 +1,355 @@
+"""Point folders of a sweep: one per task, holding its config (with a hash) and its result.
+
+A task (:class:`~effcomm.experiments.points.Task`) is one row of a column (LB, OPT, HAMMING,
+bounds) or all rows of a column that trains one model or one batched ensemble for the whole
+column (learned codes, guided-robot agents). Its folder is
+
+- ``OUT/runs/<csv stem>/<column>/<fidelity>-s<seed>/`` for a column task: the folder where the
+  trainer also keeps its model(s) (:func:`effcomm.experiments.points.run_dir`);
+- ``OUT/runs/<csv stem>/<column>/<fidelity>-s<seed>/row<i>/`` for a row task.
+
+Files: ``task.json`` (the config and its hash), ``running.json`` (pid, host and start time while
+it runs), ``error.txt`` (the traceback of a crash) and ``task_result.json``, written atomically
+and last. The result holds the point's estimates (value, 95% half-width, sample size), infos and
+x values, its config hash, a SHA-256 of that payload, and a SHA-256 of every other file in the
+folder at completion (checkpoints included), so a truncated or corrupt result or checkpoint is
+detected on the next run and the point recomputed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import socket
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import effcomm
+from effcomm.experiments.points import ROW_KINDS, Task, TaskResult, run_dir
+from effcomm.io import atomic_write
+from effcomm.runs import config_hash
+from effcomm.stats import Estimate
+
+__all__ = [
+    "ERROR_FILE",
+    "RESULT_FILE",
+    "RUNNING_FILE",
+    "STALE_AFTER_S",
+    "TASK_FILE",
+    "CorruptPointError",
+    "PointState",
+    "check_shared_runs",
+    "clear_markers",
+    "decode_result",
+    "encode_result",
+    "mark_running",
+    "point_state",
+    "read_folder",
+    "read_result",
+    "shared_run_folders",
+    "task_config",
+    "task_folder",
+    "task_hash",
+    "task_label",
+    "write_error",
+    "write_result",
+    "write_task",
+]
+
+TASK_FILE = "task.json"
+RESULT_FILE = "task_result.json"
+RUNNING_FILE = "running.json"
+ERROR_FILE = "error.txt"
+#: files of a point folder that are not part of its finished content (not in the manifest).
+_MARKERS = frozenset({RESULT_FILE, RUNNING_FILE, ERROR_FILE})
+
+
+class CorruptPointError(ValueError):
+    """A result file (or a file it vouches for) that cannot be trusted."""
+
+
+def _budget(task: Task) -> Any:
+    """The training budget behind a trained column (part of its hash: a new budget reruns)."""
+    from effcomm.experiments.points import COLUMN_KINDS
+
+    name = task.fidelity.name
+    if task.column.kind in COLUMN_KINDS:
+        from effcomm.train.channel_coding import FIDELITY_BUDGETS
+
+        budget = FIDELITY_BUDGETS.get(name)
+        return dataclasses.asdict(budget) if budget is not None else None
+    if task.column.kind in ROW_KINDS:
+        return None
+    from effcomm.train import guided_robot as gr
+
+    noiseless = task.column.kind == "HAMMING_DQN"
+    table = gr._NOISELESS_BUDGETS if noiseless else gr._JOINT_BUDGETS
+    return list(table.get(name, ()))
+
+
+def task_config(task: Task) -> dict[str, Any]:
+    """What determines a task's result (JSON-ready): the CSV's setting, the column, rows, seed,
+    fidelity, training budget, device and library version. Not the figure or the output folder,
+    so figures sharing a CSV (awgn_grid_world, bw_affec) share its points."""
+    csv, col = task.csv, task.column
+    return {
+        "csv": {
+            "file": csv.file,
+            "x": csv.x,
+            "problem": csv.problem,
+            "channel": csv.channel,
+            "points": list(csv.points),
+            "delta": csv.delta,
+            "M": csv.M,
+            "p_b": csv.p_b,
+        },
+        "column": {"name": col.name, "kind": col.kind, "mapping": col.mapping, "delta": col.delta},
+        "rows": list(task.rows),
+        "seed": task.seed,
+        "fidelity": dataclasses.asdict(task.fidelity),
+        "budget": _budget(task),
+        "device": task.device,
+        "version": effcomm.__version__,
+    }
+
+
+def task_hash(task: Task) -> str:
+    """:func:`effcomm.runs.config_hash` of :func:`task_config`."""
+    return config_hash(task_config(task))
+
+
+def task_folder(task: Task) -> Path:
+    """The task's point folder (see the module docstring)."""
+    base = run_dir(task)
+    if task.column.kind in ROW_KINDS:
+        return base / f"row{task.rows[0]}"
+    return base
+
+
+def task_label(task: Task) -> str:
+    """``"<csv> <column> row 3 seed 0"`` (or ``rows 0-6``) for messages."""
+    rows = task.rows
+    where = f"row {rows[0]}" if len(rows) == 1 else f"rows {rows[0]}-{rows[-1]}"
+    return f"{task.csv.file} {task.column.name} {where} seed {task.seed}"
+
+
+def _dump(obj: Any) -> str:
+    return json.dumps(obj, sort_keys=True, allow_nan=True)
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def encode_result(result: TaskResult) -> dict[str, Any]:
+    """A :class:`TaskResult` as JSON-ready data (floats round-trip exactly)."""
+    return {
+        "values": [[float(e.value), float(e.ci95), int(e.n)] for e in result.values],
+        "infos": [dict(i) for i in result.infos],
+        "xs": None if result.xs is None else [float(x) for x in result.xs],
+    }
+
+
+def decode_result(data: dict[str, Any]) -> TaskResult:
+    """Inverse of :func:`encode_result`."""
+    values = [Estimate(float(v), float(c), int(n)) for v, c, n in data["values"]]
+    xs = None if data["xs"] is None else [float(x) for x in data["xs"]]
+    return TaskResult(values, [dict(i) for i in data["infos"]], xs)
+
+
+def _unvouched(name: str, rel: str) -> bool:
+    """Files the result does not vouch for: hidden and temporary files, set-aside corrupt
+    checkpoints, pictures redrawn by other commands, TensorBoard event files."""
+    return name.startswith(".") or name.endswith((".corrupt", ".png")) or rel.split("/")[0] == "tb"
+
+
+def _manifest(folder: Path) -> dict[str, str]:
+    """SHA-256 of every file under ``folder`` but the markers, by relative path."""
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        rel = p.relative_to(folder).as_posix()
+        if p.is_file() and rel not in _MARKERS and not _unvouched(p.name, rel):
+            out[rel] = _sha256(p.read_bytes())
+    return out
+
+
+def write_task(task: Task, folder: Path | None = None) -> Path:
+    """Write ``task.json`` (config and hash) into the task's folder; returns the folder."""
+    folder = task_folder(task) if folder is None else folder
+    cfg = task_config(task)
+    text = json.dumps({**cfg, "config_hash": config_hash(cfg)}, indent=2) + "\n"
+    atomic_write(folder / TASK_FILE, lambda tmp: tmp.write_text(text))
+    return folder
+
+
+def write_result(task: Task, result: TaskResult, folder: Path | None = None) -> Path:
+    """Write ``task_result.json`` atomically (after everything else in the folder)."""
+    folder = task_folder(task) if folder is None else folder
+    payload = encode_result(result)
+    blob = {
+        "config_hash": task_hash(task),
+        "result": payload,
+        "result_sha256": _sha256(_dump(payload).encode()),
+        "files": _manifest(folder),
+        "finished": time.time(),
+    }
+    text = json.dumps(blob, indent=1, allow_nan=True) + "\n"
+    return atomic_write(folder / RESULT_FILE, lambda tmp: tmp.write_text(text))
+
+
+def read_result(task: Task, folder: Path | None = None) -> TaskResult | None:
+    """The stored result of ``task``; None if there is none or it has another config hash.
+
+    Raises:
+        CorruptPointError: the result file is truncated or altered, or a file it vouches for
+            (e.g. a checkpoint) is missing or changed.
+    """
+    folder = task_folder(task) if folder is None else folder
+    return read_folder(folder, task_hash(task), len(task.rows))
+
+
+def read_folder(folder: Path, expected_hash: str, rows: int | None = None) -> TaskResult | None:
+    """:func:`read_result` by folder and config hash (``rows``: the expected value count of a
+    result without x values of its own)."""
+    path = folder / RESULT_FILE
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError) as e:
+        raise CorruptPointError(f"{path} is unreadable ({e})") from None
+    try:
+        blob = json.loads(text)
+        payload = blob["result"]
+        if _sha256(_dump(payload).encode()) != blob["result_sha256"]:
+            raise CorruptPointError(f"{path}: checksum mismatch")
+        result = decode_result(payload)
+        files = dict(blob["files"])
+        stored_hash = blob["config_hash"]
+    except CorruptPointError:
+        raise
+    except (ValueError, KeyError, TypeError) as e:
+        raise CorruptPointError(f"{path} is truncated or corrupt ({type(e).__name__})") from None
+    if stored_hash != expected_hash:
+        return None
+    if rows is not None and result.xs is None and len(result.values) != rows:
+        raise CorruptPointError(f"{path} has {len(result.values)} values for {rows} rows")
+    for rel, digest in files.items():
+        f = folder / rel
+        try:
+            ok = _sha256(f.read_bytes()) == digest
+        except OSError:
+            raise CorruptPointError(f"{f} is missing") from None
+        if not ok:
+            raise CorruptPointError(f"{f} is truncated or corrupt (checksum mismatch)")
+    return result
+
+
+@dataclass(frozen=True)
+class PointState:
+    """What a point folder says: ``"done"``, ``"running"``, ``"failed"``, ``"corrupt"``,
+    ``"stale"`` (another config), ``"interrupted"`` (started, not finished, not running) or
+    ``"missing"``; ``detail`` explains it."""
+
+    state: str
+    detail: str = ""
+
+
+#: a running.json from another host counts as running while younger than this (seconds).
+STALE_AFTER_S = 900.0
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def point_state(folder: Path, expected_hash: str) -> PointState:
+    """Classify a point folder without changing it."""
+    try:
+        if read_folder(folder, expected_hash) is not None:
+            return PointState("done")
+        if (folder / RESULT_FILE).exists():
+            return PointState("stale", "its result has another config hash")
+    except CorruptPointError as e:
+        return PointState("corrupt", str(e))
+    running = folder / RUNNING_FILE
+    if running.exists():
+        try:
+            info = json.loads(running.read_text())
+            alive = (
+                _pid_alive(int(info["pid"]))
+                if info.get("host") == socket.gethostname()
+                else time.time() - running.stat().st_mtime < STALE_AFTER_S
+            )
+        except (OSError, ValueError, KeyError, TypeError):
+            alive = False
+        if alive:
+            return PointState("running", f"pid {info.get('pid')} on {info.get('host')}")
+    if (folder / ERROR_FILE).exists():
+        lines = (folder / ERROR_FILE).read_text(errors="replace").strip().splitlines()
+        return PointState("failed", lines[-1] if lines else "")
+    if running.exists():
+        return PointState("interrupted", "started but did not finish")
+    return PointState("missing")
+
+
+def mark_running(folder: Path, pid: int | None = None) -> None:
+    """Write ``running.json`` (pid, host, start time) and drop an old ``error.txt``."""
+    info = {
+        "pid": os.getpid() if pid is None else pid,
+        "host": socket.gethostname(),
+        "started": time.time(),
+    }
+    (folder / ERROR_FILE).unlink(missing_ok=True)
+    atomic_write(folder / RUNNING_FILE, lambda tmp: tmp.write_text(json.dumps(info) + "\n"))
+
+
+def write_error(folder: Path, exc: BaseException) -> str:
+    """Write ``error.txt`` with the traceback of ``exc``; returns its last line."""
+    text = "".join(traceback.format_exception(exc))
+    atomic_write(folder / ERROR_FILE, lambda tmp: tmp.write_text(text))
+    (folder / RUNNING_FILE).unlink(missing_ok=True)
+    return f"{type(exc).__name__}: {exc}"
+
+
+def shared_run_folders(task: Task) -> list[Path]:
+    """Run folders outside the task's own that it reuses: the noiseless DQN of HAMMING (HC/RC)
+    (the path of :func:`effcomm.experiments.grid_columns.noiseless_tables`)."""
+    if task.column.kind != "HAMMING_DQN":
+        return []
+    name = f"{task.fidelity.name}-s{task.seed}-delta{task.delta:g}"
+    return [Path(task.workdir) / "runs" / "noiseless_dqn" / name]
+
+
+def check_shared_runs(task: Task) -> list[str]:
+    """Make a corrupt shared run folder train again: a finished one whose files do not load has
+    its ``result.json`` moved aside. Returns one note per folder repaired."""
+    from effcomm.runs import RESULT, RunError, is_finished, load_run
+
+    notes = []
+    for folder in shared_run_folders(task):
+        if not is_finished(folder):
+            continue
+        try:
+            load_run(folder)
+        except RunError as e:
+            os.replace(folder / RESULT, folder / (RESULT + ".corrupt"))
+            notes.append(f"{e}: it will be trained again")
+    return notes
+
+
+def clear_markers(folder: Path) -> None:
+    """Remove ``running.json`` and ``error.txt`` (after a result was written)."""
+    for name in (RUNNING_FILE, ERROR_FILE):
+        (folder / name).unlink(missing_ok=True)

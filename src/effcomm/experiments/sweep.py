@@ -1,0 +1,238 @@
+"""Running a sweep of tasks with resume, failure isolation and one progress display.
+
+:func:`run_sweep` first reads every task's point folder (:mod:`effcomm.experiments.store`):
+a task whose result exists with the same config hash is not run again; a corrupt result or
+checkpoint is reported and the task rerun. The rest go to a backend
+(:mod:`effcomm.experiments.backends`); a task that fails is reported with its folder and error
+and the others go on. :func:`record_sweep` keeps the planned tasks in ``OUT/sweep.json`` for
+``effcomm status``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from effcomm.experiments.backends import BACKENDS, Outcome, run_local, run_ray, task_key
+from effcomm.experiments.points import Task, TaskResult
+from effcomm.experiments.store import (
+    RESULT_FILE,
+    CorruptPointError,
+    read_result,
+    task_folder,
+    task_hash,
+    task_label,
+)
+from effcomm.io import atomic_write
+
+try:
+    import fcntl
+except ImportError:  # not POSIX
+    fcntl = None
+
+__all__ = ["SWEEP_FILE", "Failure", "SweepRun", "load_sweep", "record_sweep", "run_sweep"]
+
+SWEEP_FILE = "sweep.json"
+
+
+@dataclass(frozen=True)
+class Failure:
+    """A task that failed: its label, point folder and one-line error."""
+
+    label: str
+    folder: Path
+    error: str
+
+    def __str__(self) -> str:
+        return f"FAILED {self.label}: {self.error} (see {self.folder / 'error.txt'})"
+
+
+@dataclass
+class SweepRun:
+    """The outcome of :func:`run_sweep`.
+
+    Attributes:
+        results: task key -> result, for every task that has one (cached or computed).
+        failures: the tasks that failed this time.
+        notes: one line per event worth telling (corrupt files found, config changes).
+        cached, computed: how many tasks were reused and run.
+    """
+
+    results: dict[str, TaskResult] = field(default_factory=dict)
+    failures: list[Failure] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    cached: int = 0
+    computed: int = 0
+
+
+class _Progress:
+    """One tqdm bar over points (rows of tasks): done (cached included), running, failed, ETA."""
+
+    def __init__(self, total: int, done: int, enabled: bool, desc: str) -> None:
+        self.bar = tqdm(
+            total=total,
+            initial=done,
+            desc=desc,
+            unit="pt",
+            disable=not enabled,
+            mininterval=0.5,
+            dynamic_ncols=True,
+        )
+        self._running: dict[int, int] = {}  # id(task) -> rows (a retried task counts once)
+        self.failed = 0
+        self._show()
+
+    @property
+    def running(self) -> int:
+        return sum(self._running.values())
+
+    def _show(self) -> None:
+        self.bar.set_postfix_str(f"running {self.running}, failed {self.failed}", refresh=True)
+
+    def start(self, task: Task) -> None:
+        self._running[id(task)] = len(task.rows)
+        self._show()
+
+    def finish(self, task: Task, ok: bool) -> None:
+        self._running.pop(id(task), None)
+        self.failed += 0 if ok else len(task.rows)
+        self.bar.update(len(task.rows))
+        self._show()
+
+    def write(self, line: str) -> None:
+        if self.bar.disable:
+            print(line, file=sys.stderr)
+        else:
+            self.bar.write(line, file=sys.stderr)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def run_sweep(
+    tasks: list[Task],
+    *,
+    backend: str = "local",
+    jobs: int = 1,
+    address: str | None = None,
+    progress: bool = True,
+    desc: str = "sweep",
+    on_note: Callable[[str], None] | None = None,
+) -> SweepRun:
+    """Run the tasks that have no valid result yet; return every task's result.
+
+    Args:
+        tasks: distinct tasks (by point folder).
+        backend: ``"local"`` or ``"ray"``.
+        jobs: worker processes of the local backend.
+        address: Ray cluster address (``backend="ray"``).
+        progress: show the progress bar.
+        on_note: where notes and failures are printed as they happen (default: stderr, above
+            the bar).
+
+    Raises:
+        ValueError: unknown backend.
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    run = SweepRun()
+    todo: list[Task] = []
+    for t in tasks:
+        key = task_key(t)
+        try:
+            res = read_result(t)
+        except CorruptPointError as e:
+            run.notes.append(f"{e}: recomputing {task_label(t)}")
+            res = None
+        else:
+            if res is None and (task_folder(t) / RESULT_FILE).exists():
+                run.notes.append(f"{task_label(t)}: the config changed, recomputing")
+        if res is None:
+            todo.append(t)
+        else:
+            run.results[key] = res
+            run.cached += 1
+    total = sum(len(t.rows) for t in tasks)
+    bar = _Progress(total, total - sum(len(t.rows) for t in todo), progress, desc)
+    say = on_note or bar.write
+    for note in run.notes:
+        say(f"note: {note}")
+
+    def on_done(task: Task, out: Outcome) -> None:
+        if out.result is not None:
+            run.results[task_key(task)] = out.result
+            run.computed += 1
+        else:
+            fail = Failure(task_label(task), task_folder(task), out.error or "unknown error")
+            run.failures.append(fail)
+            say(str(fail))
+        bar.finish(task, out.result is not None)
+
+    try:
+        if backend == "ray":
+            run_ray(todo, bar.start, on_done, address=address)
+        else:
+            run_local(todo, jobs, bar.start, on_done)
+    finally:
+        bar.close()
+    return run
+
+
+def record_sweep(out: Path, tasks: list[Task], command: list[str] | None = None) -> Path:
+    """Add ``tasks`` to ``OUT/sweep.json`` (atomically): key -> label and config hash, and
+    ``command`` to its list of commands.
+
+    Tasks of earlier sweeps into the same folder are kept (a later plan of the same point
+    replaces its entry), so ``effcomm status`` covers every figure reproduced into ``out``.
+    """
+    path = Path(out) / SWEEP_FILE
+    with _locked(Path(out)):  # two sweeps into one folder must not lose each other's tasks
+        return _record(path, out, tasks, command)
+
+
+@contextmanager
+def _locked(out: Path):
+    """An exclusive ``flock`` on ``OUT/.sweep.lock`` (where ``fcntl`` exists)."""
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / ".sweep.lock").open("a") as f:
+        if fcntl is not None:
+            fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            if fcntl is not None:
+                fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _record(path: Path, out: Path, tasks: list[Task], command: list[str] | None) -> Path:
+    data = load_sweep(out)
+    entries = data.get("tasks", {})
+    for t in tasks:
+        entries[task_key(t)] = {
+            "label": task_label(t),
+            "config_hash": task_hash(t),
+            "rows": len(t.rows),
+        }
+    commands = list(data.get("commands", []))
+    if command is not None and command not in commands:
+        commands.append(command)
+    blob: dict[str, Any] = {"updated": time.time(), "commands": commands, "tasks": entries}
+    text = json.dumps(blob, indent=1) + "\n"
+    return atomic_write(path, lambda tmp: tmp.write_text(text))
+
+
+def load_sweep(out: Path) -> dict[str, Any]:
+    """The content of ``OUT/sweep.json`` (empty if none; a corrupt one is treated as none)."""
+    try:
+        data = json.loads((Path(out) / SWEEP_FILE).read_text())
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) and isinstance(data.get("tasks"), dict) else {}

@@ -1,0 +1,45 @@
+"""Figure drawing: rows left empty and teams stuck at t_max."""
+
+import math
+
+import matplotlib.pyplot as plt
+
+from effcomm.experiments.plots import plot_figure
+from effcomm.experiments.points import make_tasks
+from effcomm.experiments.registry import FIDELITIES, REGISTRY
+
+
+def test_grid_plot_joins_computed_rows_and_marks_stuck_teams(tmp_path, monkeypatch):
+    fig = REGISTRY["awgn_grid_world"]
+    tables = {}
+    for csv in fig.csvs:
+        n = len(csv.points)
+        table = {c.name: [3.0 + 0.1 * i for i in range(n)] for c in csv.columns}
+        table["BINARY"] = [190.0 if i == 0 else 4.0 if i % 2 == 0 else math.nan for i in range(n)]
+        tables[csv.file] = ("SNR", list(csv.points), table)
+    drawn = []
+    monkeypatch.setattr(plt, "close", lambda f: drawn.append(f))
+    path = plot_figure(fig, tables, tmp_path / "f.png")
+    assert path.read_bytes()[:4] == b"\x89PNG"
+    ax = drawn[0].axes[0]
+    binary = next(ln for ln in ax.get_lines() if "BPSK" in str(ln.get_label()))
+    assert not any(math.isnan(y) for y in binary.get_ydata())
+    assert len(binary.get_xdata()) == 5  # rows 0, 2, 4, 6, 8
+    top = ax.get_ylim()[1]
+    assert top < 190.0  # the stuck point is drawn on the top edge, not squashing the rest
+    plt.close("all")
+
+
+def test_quick_trains_joint_columns_at_every_other_snr():
+    quick = FIDELITIES["quick"]
+    csv = REGISTRY["awgn_grid_world"].csvs[0]
+    binary = next(c for c in csv.columns if c.kind == "BINARY")
+    opt = next(c for c in csv.columns if c.kind == "OPT")
+    (task,) = make_tasks(csv, binary, 0, quick, "cpu")
+    assert task.rows == (0, 2, 4, 6, 8)
+    assert len(make_tasks(csv, opt, 0, quick, "cpu")) == 9
+    (full,) = make_tasks(csv, binary, 0, FIDELITIES["default"], "cpu")
+    assert full.rows == tuple(range(9))
+    bsc = REGISTRY["bsc_grid_world"].csvs[0]
+    (task,) = make_tasks(bsc, next(c for c in bsc.columns if c.kind == "BINARY"), 0, quick, "cpu")
+    assert task.rows == tuple(range(len(bsc.points)))  # the p_e sweep is trained everywhere

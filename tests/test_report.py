@@ -1,0 +1,147 @@
+"""`effcomm report`: claims checked against a hand-written OUT folder."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from effcomm.cli import main
+from effcomm.experiments.csvio import write_table
+from effcomm.experiments.report import evaluate_claims
+
+PE = [0.0, 0.1, 0.2]
+SNR = [0.0, 3.0, 6.0, 9.0]
+
+
+def _status(claims, start: str) -> str:
+    (c,) = [c for c in claims if c.claim.startswith(start)]
+    return c.status
+
+
+def _out(tmp_path: Path) -> Path:
+    data = tmp_path / "Data"
+    # BSC: joint (BINARY) below both separate columns at the noisy points: PASS.
+    write_table(
+        data / "bsc_grid_world.csv",
+        "PE",
+        PE,
+        {
+            "BINARY": [2.4, 3.0, 4.0],
+            "HAMMING (HC)": [2.4, 3.5, 5.0],
+            "HAMMING (RC)": [2.4, 3.6, 6.0],
+        },
+    )
+    # AWGN: separate beats joint (FAIL); REAL beats BINARY, most at low SNR (PASS, PASS).
+    write_table(
+        data / "awgn_grid_world.csv",
+        "SNR",
+        SNR,
+        {
+            "BINARY": [9.0, 6.0, 4.0, 3.0],
+            "REAL": [6.0, 4.5, 3.8, 2.9],
+            "HAMMING (HC)": [5.0, 4.0, 3.0, 2.5],
+            "HAMMING (RC)": [5.5, 4.1, 3.1, 2.6],
+        },
+    )
+    # M = 10 worse than M = 7 for BINARY: FAIL.
+    write_table(
+        data / "awgn_grid_world_m10.csv",
+        "SNR",
+        SNR,
+        {
+            "BINARY": [9.5, 6.5, 4.5, 3.5],
+            "REAL": [5.0, 4.0, 3.5, 2.8],
+        },
+    )
+    gains = data / "ch_coding_gains.csv"
+    gains.write_text(
+        "FILE,COLUMN,GAIN_OVER_HAMMING_DB,GAP_TO_SP59_DB,GAP_TO_AE_DB\n"
+        "ch_coding_awgn.csv,DDPG,1.000,3.000,2.000\n"
+        "ch_coding_awgn.csv,REINFORCE,-0.500,4.500,3.000\n"
+        "ch_coding_awgn.csv,A2C,2.000,2.000,0.500\n"
+    )
+    write_table(
+        data / "conv_ch_code.csv",
+        "Step",
+        [0, 10, 20, 30],
+        {
+            "DDPG": [0.9, 0.5, 0.2, 0.1],
+            "REINFORCE": [0.9, 0.6, 0.3, 0.08],
+            "A2C": [0.9, 0.2, 0.05, 0.01],
+        },
+    )
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures" / "bsc_grid_world.png").write_bytes(b"\x89PNG fake")
+    return tmp_path
+
+
+def test_claims_pass_fail_and_not_run(tmp_path):
+    claims = evaluate_claims(_out(tmp_path))
+    assert (
+        _status(claims, "Joint learning beats separate learning (Hamming(7,4)) over the BSC")
+        == "PASS"
+    )
+    assert (
+        _status(claims, "Joint learning beats separate learning (Hamming(7,4)) over AWGN") == "FAIL"
+    )
+    assert (
+        _status(claims, "Joint learning beats separate learning (Hamming(7,4)) over bursty")
+        == "NOT RUN"
+    )
+    assert _status(claims, "REAL channel inputs beat BPSK") == "PASS"
+    assert _status(claims, "REAL's gain over BPSK is largest at low SNR") == "PASS"
+    assert _status(claims, "M = 10 channel uses beat M = 7") == "FAIL"
+    assert _status(claims, "The gain of joint learning over separation is larger") == "NOT RUN"
+    assert _status(claims, "DDPG beats Hamming") == "PASS"
+    assert _status(claims, "REINFORCE beats Hamming") == "FAIL"
+    assert _status(claims, "A2C beats Hamming") == "PASS"
+    assert _status(claims, "A2C beats REINFORCE beats DDPG") == "FAIL"
+    assert _status(claims, "A2C converges fastest") == "PASS"
+    assert _status(claims, "The learned code's encode-decode time") == "NOT RUN"
+    assert _status(claims, "No learned code beats the SP59") == "PASS"
+    assert _status(claims, "A2C is within 1 dB of AE") == "PASS"
+    (c,) = [
+        c
+        for c in claims
+        if c.claim.startswith("Joint learning beats separate") and "BSC" in c.claim
+    ]
+    assert "joint 3.50 vs separate 4.25 steps" in c.ours  # mean over PE > 0
+
+
+def test_timing_claim_reads_the_bench_file(tmp_path):
+    out = _out(tmp_path)
+    (out / "bench").mkdir()
+    (out / "bench" / "encode_decode.json").write_text(
+        json.dumps({"learned_us": 3.0, "hamming_us": 2.0})
+    )
+    assert _status(evaluate_claims(out), "The learned code's encode-decode") == "FAIL"
+    (out / "bench" / "encode_decode.json").write_text(
+        json.dumps({"learned_us": 2.2, "hamming_us": 2.0})
+    )
+    assert _status(evaluate_claims(out), "The learned code's encode-decode") == "PASS"
+
+
+def test_report_command_writes_markdown_with_figures_and_table(tmp_path, capsys):
+    out = _out(tmp_path)
+    assert main(["report", str(out)]) == 0
+    assert "REPORT:" in capsys.readouterr().out
+    text = (out / "REPORT.md").read_text()
+    assert "![bsc_grid_world](figures/bsc_grid_world.png)" in text
+    assert "| **PASS** |" in text and "| **FAIL** |" in text and "| **NOT RUN** |" in text
+    assert "## Beyond the paper" in text
+
+
+def test_report_time_measures_the_a2c_code_and_hamming(tmp_path, capsys):
+    from effcomm.runs import save_run
+    from effcomm.train import train_channel_code
+
+    out = _out(tmp_path)
+    assert main(["report", str(out), "--time"]) == 2  # no trained A2C code yet
+    assert "holds no finished A2C run" in capsys.readouterr().err
+    code = train_channel_code("a2c", 5.0, episodes=2_000, batch_size=500, eval_snr_db=None)
+    save_run(out / "runs/ch_coding_awgn/a2c/quick-s0", {}, code.state_dict(), {})
+    assert main(["report", str(out), "--time"]) == 0
+    assert "encode+decode per message: learned" in capsys.readouterr().out
+    bench = json.loads((out / "bench" / "encode_decode.json").read_text())
+    assert bench["learned_us"] > 0 and bench["hamming_us"] > 0
+    assert _status(evaluate_claims(out), "The learned code's encode-decode") in ("PASS", "FAIL")

@@ -1,0 +1,393 @@
+"""Sweeps at scale: resume after kill -9 and Ctrl-C, corrupt files, seeds, failures, status."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from effcomm.experiments import points
+from effcomm.experiments import reproduce as rep
+from effcomm.experiments.aggregate import seed_mean_ci, t95
+from effcomm.experiments.csvio import read_table
+from effcomm.experiments.registry import ColumnSpec, CsvSpec, FigureSpec
+from effcomm.experiments.status import format_status, sweep_status
+from effcomm.experiments.store import RESULT_FILE, RUNNING_FILE
+from effcomm.experiments.sweep import SWEEP_FILE
+
+# Cheap columns (no training): 7 rows each, one task per row.
+GRID_COLS = ["OPT (HC)", "OPT (RC)", "LB"]
+
+
+def _cli(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "effcomm.cli",
+        "reproduce",
+        "bsc_grid_world",
+        "--columns",
+        ",".join(cols),
+        "--out",
+        str(out),
+        "--no-progress",
+        "--threads",
+        "1",
+        *extra,
+    ]
+
+
+def _results(out: Path) -> list[Path]:
+    return sorted(out.glob(f"runs/**/{RESULT_FILE}"))
+
+
+def _stamp(paths: list[Path]) -> dict[Path, tuple[int, int]]:
+    return {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in paths}
+
+
+def _interrupt_after(cmd: list[str], out: Path, finished: int, sig: int) -> subprocess.Popen:
+    """Start ``cmd`` and send ``sig`` once ``finished`` points have results."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 120
+    while len(_results(out)) < finished:
+        assert proc.poll() is None, f"the sweep ended before the interrupt: {proc.stderr.read()}"
+        assert time.monotonic() < deadline, "no point finished in time"
+        time.sleep(0.01)
+    assert proc.poll() is None, "the sweep ended before the interrupt"
+    proc.send_signal(sig)
+    proc.wait(timeout=60)
+    return proc
+
+
+def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_points(tmp_path):
+    total = 7 * len(GRID_COLS)
+    killed, clean = tmp_path / "killed", tmp_path / "clean"
+    proc = _interrupt_after(_cli(killed), killed, 3, signal.SIGKILL)
+    assert proc.returncode == -signal.SIGKILL
+    finished = _results(killed)
+    assert 3 <= len(finished) < total
+    before = _stamp(finished)
+
+    r = subprocess.run(_cli(killed), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"points: {len(finished)} reused, {total - len(finished)} computed, 0 failed" in r.stdout
+    assert _stamp(finished) == before  # finished points were neither recomputed nor rewritten
+
+    rep.reproduce("bsc_grid_world", clean, columns=GRID_COLS, progress=False)
+    name = "Data/bsc_grid_world.csv"
+    assert (killed / name).read_bytes() == (clean / name).read_bytes()
+
+
+def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path):
+    out, cols = tmp_path / "o", ["OPT (HC)", "LB"]
+    proc = _interrupt_after(_cli(out, "--jobs", "2", cols=cols), out, 2, signal.SIGINT)
+    assert proc.returncode == 130
+    err = proc.stderr.read()
+    assert "interrupted" in err and "run the same command again to resume" in err
+    assert "Traceback" not in err
+    n = len(_results(out))
+    time.sleep(0.3)
+    assert len(_results(out)) == n  # the workers were stopped with the driver
+    r = subprocess.run(_cli(out, cols=cols), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"points: {n} reused" in r.stdout
+
+
+@pytest.fixture
+def tiny_budget(monkeypatch):
+    from effcomm.train import channel_coding as cc
+
+    tiny = cc.Budget(episodes=40_000, batch_size=2_000, eval_every=20_000, eval_blocks=2_000)
+    monkeypatch.setitem(cc.FIDELITY_BUDGETS, "quick", tiny)
+
+
+def test_corrupt_result_and_truncated_checkpoint_are_reported_and_rerun(tmp_path, tiny_budget):
+    cols = ["HAMMING", "AE (KNOWN CHANNEL)"]
+    first = rep.reproduce("ch_coding_bler", tmp_path, columns=cols, progress=False)
+    assert (first.cached, first.computed) == (0, 7)
+    csv = tmp_path / "Data" / "ch_coding_awgn.csv"
+    reference = csv.read_bytes()
+    run = tmp_path / "runs" / "ch_coding_awgn"
+    ckpt = run / "ae_known_channel" / "quick-s0" / "checkpoint.pt"
+    ckpt.write_bytes(ckpt.read_bytes()[:200])  # truncated checkpoint
+    row = run / "hamming" / "quick-s0" / "row2" / RESULT_FILE
+    row.write_text(row.read_text()[:-40])  # truncated result
+
+    again = rep.reproduce("ch_coding_bler", tmp_path, columns=cols, progress=False)
+    assert (again.cached, again.computed) == (5, 2)
+    notes = "\n".join(again.notes)
+    assert "checkpoint.pt is truncated or corrupt" in notes and "recomputing" in notes
+    assert f"{row} is truncated or corrupt" in notes
+    assert csv.read_bytes() == reference
+
+
+def test_seeds_give_the_mean_and_a_t_interval_across_seeds(tmp_path):
+    res = rep.reproduce(
+        "ch_coding_bler", tmp_path, columns=["HAMMING", "SP59"], seeds=3, progress=False
+    )
+    assert res.computed == 6 * 3 + 6  # SP59 is exact: one seed
+    _, _, table = read_table(tmp_path / "Data" / "ch_coding_awgn.csv")
+    assert "SP59_CI95" not in table
+    for row in (0, 5):
+        per_seed = []
+        for s in range(3):
+            path = tmp_path / "runs" / "ch_coding_awgn" / "hamming" / f"quick-s{s}" / f"row{row}"
+            per_seed.append(json.loads((path / RESULT_FILE).read_text())["result"]["values"][0][0])
+        assert len(set(per_seed)) == 3  # independent seeds
+        mean = sum(per_seed) / 3
+        sd = math.sqrt(sum((v - mean) ** 2 for v in per_seed) / 2)
+        assert table["HAMMING"][row] == pytest.approx(mean, rel=1e-5)
+        assert table["HAMMING_CI95"][row] == pytest.approx(t95(3) * sd / math.sqrt(3), rel=1e-5)
+    assert t95(3) == pytest.approx(4.302653, rel=1e-6)
+    assert seed_mean_ci([1.0, math.nan]) == (1.0, pytest.approx(math.nan, nan_ok=True))
+
+
+def test_a_failing_point_is_reported_and_the_sweep_goes_on(tmp_path, monkeypatch, capsys):
+    from effcomm.cli import main
+
+    real = points.ROW_KINDS["LB"]
+
+    def lb_failing_on_row_2(task, row):
+        if row == 2:
+            raise RuntimeError("boom on row 2")
+        return real(task, row)
+
+    monkeypatch.setitem(points.ROW_KINDS, "LB", lb_failing_on_row_2)
+    code = main(
+        [
+            "reproduce",
+            "bsc_grid_world",
+            "--columns",
+            "LB,OPT (HC)",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ]
+    )
+    assert code == 1
+    err = capsys.readouterr().err
+    folder = tmp_path / "runs" / "bsc_grid_world" / "lb" / "quick-s0" / "row2"
+    assert (
+        f"FAILED bsc_grid_world.csv LB row 2 seed 0: RuntimeError: boom on row 2 "
+        f"(see {folder / 'error.txt'})" in err
+    )
+    assert "boom on row 2" in (folder / "error.txt").read_text()
+    _, _, table = read_table(tmp_path / "Data" / "bsc_grid_world.csv")
+    assert math.isnan(table["LB"][2]) and not any(math.isnan(v) for v in table["OPT (HC)"])
+
+    status = sweep_status(tmp_path)
+    assert (status.count("done"), status.count("failed"), status.total) == (13, 1, 14)
+    assert "FAILED" in format_status(status) and "boom on row 2" in format_status(status)
+
+    # A point with a live pid in running.json is running; a dead pid is interrupted; a folder
+    # without a result is missing.
+    (folder / "error.txt").unlink()
+    (folder / RUNNING_FILE).write_text(json.dumps({"pid": os.getpid(), "host": os.uname()[1]}))
+    assert sweep_status(tmp_path).count("running") == 1
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    ).stdout
+    (folder / RUNNING_FILE).write_text(json.dumps({"pid": int(dead), "host": os.uname()[1]}))
+    assert sweep_status(tmp_path).count("interrupted") == 1
+    (folder / RUNNING_FILE).unlink()
+    (tmp_path / "runs" / "bsc_grid_world" / "lb" / "quick-s0" / "row3" / RESULT_FILE).unlink()
+    assert sweep_status(tmp_path).count("missing") == 2
+
+    # The fixed rerun computes only the unfinished points.
+    monkeypatch.setitem(points.ROW_KINDS, "LB", real)
+    assert (
+        main(
+            [
+                "reproduce",
+                "bsc_grid_world",
+                "--columns",
+                "LB,OPT (HC)",
+                "--out",
+                str(tmp_path),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
+    assert "points: 12 reused, 2 computed, 0 failed" in capsys.readouterr().out
+    assert sweep_status(tmp_path).count("done") == 14
+
+
+def test_reproduce_all_skips_figures_with_needs_and_shares_points(tmp_path, monkeypatch):
+    lb = ColumnSpec("LB", "LB", "LB")
+    csv_a = CsvSpec("a.csv", "PE", "grid", "bsc", (0.0, 0.1), (lb,))
+    csv_b = CsvSpec("a.csv", "PE", "grid", "bsc", (0.0, 0.1), (lb,), panel="again")
+    figs = {
+        "one": FigureSpec("one", "one", (csv_a,)),
+        "two": FigureSpec("two", "two", (csv_b,)),
+        "vis": FigureSpec("vis", "vis", needs="a drawing"),
+    }
+    monkeypatch.setattr(rep, "REGISTRY", figs)
+    res = rep.reproduce_all(tmp_path, progress=False)
+    assert res.computed == 2  # the two figures share a.csv's points
+    assert "figure vis skipped: it needs a drawing" in res.notes
+    assert sorted(p.name for p in res.png_paths) == ["one.png", "two.png"]
+    assert len(json.loads((tmp_path / SWEEP_FILE).read_text())["tasks"]) == 2
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["--seeds", "0"], "--seeds must be an integer in 1..1000, got 0"),
+        (["--backend", "mpi"], "--backend must be one of local, ray, got 'mpi'"),
+        (["--address", "auto"], "--address needs --backend ray"),
+    ],
+)
+def test_bad_sweep_options_exit_2_with_one_line(args, expected, tmp_path, capsys):
+    from effcomm.cli import main
+
+    out = tmp_path / "o"
+    assert main(["reproduce", "bsc_grid_world", "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expected in err[0]
+    assert not out.exists()
+
+
+def test_all_rejects_columns_and_status_needs_a_sweep(tmp_path, capsys):
+    from effcomm.cli import main
+
+    assert main(["reproduce", "all", "--columns", "LB", "--out", str(tmp_path / "o")]) == 2
+    assert "--columns cannot be used with `reproduce all`" in capsys.readouterr().err
+    assert main(["status", str(tmp_path)]) == 2
+    assert f"{tmp_path} has no readable sweep.json" in capsys.readouterr().err
+    assert main(["report", str(tmp_path / "nope")]) == 2
+    assert "is not a folder" in capsys.readouterr().err
+
+
+def test_a_corrupt_shared_noiseless_dqn_is_set_to_train_again(tmp_path):
+    import torch
+
+    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+    from effcomm.experiments.store import check_shared_runs, shared_run_folders
+    from effcomm.runs import is_finished, save_run
+
+    csv = REGISTRY["bsc_grid_world"].csvs[0]
+    col = next(c for c in csv.columns if c.name == "HAMMING (HC)")
+    (task,) = points.make_tasks(csv, col, 0, FIDELITIES["quick"], "cpu", str(tmp_path))
+    (folder,) = shared_run_folders(task)
+    assert folder == tmp_path / "runs" / "noiseless_dqn" / "quick-s0-delta0"
+    save_run(folder, {"kind": "separation"}, {"p": torch.zeros(3)}, {"ok": True})
+    assert check_shared_runs(task) == [] and is_finished(folder)
+    ckpt = folder / "checkpoint.pt"
+    ckpt.write_bytes(ckpt.read_bytes()[:50])
+    (note,) = check_shared_runs(task)
+    assert "corrupt" in note and "trained again" in note and not is_finished(folder)
+
+
+def _kill_worker_on_row_2(task):
+    """Runs in a worker: dies like a segfault on row 2, computes the other rows."""
+    from effcomm.experiments.backends import execute, mark_running, task_folder
+
+    if task.rows == (2,):
+        task_folder(task).mkdir(parents=True, exist_ok=True)
+        mark_running(task_folder(task))
+        os._exit(3)
+    return execute(task)
+
+
+def test_a_dying_worker_fails_only_its_own_task(tmp_path):
+    from effcomm.experiments.backends import run_local
+    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+
+    csv = REGISTRY["bsc_grid_world"].csvs[0]
+    col = next(c for c in csv.columns if c.name == "LB")
+    tasks = points.make_tasks(csv, col, 0, FIDELITIES["quick"], "cpu", str(tmp_path))[1:4]
+    outcomes = {}
+    run_local(
+        tasks,
+        2,
+        lambda t: None,
+        lambda t, o: outcomes.setdefault(t.rows[0], o),
+        fn=_kill_worker_on_row_2,
+    )
+    assert sorted(outcomes) == [1, 2, 3]
+    assert [r for r, o in outcomes.items() if o.result is None] == [2]
+    assert "worker running this task failed" in outcomes[2].error
+    assert (
+        "BrokenProcessPool"
+        in (tmp_path / "runs/bsc_grid_world/lb/quick-s0/row2/error.txt").read_text()
+    )
+
+
+def test_backend_ray_without_ray_installed_is_a_usage_error(tmp_path, monkeypatch, capsys):
+    import importlib.util
+
+    from effcomm.cli import main
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda n, *a: None if n == "ray" else real(n))
+    assert main(["reproduce", "bsc_grid_world", "--backend", "ray", "--out", str(tmp_path)]) == 2
+    assert 'needs the ray package: pip install "effcomm[ray]"' in capsys.readouterr().err
+
+
+def test_a_full_disk_mid_run_is_a_clear_error_and_finished_points_are_kept(
+    tmp_path, monkeypatch, capsys
+):
+    import errno
+
+    from effcomm.cli import main
+
+    def full(path, *args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(rep, "write_table", full)
+    args = [
+        "reproduce",
+        "bsc_grid_world",
+        "--columns",
+        "LB",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+    ]
+    assert main(args) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "No space left on device" in err[0] and "bsc_grid_world.csv" in err[0]
+    assert len(_results(tmp_path)) == 7
+    monkeypatch.undo()
+    assert main(args) == 0
+    assert "points: 7 reused, 0 computed" in capsys.readouterr().out
+
+
+def test_column_values_average_seeds_by_x_and_skip_failed_tasks():
+    from effcomm.experiments.registry import FIDELITIES
+    from effcomm.stats import Estimate
+
+    col = ColumnSpec("A2C", "A2C", "A2C")
+    csv = CsvSpec("conv.csv", "Step", "coding", "awgn", (), (col,))
+    fid = FIDELITIES["quick"]
+    tasks = [points.Task(csv, col, (0,), s, fid) for s in range(3)]
+
+    def res(xs, vs):
+        return points.TaskResult([Estimate(v, math.nan, 0) for v in vs], [{}] * len(vs), xs)
+
+    seeded = [
+        (tasks[0], res([0, 10], [0.9, 0.5])),
+        (tasks[1], res([0, 10, 20], [0.8, 0.3, 0.1])),
+        (tasks[2], None),
+    ]
+    xs = [0.0, 10.0, 20.0]
+    values, notes = column_values_of(seeded, xs)
+    assert values["A2C"] == pytest.approx([0.85, 0.4, 0.1])
+    sd = 0.1 / math.sqrt(2)  # of 0.9 and 0.8
+    assert values["A2C_CI95"][0] == pytest.approx(t95(2) * sd / math.sqrt(2))
+    assert math.isnan(values["A2C_CI95"][2]) and notes == []  # one seed at x = 20
+
+
+def column_values_of(seeded, xs):
+    from effcomm.experiments.aggregate import column_values
+
+    return column_values(seeded, xs, {x: i for i, x in enumerate(xs)})
