@@ -3,12 +3,15 @@ PY ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# dev: the test tools; docs, mpe and ray: so that the docs build, the MPE conformance tests and
+# the Ray backend test run instead of skipping.
+EXTRAS ?= dev,docs,mpe,ray
 
-.PHONY: demo test lint format bench clean
+.PHONY: demo test lint format bench docs clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -d $(VENV) || $(PY) -m venv $(VENV)
-	$(BIN)/pip install -q -c constraints.txt -e ".[dev]"
+	$(BIN)/pip install -q -c constraints.txt -e ".[$(EXTRAS)]"
 	touch $(STAMP)
 
 # The demo computes the figure's columns that need no training (about 20 s); the full figure is
@@ -34,5 +37,8 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_env.py
 	$(BIN)/python bench/bench_hamming.py
 
+docs: $(STAMP)  ## the documentation site (user guide + API reference) into site/
+	$(BIN)/mkdocs build --strict
+
 clean:
-	rm -rf $(VENV) results
+	rm -rf $(VENV) results site

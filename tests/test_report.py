@@ -145,3 +145,25 @@ def test_report_time_measures_the_a2c_code_and_hamming(tmp_path, capsys):
     bench = json.loads((out / "bench" / "encode_decode.json").read_text())
     assert bench["learned_us"] > 0 and bench["hamming_us"] > 0
     assert _status(evaluate_claims(out), "The learned code's encode-decode") in ("PASS", "FAIL")
+
+
+def test_grid_beyond_rows_check_baselines_and_lb(tmp_path):
+    data = tmp_path / "Data"
+    write_table(
+        data / "bsc_grid_world.csv",
+        "PE",
+        PE,
+        {
+            "BINARY": [2.45, 3.0, 4.0],  # +3.2% over LB: PASS
+            "HAMMING (HC)": [2.4, 2.9, 4.9],  # within 5% of OPT (HC)
+            "HAMMING (RC)": [2.4, 3.2, 5.0],  # 3.2 vs 2.95: +8.5%: FAIL
+            "OPT (HC)": [2.4, 2.85, 4.7],
+            "OPT (RC)": [2.4, 2.95, 4.9],
+            "LB": [2.375, 2.375, 2.375],
+        },
+    )
+    claims = evaluate_claims(tmp_path)
+    assert _status(claims, "BINARY within 5% of LB") == "PASS"
+    assert _status(claims, "HAMMING (HC/RC) within 5%") == "FAIL"
+    (row,) = [c for c in claims if c.claim.startswith("HAMMING (HC/RC)")]
+    assert "RC: worst +8.5%" in row.ours and row.beyond

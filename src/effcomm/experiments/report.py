@@ -450,6 +450,42 @@ def _beyond(data: _Data) -> list[Claim]:
     return claims
 
 
+#: "within 5%": the issue's tolerance for strong baselines and for the noiseless joint agents.
+WITHIN = 0.05
+
+
+def _grid_beyond(data: _Data) -> list[Claim]:
+    """Baselines at full strength, and the joint agents at p_e = 0 against LB (bsc, delta = 0)."""
+    t = data.table("bsc_grid_world.csv")
+    sep_name = "HAMMING (HC/RC) within 5% of OPT (HC/RC) at every p_e (strong baselines)"
+    lb_name = "BINARY within 5% of LB at p_e = 0"
+    if t is None:
+        return [Claim(n, "bsc_grid_world.csv", "not run", "(beyond the paper)", NOT_RUN, True)
+                for n in (sep_name, lb_name)]  # fmt: skip
+    xs, cols = t
+    out = []
+    worst, ok = [], []
+    for m in ("HC", "RC"):
+        h, o = cols.get(f"HAMMING ({m})"), cols.get(f"OPT ({m})")
+        if h and o:
+            r = max(a / b - 1 for a, b in zip(h, o, strict=True) if math.isfinite(a))
+            worst.append(f"{m}: worst {100 * r:+.1f}%")
+            ok.append(r <= WITHIN)
+    out.append(Claim(sep_name, "bsc_grid_world.csv", "; ".join(worst) or "not run",
+                     "(beyond the paper)", _verdict(ok), True))  # fmt: skip
+    b, lb = cols.get("BINARY"), cols.get("LB")
+    if b and lb and 0.0 in xs and math.isfinite(b[xs.index(0.0)]):
+        i = xs.index(0.0)
+        r = b[i] / lb[i] - 1
+        out.append(Claim(lb_name, "bsc_grid_world.csv", f"{b[i]:.3f} vs LB {lb[i]:.3f} "
+                         f"({100 * r:+.1f}%)", "(beyond the paper)",
+                         PASS if r <= WITHIN else FAIL, True))  # fmt: skip
+    else:
+        out.append(Claim(lb_name, "bsc_grid_world.csv", "not run", "(beyond the paper)",
+                         NOT_RUN, True))  # fmt: skip
+    return out
+
+
 def evaluate_claims(out: str | Path) -> list[Claim]:
     """Check the paper's claims (and ours) against the CSVs of ``out``."""
     out = Path(out)
@@ -465,6 +501,7 @@ def evaluate_claims(out: str | Path) -> list[Claim]:
         lambda: [_convergence(data)],
         lambda: [_timing(out)],
         lambda: _beyond(data),
+        lambda: _grid_beyond(data),
     ]
     return [c for check in checks for c in check()]
 

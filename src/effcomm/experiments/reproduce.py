@@ -348,9 +348,10 @@ def reproduce_all(
         plan, out, fidelity, seed, seeds, jobs, device, progress, backend, address, command,
         "all", result,
     )  # fmt: skip
-    vis = _bsc_vis(out, fidelity, seed, device, None, ReproduceResult())
-    result.notes += vis.notes
-    result.png_paths.append(vis.png_path)
+    if "bsc_vis" in REGISTRY:  # after the sweep: it reuses the bsc_grid_world agents
+        vis = _bsc_vis(out, fidelity, seed, device, None, ReproduceResult())
+        result.notes += vis.notes
+        result.png_paths += vis.png_paths
     return result
 
 

@@ -1,0 +1,79 @@
+"""Joint-learning variants of the BINARY team at p_e = 0, 0.1 and 0.2 (3-member ensemble, one
+torch thread, a wall-clock budget), each evaluated greedily on 5,000 episodes.
+
+The variants are `+`-joined parts applied to the `quick` config (with lambda = 20K episodes and a
+30K-episode scout delay, the pre-change settings, unless a part changes them):
+
+    base      the paper's joint DQNs from a random scout network
+    hamming   scout fitted first to a Hamming(7,4) decoder + random move permutation
+    balanced  scout fitted first to a random balanced code
+    frozen    the scout never trains (the guide alone learns to use the scout's code)
+    seps      the scout explores with epsilon 0.05 throughout
+    slow      scout learning rate 1e-4 (10x below the guide's)
+    ctde      the scout regresses on r + gamma V_guide(s') (centralised target)
+
+    .venv/bin/python bench/bench_joint_variants.py hamming+slow --seconds 300
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+import torch
+
+import effcomm.train.guided_robot as gr
+from effcomm.agents.exploration import EpsilonSchedule
+from effcomm.evaluation import episode_lengths
+
+P_E = (0.0, 0.1, 0.2)
+
+
+def variant_overrides(variant: str) -> dict:
+    over: dict = {
+        "scout_delay_episodes": 30_000,
+        "epsilon": EpsilonSchedule(decay_episodes=20_000.0),
+        "scout_init_code": False,
+        "scout": gr._FAST_DQN,
+    }
+    for part in variant.split("+"):
+        if part == "hamming":
+            over.update(scout_init_code="hamming", scout_init_steps=1000)
+        elif part == "balanced":
+            over["scout_init_code"] = True
+        elif part == "frozen":
+            over["scout_delay_episodes"] = 10**9
+        elif part == "seps":
+            over["scout_epsilon"] = EpsilonSchedule(eps_0=0.05, eps_end=0.05)
+        elif part == "slow":
+            over["scout"] = replace(gr._FAST_DQN, lr=1e-4)
+        elif part == "ctde":
+            over["scout_target"] = "guide"
+        elif part != "base":
+            raise SystemExit(f"unknown variant part {part!r}")
+    return over
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("variant")
+    ap.add_argument("--seconds", type=float, default=300.0)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    cfg = gr.default_joint_config(
+        "quick", channels=tuple(gr.ChannelSpec("bsc", p_e=p) for p in P_E), seed=args.seed,
+        **variant_overrides(args.variant),
+    )  # fmt: skip
+    cfg = replace(cfg, max_seconds=args.seconds, episodes=10**9, env_steps=None)
+    tj = gr.train_joint(cfg)
+    cells = []
+    for k, p in enumerate(P_E):
+        st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
+        cells.append(f"p_e={p}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} ({st.truncated} trunc)")
+    print(f"{args.variant} seed {args.seed} {args.seconds:.0f}s {tj.updates} updates | "
+          + " | ".join(cells))  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
