@@ -302,14 +302,17 @@ _FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
 #: name -> (episodes, env steps per member, num_envs, updates_per_step, lambda in episodes, scout
 #: delay in episodes). The env-step budget binds: at 1 update of 256 per vector step of 256 envs,
 #: a 14-member bsc_grid_world ensemble takes about 2 ms per member-update on one core
-#: (bench/README.md), so ``quick`` (1M env steps, ~3.9K updates) keeps the largest figure
-#: (bn_grid_world, 72 members) within 10 minutes on 2 cores, and ``default`` (12M) within an hour.
+#: (bench/README.md), so ``quick`` (3M env steps, ~11.7K updates; with the SNR sweeps' joint
+#: columns trained at 3 of their 9 SNRs, see ``Fidelity.joint_snr_stride``) keeps every figure
+#: within 10 minutes on 2 cores, and ``default`` (12M, every point) within about an hour.
+#: ``quick`` is a smoke-level budget: the joint teams have left the deadlock but are far from
+#: converged (7-15 steps at p_e <= 0.1).
 _JOINT_BUDGETS: dict[str, tuple[int, int, int, float, float, int]] = {
-    "quick": (10**9, 1_000_000, 256, 1.0, 10_000.0, 3_000),
+    "quick": (10**9, 3_000_000, 256, 1.0, 2_000.0, 1_000),
     "default": (10**9, 12_000_000, 256, 1.0, 20_000.0, 30_000),
 }
 _NOISELESS_BUDGETS: dict[str, tuple[int, int, int, float, float]] = {
-    "quick": (300_000, 10_000_000, 256, 1.0, 10_000.0),
+    "quick": (1_000_000, 10_000_000, 256, 1.0, 10_000.0),
     "default": (3_000_000, 12_000_000, 256, 1.0, 30_000.0),
 }
 
