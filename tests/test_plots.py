@@ -30,13 +30,13 @@ def test_grid_plot_joins_computed_rows_and_marks_stuck_teams(tmp_path, monkeypat
     plt.close("all")
 
 
-def test_quick_trains_joint_columns_at_3_of_9_snrs():
+def test_quick_trains_joint_columns_at_the_ends_of_the_snr_sweeps():
     quick = FIDELITIES["quick"]
     csv = REGISTRY["awgn_grid_world"].csvs[0]
     binary = next(c for c in csv.columns if c.kind == "BINARY")
     opt = next(c for c in csv.columns if c.kind == "OPT")
     (task,) = make_tasks(csv, binary, 0, quick, "cpu")
-    assert task.rows == (0, 4, 8)
+    assert task.rows == (0, 8)
     assert len(make_tasks(csv, opt, 0, quick, "cpu")) == 9
     (full,) = make_tasks(csv, binary, 0, FIDELITIES["default"], "cpu")
     assert full.rows == tuple(range(9))

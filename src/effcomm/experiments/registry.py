@@ -115,8 +115,8 @@ class Fidelity:
         bler_max_blocks: ...or at this many blocks.
         joint_snr_stride: the joint-learning columns (BINARY, REAL) of the grid-world SNR
             sweeps are trained at every this-many-th SNR (the others stay empty in the CSV):
-            ``quick`` trains 3 of the 9 (0, 12, 23 dB), which keeps bn_grid_world within 10
-            minutes.
+            ``quick`` trains 2 of the 9 (0 and 23 dB), which keeps bn_grid_world within 10
+            minutes (3 of 9 took 12.5 minutes on a loaded machine).
     """
 
     name: str
@@ -132,7 +132,7 @@ FIDELITIES: dict[str, Fidelity] = {
         eval_episodes=2_000,
         bler_max_errors=200,
         bler_max_blocks=100_000,
-        joint_snr_stride=4,
+        joint_snr_stride=8,
     ),
     "default": Fidelity("default", 10_000, 200, 10_000_000),
     "paper": Fidelity("paper", 10_000, 200, 10_000_000),

@@ -303,7 +303,7 @@ _FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
 #: delay in episodes). The env-step budget binds: at 1 update of 256 per vector step of 256 envs,
 #: a 14-member bsc_grid_world ensemble takes about 2 ms per member-update on one core
 #: (bench/README.md), so ``quick`` (3M env steps, ~11.7K updates; with the SNR sweeps' joint
-#: columns trained at 3 of their 9 SNRs, see ``Fidelity.joint_snr_stride``) keeps every figure
+#: columns trained at 2 of their 9 SNRs, see ``Fidelity.joint_snr_stride``) keeps every figure
 #: within 10 minutes on 2 cores, and ``default`` (12M, every point) within about an hour.
 #: ``quick`` is a smoke-level budget: the joint teams have left the deadlock but are far from
 #: converged (7-15 steps at p_e <= 0.1).
