@@ -1,17 +1,6 @@
-"""Shared timing helper of the benchmark scripts (run as ``python bench/<script>.py``)."""
+"""Shared timing helper of the benchmark scripts (run as ``python bench/<script>.py``): the
+package's own, so the benchmarks and ``effcomm report --time`` time the same way."""
 
-from __future__ import annotations
+from effcomm.experiments.timing import best_time
 
-import time
-from collections.abc import Callable
-
-
-def best_time(fn: Callable[[], object], repeats: int) -> float:
-    """The fastest of ``repeats`` timed calls of ``fn`` (seconds), after one warm-up call."""
-    fn()
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+__all__ = ["best_time"]

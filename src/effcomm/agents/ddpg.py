@@ -17,7 +17,7 @@ import torch
 from torch import Tensor, nn
 
 from effcomm.agents.dqn import EnsembleMLP, soft_update
-from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD
+from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD, check_learning_config
 from effcomm.channels.base import power_normalize
 
 __all__ = ["DDPG", "DDPGConfig"]
@@ -53,14 +53,7 @@ class DDPGConfig:
         for name in ("actor_lr", "critic_lr"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
-        if not 0.0 <= self.gamma <= 1.0:
-            raise ValueError(f"gamma must be in [0, 1], got {self.gamma!r}")
-        if not 0.0 <= self.tau <= 1.0:
-            raise ValueError(f"tau must be in [0, 1], got {self.tau!r}")
-        if int(self.batch_size) < 1:
-            raise ValueError(f"batch_size must be >= 1, got {self.batch_size!r}")
-        if int(self.replay_capacity) < 1:
-            raise ValueError(f"replay_capacity must be >= 1, got {self.replay_capacity!r}")
+        check_learning_config(self)
         if self.ou_theta < 0 or self.ou_sigma < 0:
             raise ValueError("ou_theta and ou_sigma must be >= 0")
 

@@ -19,7 +19,7 @@ import torch
 from torch import Tensor, nn
 
 from effcomm.agents.exploration import epsilon_greedy
-from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD
+from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD, check_learning_config
 
 __all__ = ["DQN", "DQNConfig", "EnsembleMLP", "soft_update"]
 
@@ -127,14 +127,7 @@ class DQNConfig:
     def __post_init__(self) -> None:
         if not self.lr > 0:
             raise ValueError(f"lr must be > 0, got {self.lr!r}")
-        if not 0.0 <= self.gamma <= 1.0:
-            raise ValueError(f"gamma must be in [0, 1], got {self.gamma!r}")
-        if not 0.0 <= self.tau <= 1.0:
-            raise ValueError(f"tau must be in [0, 1], got {self.tau!r}")
-        if int(self.batch_size) < 1:
-            raise ValueError(f"batch_size must be >= 1, got {self.batch_size!r}")
-        if int(self.replay_capacity) < 1:
-            raise ValueError(f"replay_capacity must be >= 1, got {self.replay_capacity!r}")
+        check_learning_config(self)
         if self.init_std is not None and not self.init_std > 0:
             raise ValueError(f"init_std must be > 0 or None, got {self.init_std!r}")
         if any(int(h) < 1 for h in self.hidden):

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 from torch import nn
 
-__all__ = ["PAPER_HIDDEN", "PAPER_INIT_STD", "mlp"]
+__all__ = ["PAPER_HIDDEN", "PAPER_INIT_STD", "check_learning_config", "mlp"]
 
 PAPER_HIDDEN: tuple[int, ...] = (64, 64)
 PAPER_INIT_STD = 0.01
@@ -43,3 +43,16 @@ def mlp(
                 nn.init.normal_(m.weight, 0.0, init_std)
                 nn.init.zeros_(m.bias)
     return net
+
+
+def check_learning_config(cfg: object) -> None:
+    """The checks every learner config shares: ``gamma`` and ``tau`` in [0, 1], ``batch_size``
+    and ``replay_capacity`` >= 1 (ValueError naming the field and its range)."""
+    for name in ("gamma", "tau"):
+        v = getattr(cfg, name)
+        if not 0.0 <= v <= 1.0:
+            raise ValueError(f"{name} must be in [0, 1], got {v!r}")
+    for name in ("batch_size", "replay_capacity"):
+        v = getattr(cfg, name)
+        if int(v) < 1:
+            raise ValueError(f"{name} must be >= 1, got {v!r}")

@@ -29,6 +29,7 @@ from torch import Tensor
 from effcomm.agents.ddpg import DDPG, DDPGConfig
 from effcomm.agents.dqn import DQN, DQNConfig
 from effcomm.agents.exploration import epsilon_greedy
+from effcomm.agents.nets import check_learning_config
 from effcomm.agents.replay import ReplayBuffer
 from effcomm.envs.guided_robot import message_index_to_symbols
 
@@ -92,14 +93,7 @@ class LearnerConfig:
     def __post_init__(self) -> None:
         if not self.lr > 0:
             raise ValueError(f"lr must be > 0, got {self.lr!r}")
-        if not 0.0 <= self.gamma <= 1.0:
-            raise ValueError(f"gamma must be in [0, 1], got {self.gamma!r}")
-        if not 0.0 <= self.tau <= 1.0:
-            raise ValueError(f"tau must be in [0, 1], got {self.tau!r}")
-        if int(self.batch_size) < 1:
-            raise ValueError(f"batch_size must be >= 1, got {self.batch_size!r}")
-        if int(self.replay_capacity) < 1:
-            raise ValueError(f"replay_capacity must be >= 1, got {self.replay_capacity!r}")
+        check_learning_config(self)
         if not self.noise_std >= 0:
             raise ValueError(f"noise_std must be >= 0, got {self.noise_std!r}")
 

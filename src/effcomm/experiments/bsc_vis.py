@@ -30,7 +30,7 @@ from effcomm.channels import BSC
 from effcomm.codes import hc_mapping
 from effcomm.envs import GuidedRobotVecEnv
 from effcomm.envs.guided_robot import MOVES
-from effcomm.experiments.points import GRID_L, GRID_T_MAX
+from effcomm.experiments.points import GRID_L, GRID_T_MAX, Task, run_dir
 from effcomm.io import atomic_write
 from effcomm.play import EpisodeTrace, render_episode, trace_episode
 
@@ -163,7 +163,6 @@ def plot_bsc_vis(separate: EpisodeTrace, joint: EpisodeTrace, path: str | Path) 
 def _agents(out: Path, fidelity_name: str, seed: int, device: str):
     """The bsc_grid_world BINARY member at p_e = 0.2 and the noiseless DQN (loaded or trained)."""
     from effcomm.experiments.grid_columns import noiseless_tables, train_joint_rows
-    from effcomm.experiments.points import Task
     from effcomm.experiments.registry import FIDELITIES, REGISTRY
     from effcomm.runs import is_finished
     from effcomm.train.checkpoint import load_run
@@ -173,8 +172,6 @@ def _agents(out: Path, fidelity_name: str, seed: int, device: str):
     col = next(c for c in csv.columns if c.kind == "BINARY")
     row = list(csv.points).index(VIS_P_E)
     task = Task(csv, col, (row,), seed, FIDELITIES[fidelity_name], device, str(out))
-    from effcomm.experiments.points import run_dir
-
     folder = run_dir(task) / f"row{row}"
     notes = []
     if is_finished(folder):

@@ -354,6 +354,7 @@ def default_joint_config(
         updates_per_step=ups,
         learning_starts=1024,
         scout_delay_episodes=delay,
+        # in episodes: about 2,000 / (mean episode length) curve points over the budget
         history_every=max(env_steps // 2_000, 1),
     )
     return replace(cfg, **overrides)
