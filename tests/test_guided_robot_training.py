@@ -239,3 +239,29 @@ def test_interrupted_joint_training_resumes_bit_for_bit(tmp_path):
             assert torch.equal(a, b)
         assert whole.history.episodes == resumed.history.episodes
         assert (folder / "metrics.csv").read_text().count("\n") == len(whole.history.episodes) + 1
+
+
+def test_interrupted_noiseless_training_resumes_bit_for_bit(tmp_path):
+    from effcomm.runs import Checkpointer, MetricsLog
+
+    cfg = _small_noiseless(episodes=10**9, env_steps=32 * 200, history_every=10)
+    whole = train_noiseless_dqn(cfg)
+    ck = Checkpointer(tmp_path / "train_state.pt", every_s=None, every_steps=25, tag="t")
+    points = len(whole.history.episodes)
+    assert points >= 4
+    seen = []
+
+    def stop(ep, s, snap):
+        seen.append(ep)
+        if len(seen) == points // 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train_noiseless_dqn(cfg, progress=stop, checkpoint=ck, metrics=MetricsLog(tmp_path))
+    assert ck.saves >= 1
+    resumed = train_noiseless_dqn(cfg, checkpoint=ck, metrics=MetricsLog(tmp_path))
+    for a, b in zip(whole.q.parameters(), resumed.q.parameters(), strict=True):
+        assert torch.equal(a, b)
+    assert torch.equal(whole.tables, resumed.tables)
+    assert whole.history.episodes == resumed.history.episodes
+    assert (tmp_path / "metrics.csv").read_text().count("\n") == points + 1

@@ -76,8 +76,7 @@ def train_joint_rows(task: Task, resumable: bool = False):
     (``train_state.pt``, removed by the caller once the result is saved) and an interrupted
     training resumes from it; ``metrics.csv`` logs the training curve.
     """
-    from effcomm.runs import Checkpointer, MetricsLog, config_hash
-    from effcomm.train.guided_robot import config_to_dict, default_joint_config, train_joint
+    from effcomm.train.guided_robot import default_joint_config, train_joint
 
     csv, rows = task.csv, task.rows
     guide = "real" if task.column.kind == "REAL" else "binary"
@@ -89,19 +88,28 @@ def train_joint_rows(task: Task, resumable: bool = False):
         M=csv.M,
         seed=_seed(task, csv.file, task.column.name),
     )
-    if not resumable:
-        trained = train_joint(cfg)
-    else:
-        folder = run_dir(task)
-        ckpt = Checkpointer(folder / TRAIN_STATE, every_s=CHECKPOINT_EVERY_S,
-                            tag=config_hash(config_to_dict(cfg)), on_note=_note)  # fmt: skip
-        metrics = MetricsLog(folder)
-        trained = train_joint(cfg, checkpoint=ckpt, metrics=metrics)
-        metrics.close()
+    trained = _train(train_joint, cfg, run_dir(task) if resumable else None)
     return [trained[i] for i in range(len(rows))]
 
 
 TRAIN_STATE = "train_state.pt"
+
+
+def _train(trainer, cfg, folder: Path | None):
+    """``trainer(cfg)``; with a ``folder``, checkpointed there (``train_state.pt``, resumed
+    if its tag matches ``cfg``'s hash) and logged to its ``metrics.csv``."""
+    from effcomm.runs import Checkpointer, MetricsLog, config_hash
+    from effcomm.train.guided_robot import config_to_dict
+
+    if folder is None:
+        return trainer(cfg)
+    ckpt = Checkpointer(folder / TRAIN_STATE, every_s=CHECKPOINT_EVERY_S,
+                        tag=config_hash(config_to_dict(cfg)), on_note=_note)  # fmt: skip
+    metrics = MetricsLog(folder)
+    try:
+        return trainer(cfg, checkpoint=ckpt, metrics=metrics)
+    finally:
+        metrics.close()
 
 
 def _note(line: str) -> None:
@@ -147,10 +155,11 @@ def noiseless_tables(task: Task) -> torch.Tensor:
     cfg = default_noiseless_config(
         task.fidelity.name, deltas=(task.delta,), seed=_seed(task, "noiseless", task.delta)
     )
-    trained = train_noiseless_dqn(cfg)
+    trained = _train(train_noiseless_dqn, cfg, folder)
     table = trained.tables[0]
     save_separation(folder, table, "HC", ChannelSpec("noiseless"), task.delta,
                     {"wall_seconds": trained.wall_seconds}, L=GRID_L, t_max=GRID_T_MAX)  # fmt: skip
+    (folder / TRAIN_STATE).unlink(missing_ok=True)  # the run is saved
     return table
 
 
@@ -178,7 +187,8 @@ def _convergence(task: Task) -> TaskResult:
         task.fidelity.name, channels=(spec,), deltas=(0.0,), guide=guide, M=7,
         seed=_seed(task, task.csv.file, task.column.name),
     )  # fmt: skip
-    trained = train_joint(cfg)
+    trained = _train(train_joint, cfg, run_dir(task))
+    (run_dir(task) / TRAIN_STATE).unlink(missing_ok=True)  # the curve goes into the result
     xs = [float(e) for e in trained.history.episodes]
     values = [Estimate(float(s[0]), float("nan"), 0) for s in trained.history.steps]
     return TaskResult(values, [{} for _ in values], xs)

@@ -825,21 +825,23 @@ def train_joint(
             start += time.perf_counter() - t_cb  # callback time is not training time
         if checkpoint is not None:
             checkpoint.maybe_save(steps, train_state)
-        if int(rec.total.min()) >= c.episodes:
-            break
-        if c.env_steps is not None and steps * N >= c.env_steps:
-            break
-        if c.max_seconds is not None and elapsed >= c.max_seconds:
+        if _budget_spent(c, rec, steps * N, elapsed):
             break
     return snapshot(time.perf_counter() - start)
 
 
-def train_noiseless_dqn(config: NoiselessConfig, progress: Any = None) -> TrainedNoiseless:
+def train_noiseless_dqn(
+    config: NoiselessConfig,
+    progress: Any = None,
+    checkpoint: Checkpointer | None = None,
+    metrics: MetricsLog | None = None,
+) -> TrainedNoiseless:
     """Train the DQN of separate learning on the noiseless MDP, ``K = len(deltas)`` side by side.
 
     The MDP is ``effcomm/GuidedRobot-v0`` (its vectorised core, a
     :class:`~effcomm.envs.guided_robot.GuidedRobotVecEnv` stepped without a channel). The
-    schedule is that of :func:`train_joint`.
+    schedule, ``progress``, ``checkpoint`` (bit-for-bit resume on CPU) and ``metrics`` are those
+    of :func:`train_joint`.
 
     Returns:
         :class:`TrainedNoiseless`; ``.tables[k]`` is the ``[L^2, L^2]`` greedy move table to pass
@@ -873,9 +875,34 @@ def train_noiseless_dqn(config: NoiselessConfig, progress: Any = None) -> Traine
         )  # fmt: skip
 
     start = time.perf_counter()
+
+    def train_state() -> dict[str, Any]:
+        return {
+            "dqn": dqn.state_dict(), "optimizer": dqn.optimizer.state_dict(),
+            "buf": capture_state(buf), "rec": capture_state(rec),
+            "envs": [capture_state(e) for e in envs], "gen": gen.get_state(),
+            "credit": credit, "updates": updates, "steps": steps,
+            "seconds": time.perf_counter() - start,
+            "metrics": None if metrics is None else metrics.state(),
+        }  # fmt: skip
+
+    saved = None if checkpoint is None else checkpoint.load()
+    if saved is not None:
+        dqn.load_state_dict(saved["dqn"])
+        dqn.optimizer.load_state_dict(saved["optimizer"])
+        restore_state(buf, saved["buf"])
+        restore_state(rec, saved["rec"])
+        for env, st in zip(envs, saved["envs"], strict=True):
+            restore_state(env, st)
+        gen.set_state(saved["gen"])
+        credit, updates, steps = saved["credit"], saved["updates"], saved["steps"]
+        start -= saved["seconds"]
+        if metrics is not None and saved["metrics"] is not None:
+            metrics.load_state(saved["metrics"])
     while True:
         q = torch.stack([_pair_ids(e) for e in envs])
-        a = dqn.act(obs_table[q], c.epsilon(rec.total), gen)
+        eps = c.epsilon(rec.total)  # [K]
+        a = dqn.act(obs_table[q], eps, gen)
         out = [e.step(a[k]) for k, e in enumerate(envs)]
         reward = torch.stack([o[1] for o in out])
         term = torch.stack([o[2] for o in out])
@@ -899,17 +926,33 @@ def train_noiseless_dqn(config: NoiselessConfig, progress: Any = None) -> Traine
         before = len(rec.history.episodes)
         rec.maybe_record(mean_total)
         elapsed = time.perf_counter() - start
+        if metrics is not None and len(rec.history.episodes) > before:
+            metrics.log(
+                round(mean_total),
+                mean_steps=float(np.mean(rec.history.steps[-1])),
+                epsilon=float(eps.mean()),
+                updates=updates,
+                train_seconds=elapsed,
+            )
         if progress is not None and len(rec.history.episodes) > before:
             t_cb = time.perf_counter()
             progress(round(mean_total), elapsed, lambda t=elapsed: snapshot(t))
             start += time.perf_counter() - t_cb
-        if int(rec.total.min()) >= c.episodes:
-            break
-        if c.env_steps is not None and steps * N >= c.env_steps:
-            break
-        if c.max_seconds is not None and elapsed >= c.max_seconds:
+        if checkpoint is not None:
+            checkpoint.maybe_save(steps, train_state)
+        if _budget_spent(c, rec, steps * N, elapsed):
             break
     return snapshot(time.perf_counter() - start)
+
+
+def _budget_spent(c: JointConfig | NoiselessConfig, rec: _Recorder, env_steps: int,
+                  elapsed: float) -> bool:  # fmt: skip
+    """Whether every member has its episodes, or the env steps or seconds are spent."""
+    if int(rec.total.min()) >= c.episodes:
+        return True
+    if c.env_steps is not None and env_steps >= c.env_steps:
+        return True
+    return c.max_seconds is not None and elapsed >= c.max_seconds
 
 
 # ------------------------------------------------------------------------- config round trip
