@@ -97,3 +97,52 @@ def test_hard_bit_error_probability():
     assert hard_bit_error_probability(bn) == pytest.approx(0.8 * q + 0.2 * qh)
     with pytest.raises(ValueError, match="independent"):
         hard_bit_error_probability(BurstNoise(3.0, 0.2, p_lh=0.05, p_hh=0.8))
+
+
+@pytest.mark.parametrize("p_e", [0.0, 0.2])
+def test_word_optimal_guide_is_exact_and_bounds_opt(p_e):
+    """The best guide for a Hamming-decoding scout (any of the 128 words in every state): its
+    exact expected steps match the env's Monte Carlo of that word policy (4 SE), equal LB on a
+    clean channel, and are no worse than OPT (HC)'s exact value."""
+    import numpy as np
+    import torch
+
+    from effcomm.baselines.grid_optimal import (
+        channel_aware_optimal_policy,
+        hamming_confusion,
+        hamming_word_confusion,
+        word_optimal_policy,
+    )
+    from effcomm.codes import Hamming74, int_to_bits
+
+    mapping = hc_mapping()
+    m2m = mapping.move_to_message.numpy()
+    conf = hamming_word_confusion(p_e, m2m)
+    np.testing.assert_allclose(conf.sum(1), 1.0)
+    sol = word_optimal_policy(8, 0.0, conf)
+    exact = _exact_mean(sol)
+    opt = _exact_mean(channel_aware_optimal_policy(8, 0.0, hamming_confusion(p_e, m2m)))
+    assert exact <= opt + 1e-9
+    if p_e == 0.0:
+        assert exact == pytest.approx(lower_bound(8, 0.0), abs=1e-9)
+    words = torch.from_numpy(sol.policy.copy())
+    code = Hamming74()
+
+    def act(env):
+        w = words[env.treasure_pos[:, 0] * 8 + env.treasure_pos[:, 1],
+                  env.scout_pos[:, 0] * 8 + env.scout_pos[:, 1]]  # fmt: skip
+        y = env.transmit(1.0 - 2.0 * int_to_bits(w, 7).float())
+        return mapping.message_to_move[code.decode_hard_symbols(y)]
+
+    env = GuidedRobotVecEnv(20_000, L=8, channel=BSC(p_e), seed=3)
+    stats = episode_lengths(env, act)
+    assert abs(stats.mean.value - exact) <= K_SE * max(stats.mean.ci95, 1e-12) / 1.96 + 1e-9
+
+
+def test_word_optimal_policy_rejects_bad_confusion():
+    import numpy as np
+
+    from effcomm.baselines.grid_optimal import word_optimal_policy
+
+    with pytest.raises(ValueError, match="confusion"):
+        word_optimal_policy(8, 0.0, np.ones((128, 16)))

@@ -29,11 +29,13 @@ __all__ = [
     "GridSolution",
     "channel_aware_optimal_policy",
     "hamming_confusion",
+    "hamming_word_confusion",
     "lower_bound",
     "next_cell_table",
     "optimal_policy",
     "shortest_path_steps",
     "value_iteration",
+    "word_optimal_policy",
 ]
 
 _MOVES = np.array(MOVE_LIST, dtype=np.int64)  # [16, 2]
@@ -196,4 +198,59 @@ def channel_aware_optimal_policy(
     executed = _expected_next(W, move_next, noise_next, delta)
     q = np.where(allowed, 1.0 + executed @ conf.T, np.inf)
     policy = np.where(goal, 0, np.argmax(q <= q.min(-1, keepdims=True) + 1e-9, axis=-1))
+    return GridSolution(L, delta, W, policy)
+
+
+def hamming_word_confusion(p: float, mapping_move_to_message: np.ndarray) -> np.ndarray:
+    """``[128, 16]``: P(the scout decodes move b | the guide sends 7-bit word w) for a scout that
+    syndrome-decodes Hamming(7,4) and maps the message to a move, when each bit flips
+    independently with probability ``p``. Words are indexed by their little-endian bits, as
+    :func:`effcomm.codes.int_to_bits`; the 16 codewords are among them.
+    """
+    import torch
+
+    from effcomm.codes import Hamming74, int_to_bits
+
+    if not 0.0 <= p <= 0.5:
+        raise ValueError(f"p must be in [0, 0.5], got {p!r}")
+    words = int_to_bits(torch.arange(128), 7)  # [128, 7]
+    flips = (words[:, None, :] != words[None, :, :]).sum(-1).numpy()  # [sent, received]
+    channel = p**flips * (1.0 - p) ** (7 - flips)  # [128, 128]
+    message = Hamming74().decode_hard(words).numpy()  # [128] received word -> message
+    move_of_message = np.argsort(np.asarray(mapping_move_to_message))  # [16]
+    return channel @ np.eye(16)[move_of_message[message]]
+
+
+def word_optimal_policy(
+    L: int, delta: float, confusion: np.ndarray, tol: float = 1e-9, max_iter: int = 100_000
+) -> GridSolution:
+    """The best a guide can do for a fixed scout: any channel input word in every state.
+
+    ``confusion[w, b]`` is P(the scout executes move b | the guide sends word w), ``[W, 16]``
+    (e.g. :func:`hamming_word_confusion`: the 128 words of 7 bits against a Hamming-decoding
+    scout). Value iteration of the MDP whose actions are the words. Unlike
+    :func:`channel_aware_optimal_policy`, every word is allowed in every state, including the
+    non-codewords and the moves that are not shortest-path moves, so this is a lower bound on any
+    joint design that keeps that scout. ``policy`` holds word indices.
+    """
+    L, delta = _check_L(L), _check_delta(delta)
+    conf = np.asarray(confusion, dtype=np.float64)
+    if conf.ndim != 2 or conf.shape[1] != 16 or not np.allclose(conf.sum(-1), 1.0):
+        raise ValueError(f"confusion must be [W, 16] with rows summing to 1, got {conf.shape}")
+    C = L * L
+    move_next = next_cell_table(L, _MOVES)
+    noise_next = next_cell_table(L, _NOISE)
+    goal = np.eye(C, dtype=bool)
+    W = value_iteration(L, delta).steps.copy()  # a lower bound: the iteration rises to the fixpoint
+    for _ in range(max_iter):
+        q = 1.0 + _expected_next(W, move_next, noise_next, delta) @ conf.T  # [C, C, W]
+        new = np.where(goal, 0.0, q.min(-1))
+        diff = np.abs(new - W).max()
+        W = new
+        if diff < tol:
+            break
+    else:
+        raise RuntimeError(f"word-level value iteration did not converge in {max_iter} sweeps")
+    q = 1.0 + _expected_next(W, move_next, noise_next, delta) @ conf.T
+    policy = np.where(goal, 0, q.argmin(-1))
     return GridSolution(L, delta, W, policy)
