@@ -11,8 +11,11 @@ The variants are `+`-joined parts applied to the `quick` config (with lambda = 2
     seps      the scout explores with epsilon 0.05 throughout
     slow      scout learning rate 1e-4 (10x below the guide's)
     ctde      the scout regresses on r + gamma V_guide(s') (centralised target)
+    decay     learning rates decay (cosine) to 0.1x over training, as the noiseless DQN's
 
     .venv/bin/python bench/bench_joint_variants.py hamming+slow --seconds 300
+    .venv/bin/python bench/bench_joint_variants.py hamming+frozen+decay --budget default \
+        --p-e 0.1,0.2      # the `default` env-step budget (12M per member) instead of seconds
 """
 
 from __future__ import annotations
@@ -49,6 +52,8 @@ def variant_overrides(variant: str) -> dict:
             over["scout"] = replace(gr._FAST_DQN, lr=1e-4)
         elif part == "ctde":
             over["scout_target"] = "guide"
+        elif part == "decay":
+            over["lr_final_ratio"] = 0.1
         elif part != "base":
             raise SystemExit(f"unknown variant part {part!r}")
     return over
@@ -58,20 +63,33 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("variant")
     ap.add_argument("--seconds", type=float, default=300.0)
+    ap.add_argument(
+        "--budget",
+        choices=("seconds", "quick", "default"),
+        default="seconds",
+        help="stop after --seconds, or after that fidelity's env steps per member",
+    )
+    ap.add_argument("--p-e", default=",".join(map(str, P_E)), help="comma-separated members")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     torch.set_num_threads(1)
+    p_e = tuple(float(x) for x in args.p_e.split(","))
     cfg = gr.default_joint_config(
-        "quick", channels=tuple(gr.ChannelSpec("bsc", p_e=p) for p in P_E), seed=args.seed,
+        "quick", channels=tuple(gr.ChannelSpec("bsc", p_e=p) for p in p_e), seed=args.seed,
         **variant_overrides(args.variant),
     )  # fmt: skip
-    cfg = replace(cfg, max_seconds=args.seconds, episodes=10**9, env_steps=None)
+    if args.budget == "seconds":
+        cfg = replace(cfg, max_seconds=args.seconds, episodes=10**9, env_steps=None)
+    else:
+        steps = gr._JOINT_BUDGETS[args.budget][1]
+        cfg = replace(cfg, episodes=10**9, env_steps=steps, history_every=max(steps // 2_000, 1))
     tj = gr.train_joint(cfg)
     cells = []
-    for k, p in enumerate(P_E):
+    for k, p in enumerate(p_e):
         st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
         cells.append(f"p_e={p}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} ({st.truncated} trunc)")
-    print(f"{args.variant} seed {args.seed} {args.seconds:.0f}s {tj.updates} updates | "
+    spent = f"{tj.wall_seconds:.0f}s" + ("" if args.budget == "seconds" else f" ({args.budget})")
+    print(f"{args.variant} seed {args.seed} {spent} {tj.updates} updates | "
           + " | ".join(cells))  # fmt: skip
 
 

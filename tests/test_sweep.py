@@ -391,3 +391,24 @@ def column_values_of(seeded, xs):
     from effcomm.experiments.aggregate import column_values
 
     return column_values(seeded, xs, {x: i for i, x in enumerate(xs)})
+
+
+def test_a_trained_column_hash_covers_its_agents_settings(monkeypatch):
+    """A point reruns when any setting of its trainer changes, not only its budget table."""
+    import dataclasses
+
+    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+    from effcomm.experiments.store import task_hash
+    from effcomm.train import guided_robot as gr
+
+    csv = REGISTRY["bsc_grid_world"].csvs[0]
+    quick = FIDELITIES["quick"]
+    cols = {c.name: c for c in csv.columns}
+    joint, sep = (points.make_tasks(csv, cols[n], 0, quick, "cpu")[0]
+                  for n in ("BINARY", "HAMMING (HC)"))  # fmt: skip
+    before = task_hash(joint), task_hash(sep)
+    monkeypatch.setattr(gr, "_FAST_SCOUT", dataclasses.replace(gr._FAST_SCOUT, lr=3e-4))
+    assert task_hash(joint) != before[0]
+    assert task_hash(sep) == before[1]  # the noiseless DQN has no scout
+    monkeypatch.setattr(gr, "_FAST_DQN", dataclasses.replace(gr._FAST_DQN, lr=3e-4))
+    assert task_hash(sep) != before[1]

@@ -74,7 +74,7 @@ class CorruptPointError(ValueError):
 
 
 def _budget(task: Task) -> Any:
-    """The training budget behind a trained column (part of its hash: a new budget reruns)."""
+    """The training settings behind a trained column (part of its hash: new settings rerun)."""
     from effcomm.experiments.points import COLUMN_KINDS
 
     name = task.fidelity.name
@@ -87,9 +87,16 @@ def _budget(task: Task) -> Any:
         return None
     from effcomm.train import guided_robot as gr
 
-    noiseless = task.column.kind == "HAMMING_DQN"
-    table = gr._NOISELESS_BUDGETS if noiseless else gr._JOINT_BUDGETS
-    return list(table.get(name, ()))
+    # The whole config of the fidelity (agents, schedules, budgets), not only its budget
+    # table: a changed learning rate or scout setting must rerun the point too.
+    if task.column.kind == "HAMMING_DQN":
+        cfg = gr.default_noiseless_config(name)
+    else:
+        cfg = gr.default_joint_config(name)
+    d = gr.config_to_dict(cfg)
+    for per_point in ("channels", "deltas", "seed", "guide", "M"):
+        d.pop(per_point, None)
+    return d
 
 
 def task_config(task: Task) -> dict[str, Any]:
