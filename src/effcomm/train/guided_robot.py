@@ -61,6 +61,7 @@ __all__ = [
     "NoiselessConfig",
     "TrainedJoint",
     "TrainedNoiseless",
+    "TrainingSchedule",
     "config_from_dict",
     "config_to_dict",
     "default_joint_config",
@@ -124,67 +125,21 @@ class ChannelSpec:
         return "noiseless"
 
 
-def _check_schedule(cfg: JointConfig | NoiselessConfig) -> None:
-    """Validate the fields the two trainers' configs share (grid, deltas, budget, schedule)."""
-    if not 0.0 < cfg.lr_final_ratio <= 1.0:
-        raise ValueError(f"lr_final_ratio must be in (0, 1], got {cfg.lr_final_ratio!r}")
-    for d in cfg.deltas:
-        if not 0.0 <= d <= 1.0:
-            raise ValueError(f"deltas entries must be in [0, 1], got {d!r}")
-    check_int("L", cfg.L, 2)
-    check_int("t_max", cfg.t_max, 1)
-    check_int("episodes", cfg.episodes, 1)
-    check_int("num_envs", cfg.num_envs, 1)
-    check_int("learning_starts", cfg.learning_starts, 0)
-    check_int("history_every", cfg.history_every, 1)
-    check_int("seed", cfg.seed, 0)
-    if cfg.updates_per_episode < 0 or cfg.updates_per_step < 0:
-        raise ValueError("updates_per_episode and updates_per_step must be >= 0")
-    if cfg.updates_per_episode == 0 and cfg.updates_per_step == 0:
-        raise ValueError("updates_per_episode or updates_per_step must be > 0")
-    if cfg.max_seconds is not None and not cfg.max_seconds > 0:
-        raise ValueError(f"max_seconds must be > 0 or None, got {cfg.max_seconds!r}")
-    if cfg.env_steps is not None:
-        check_int("env_steps", cfg.env_steps, 1)
-
-
 @dataclass(frozen=True)
-class JointConfig:
-    """Joint learning of acting and communicating: one ensemble of ``K = len(channels)`` teams.
+class TrainingSchedule:
+    """What the joint and the noiseless trainers share: the grid, the members' transition noise,
+    the budget and the schedule. Defaults are the paper's (one episode at a time, one update per
+    episode, 500K episodes)."""
 
-    Defaults are the paper's (one episode at a time, one update per episode, 500K episodes).
-    """
-
-    #: "binary": DQN guide over the 2^M BPSK words; "real": DDPG guide with power normalisation.
-    guide: str = "binary"
-    #: one channel per ensemble member.
-    channels: tuple[ChannelSpec, ...] = (ChannelSpec("bsc", p_e=0.0),)
-    #: transition noise per member (one value: the same for all).
+    #: transition noise per member (JointConfig: one value is the same for all members;
+    #: NoiselessConfig: one member per entry).
     deltas: tuple[float, ...] = (0.0,)
     #: grid side.
     L: int = 8
-    #: channel uses per message.
-    M: int = 7
     #: episode cap.
     t_max: int = 200
-    #: guide DQN (``guide="binary"``).
-    guide_dqn: DQNConfig = field(default_factory=DQNConfig)
-    #: guide DDPG (``guide="real"``).
-    guide_ddpg: DDPGConfig = field(default_factory=DDPGConfig)
-    #: scout DQN (16 moves, on the channel output).
-    scout: DQNConfig = field(default_factory=DQNConfig)
-    #: epsilon of both agents (the DQNs), in finished episodes.
+    #: epsilon of the DQNs, in finished episodes.
     epsilon: EpsilonSchedule = field(default_factory=EpsilonSchedule)
-    #: the scout's own epsilon schedule (None: ``epsilon``, as the paper). A scout that explores
-    #: less makes the guide's reward less noisy.
-    scout_epsilon: EpsilonSchedule | None = None
-    #: the scout's regression target. ``"own"``: the paper's independent DQN,
-    #: ``r + gamma max_a Q_scout(y', a)`` on the next channel output. ``"guide"``: centralised
-    #: training, decentralised execution: ``r + gamma V(s')`` with ``V`` the guide's target value
-    #: of the next full state (its double-DQN value, or DDPG's target critic), so that the
-    #: scout, which sees only ``y``, does not bootstrap through an aliased observation. The scout
-    #: still acts on ``y`` alone.
-    scout_target: str = "own"
     #: finished training episodes per member (the paper: 500K).
     episodes: int = 500_000
     #: also stop after this many env steps (transitions) per member, None: no limit. A member
@@ -198,20 +153,6 @@ class JointConfig:
     updates_per_step: float = 0.0
     #: transitions per member in the replay before the first update.
     learning_starts: int = 128
-    #: the scout's network is frozen (it still acts) until *its member* has finished this many
-    #: episodes, so
-    #: the guide first learns to use the scout's initial code (0 in the paper; see
-    #: bench/README.md for why this breaks the co-adaptation deadlock).
-    scout_delay_episodes: int = 0
-    #: start the scout from a random *balanced* code: before training its Q network is fitted
-    #: (``scout_init_steps`` Adam steps) so that its greedy move over the 2^M BPSK words is a
-    #: random assignment using every move equally often. A random network uses only 2-10 of the
-    #: 16 moves, and moves the initial code lacks hardly ever emerge later (off in the paper).
-    #: ``"hamming"``: fit it instead to syndrome decoding of Hamming(7,4) (of the first 7 channel
-    #: uses when M > 7) followed by a random permutation of the 16 moves: an RC-like code that
-    #: the team then adapts (M >= 7).
-    scout_init_code: bool | str = False
-    scout_init_steps: int = 300
     #: learning rates follow a cosine from their configured value down to this fraction of it
     #: over training (1.0: constant, the paper).
     lr_final_ratio: float = 1.0
@@ -223,7 +164,73 @@ class JointConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        _check_schedule(self)
+        if not 0.0 < self.lr_final_ratio <= 1.0:
+            raise ValueError(f"lr_final_ratio must be in (0, 1], got {self.lr_final_ratio!r}")
+        if len(self.deltas) < 1:
+            raise ValueError("deltas must have at least one entry")
+        for d in self.deltas:
+            if not 0.0 <= d <= 1.0:
+                raise ValueError(f"deltas entries must be in [0, 1], got {d!r}")
+        check_int("L", self.L, 2)
+        check_int("t_max", self.t_max, 1)
+        check_int("episodes", self.episodes, 1)
+        check_int("num_envs", self.num_envs, 1)
+        check_int("learning_starts", self.learning_starts, 0)
+        check_int("history_every", self.history_every, 1)
+        check_int("seed", self.seed, 0)
+        if self.updates_per_episode < 0 or self.updates_per_step < 0:
+            raise ValueError("updates_per_episode and updates_per_step must be >= 0")
+        if self.updates_per_episode == 0 and self.updates_per_step == 0:
+            raise ValueError("updates_per_episode or updates_per_step must be > 0")
+        if self.max_seconds is not None and not self.max_seconds > 0:
+            raise ValueError(f"max_seconds must be > 0 or None, got {self.max_seconds!r}")
+        if self.env_steps is not None:
+            check_int("env_steps", self.env_steps, 1)
+
+
+@dataclass(frozen=True)
+class JointConfig(TrainingSchedule):
+    """Joint learning of acting and communicating: one ensemble of ``K = len(channels)`` teams
+    (the schedule fields are :class:`TrainingSchedule`'s)."""
+
+    #: "binary": DQN guide over the 2^M BPSK words; "real": DDPG guide with power normalisation.
+    guide: str = "binary"
+    #: one channel per ensemble member.
+    channels: tuple[ChannelSpec, ...] = (ChannelSpec("bsc", p_e=0.0),)
+    #: channel uses per message.
+    M: int = 7
+    #: guide DQN (``guide="binary"``).
+    guide_dqn: DQNConfig = field(default_factory=DQNConfig)
+    #: guide DDPG (``guide="real"``).
+    guide_ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+    #: scout DQN (16 moves, on the channel output).
+    scout: DQNConfig = field(default_factory=DQNConfig)
+    #: the scout's own epsilon schedule (None: ``epsilon``, as the paper). A scout that explores
+    #: less makes the guide's reward less noisy.
+    scout_epsilon: EpsilonSchedule | None = None
+    #: the scout's regression target. ``"own"``: the paper's independent DQN,
+    #: ``r + gamma max_a Q_scout(y', a)`` on the next channel output. ``"guide"``: centralised
+    #: training, decentralised execution: ``r + gamma V(s')`` with ``V`` the guide's target value
+    #: of the next full state (its double-DQN value, or DDPG's target critic), so that the
+    #: scout, which sees only ``y``, does not bootstrap through an aliased observation. The scout
+    #: still acts on ``y`` alone.
+    scout_target: str = "own"
+    #: the scout's network is frozen (it still acts) until *its member* has finished this many
+    #: episodes, so the guide first learns to use the scout's initial code (0 in the paper; see
+    #: bench/README.md for why this breaks the co-adaptation deadlock).
+    scout_delay_episodes: int = 0
+    #: start the scout from a random *balanced* code: before training its Q network is fitted
+    #: (``scout_init_steps`` Adam steps) so that its greedy move over the 2^M BPSK words is a
+    #: random assignment using every move equally often. A random network uses only 2-10 of the
+    #: 16 moves, and moves the initial code lacks hardly ever emerge later (off in the paper).
+    #: ``"hamming"``: fit it instead to syndrome decoding of Hamming(7,4) (of the first 7 channel
+    #: uses when M > 7) followed by a random permutation of the 16 moves: an RC-like code that
+    #: the team then adapts (M >= 7).
+    scout_init_code: bool | str = False
+    scout_init_steps: int = 300
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
         check_int("scout_delay_episodes", self.scout_delay_episodes, 0)
         check_int("scout_init_steps", self.scout_init_steps, 0)
         if self.guide not in ("binary", "real"):
@@ -263,30 +270,12 @@ class JointConfig:
 
 
 @dataclass(frozen=True)
-class NoiselessConfig:
+class NoiselessConfig(TrainingSchedule):
     """The DQN of separate learning: the scout's moves learned on the noiseless MDP
-    (``effcomm/GuidedRobot-v0``), one ensemble member per ``deltas`` entry."""
+    (``effcomm/GuidedRobot-v0``), one ensemble member per ``deltas`` entry (the schedule fields
+    are :class:`TrainingSchedule`'s)."""
 
-    deltas: tuple[float, ...] = (0.0,)
-    L: int = 8
-    t_max: int = 200
     dqn: DQNConfig = field(default_factory=DQNConfig)
-    epsilon: EpsilonSchedule = field(default_factory=EpsilonSchedule)
-    episodes: int = 500_000
-    env_steps: int | None = None
-    num_envs: int = 1
-    updates_per_episode: float = 1.0
-    updates_per_step: float = 0.0
-    learning_starts: int = 128
-    lr_final_ratio: float = 1.0
-    history_every: int = 1000
-    max_seconds: float | None = None
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if len(self.deltas) < 1:
-            raise ValueError("deltas must have at least one entry")
-        _check_schedule(self)
 
 
 # ----------------------------------------------------------------------------- fidelity budgets
@@ -455,7 +444,9 @@ class _Recorder:
             self._next = (math.floor(mean_total / self.every) + 1) * self.every
 
 
-def _progress(cfg, mean_total: float, elapsed: float, env_steps: int = 0) -> float:
+def _progress(
+    cfg: TrainingSchedule, mean_total: float, elapsed: float, env_steps: int = 0
+) -> float:
     """Fraction of the budget used: episodes, env steps or wall time, whichever is furthest."""
     frac = mean_total / cfg.episodes
     if cfg.env_steps is not None:
@@ -507,7 +498,7 @@ def _fit_initial_code(
     scout.q_target.load_state_dict(scout.q.state_dict())
 
 
-def _updates_due(credit: float, finished_mean: float, cfg) -> tuple[int, float]:
+def _updates_due(credit: float, finished_mean: float, cfg: TrainingSchedule) -> tuple[int, float]:
     credit += cfg.updates_per_step + cfg.updates_per_episode * finished_mean
     n = int(credit)
     return n, credit - n
@@ -945,7 +936,7 @@ def train_noiseless_dqn(
     return snapshot(time.perf_counter() - start)
 
 
-def _budget_spent(c: JointConfig | NoiselessConfig, rec: _Recorder, env_steps: int,
+def _budget_spent(c: TrainingSchedule, rec: _Recorder, env_steps: int,
                   elapsed: float) -> bool:  # fmt: skip
     """Whether every member has its episodes, or the env steps or seconds are spent."""
     if int(rec.total.min()) >= c.episodes:
