@@ -6,12 +6,16 @@ The variants are `+`-joined parts applied to the `quick` config (with lambda = 2
 
     base      the paper's joint DQNs from a random scout network
     hamming   scout fitted first to a Hamming(7,4) decoder + random move permutation
+    hc        the same with the HC mapping of moves to messages
     balanced  scout fitted first to a random balanced code
-    frozen    the scout never trains (the guide alone learns to use the scout's code)
+    frozen    the scout never trains (train_scout=False: the guide alone learns to use the
+              scout's code)
     seps      the scout explores with epsilon 0.05 throughout
     slow      scout learning rate 1e-4 (10x below the guide's)
     ctde      the scout regresses on r + gamma V_guide(s') (centralised target)
     decay     learning rates decay (cosine) to 0.1x over training, as the noiseless DQN's
+    ups2      2 gradient steps per vector step instead of 1
+    real      the DDPG guide (real channel inputs; use with --snr)
 
     .venv/bin/python bench/bench_joint_variants.py hamming+slow --seconds 300
     .venv/bin/python bench/bench_joint_variants.py hamming+frozen+decay --budget default \
@@ -44,8 +48,10 @@ def variant_overrides(variant: str) -> dict:
             over.update(scout_init_code="hamming", scout_init_steps=1000)
         elif part == "balanced":
             over["scout_init_code"] = True
+        elif part == "hc":
+            over.update(scout_init_code="hamming-hc", scout_init_steps=1000)
         elif part == "frozen":
-            over["scout_delay_episodes"] = 10**9
+            over["train_scout"] = False
         elif part == "seps":
             over["scout_epsilon"] = EpsilonSchedule(eps_0=0.05, eps_end=0.05)
         elif part == "slow":
@@ -54,6 +60,10 @@ def variant_overrides(variant: str) -> dict:
             over["scout_target"] = "guide"
         elif part == "decay":
             over["lr_final_ratio"] = 0.1
+        elif part == "real":
+            over["guide"] = "real"
+        elif part == "ups2":
+            over["updates_per_step"] = 2.0
         elif part != "base":
             raise SystemExit(f"unknown variant part {part!r}")
     return over
@@ -70,14 +80,21 @@ def main() -> None:
         help="stop after --seconds, or after that fidelity's env steps per member",
     )
     ap.add_argument("--p-e", default=",".join(map(str, P_E)), help="comma-separated members")
+    ap.add_argument("--snr", default=None, help="comma-separated AWGN SNRs (dB) instead of p_e")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     torch.set_num_threads(1)
-    p_e = tuple(float(x) for x in args.p_e.split(","))
+    if args.snr is None:
+        points = tuple(float(x) for x in args.p_e.split(","))
+        channels = tuple(gr.ChannelSpec("bsc", p_e=p) for p in points)
+        name = "p_e"
+    else:
+        points = tuple(float(x) for x in args.snr.split(","))
+        channels = tuple(gr.ChannelSpec("awgn", snr_db=x) for x in points)
+        name = "snr"
     cfg = gr.default_joint_config(
-        "quick", channels=tuple(gr.ChannelSpec("bsc", p_e=p) for p in p_e), seed=args.seed,
-        **variant_overrides(args.variant),
-    )  # fmt: skip
+        "quick", channels=channels, seed=args.seed, **variant_overrides(args.variant)
+    )
     if args.budget == "seconds":
         cfg = replace(cfg, max_seconds=args.seconds, episodes=10**9, env_steps=None)
     else:
@@ -85,9 +102,11 @@ def main() -> None:
         cfg = replace(cfg, episodes=10**9, env_steps=steps, history_every=max(steps // 2_000, 1))
     tj = gr.train_joint(cfg)
     cells = []
-    for k, p in enumerate(p_e):
+    for k, p in enumerate(points):
         st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
-        cells.append(f"p_e={p}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} ({st.truncated} trunc)")
+        cells.append(
+            f"{name}={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} ({st.truncated} trunc)"
+        )
     spent = f"{tj.wall_seconds:.0f}s" + ("" if args.budget == "seconds" else f" ({args.budget})")
     print(f"{args.variant} seed {args.seed} {spent} {tj.updates} updates | "
           + " | ".join(cells))  # fmt: skip

@@ -2,6 +2,7 @@
 
 import json
 import math
+from dataclasses import replace
 
 import pytest
 import torch
@@ -207,6 +208,23 @@ def test_scout_fitted_to_the_hamming_code_decodes_it():
     message = Hamming74().decode_hard_symbols(words)
     agree = sum(len(set(moves[message == m].tolist())) == 1 for m in range(16))
     assert agree == 16
+
+
+def test_frozen_hc_scout_keeps_the_hc_hamming_decoder_while_the_guide_learns():
+    from effcomm.codes import Hamming74, hc_mapping
+    from effcomm.envs.guided_robot import message_index_to_symbols
+
+    cfg = _small_joint(scout_init_code="hamming-hc", scout_init_steps=1000, train_scout=False,
+                       scout_delay_episodes=0, episodes=10**9, env_steps=32 * 300, L=4,
+                       channels=(ChannelSpec("bsc", p_e=0.1),))  # fmt: skip
+    tj = train_joint(cfg)
+    words = message_index_to_symbols(torch.arange(128), 7)
+    expected = hc_mapping().message_to_move[Hamming74().decode_hard_symbols(words)]
+    assert torch.equal(tj[0].decode(words), expected)
+    assert tj.updates > 0  # the guide did train
+    fresh = train_joint(replace(cfg, env_steps=32))
+    for a, b in zip(fresh.scout.parameters(), tj.scout.parameters(), strict=True):
+        assert torch.equal(a, b)  # the scout's weights never moved
 
 
 def test_interrupted_joint_training_resumes_bit_for_bit(tmp_path):

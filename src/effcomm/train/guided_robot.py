@@ -219,13 +219,17 @@ class JointConfig(TrainingSchedule):
     #: episodes, so the guide first learns to use the scout's initial code (0 in the paper; see
     #: bench/README.md for why this breaks the co-adaptation deadlock).
     scout_delay_episodes: int = 0
+    #: False: the scout keeps its initial code for the whole training and only the guide learns
+    #: (to act, and to choose its channel inputs for that receiver and the channel).
+    train_scout: bool = True
     #: start the scout from a random *balanced* code: before training its Q network is fitted
     #: (``scout_init_steps`` Adam steps) so that its greedy move over the 2^M BPSK words is a
     #: random assignment using every move equally often. A random network uses only 2-10 of the
     #: 16 moves, and moves the initial code lacks hardly ever emerge later (off in the paper).
     #: ``"hamming"``: fit it instead to syndrome decoding of Hamming(7,4) (of the first 7 channel
     #: uses when M > 7) followed by a random permutation of the 16 moves: an RC-like code that
-    #: the team then adapts (M >= 7).
+    #: the team then adapts (M >= 7). ``"hamming-hc"``: the same with the HC mapping of moves to
+    #: messages instead of a random one.
     scout_init_code: bool | str = False
     scout_init_steps: int = 300
 
@@ -237,12 +241,12 @@ class JointConfig(TrainingSchedule):
             raise ValueError(f"guide must be 'binary' or 'real', got {self.guide!r}")
         if self.scout_target not in ("own", "guide"):
             raise ValueError(f"scout_target must be 'own' or 'guide', got {self.scout_target!r}")
-        if self.scout_init_code not in (False, True, "balanced", "hamming"):
+        if self.scout_init_code not in (False, True, "balanced", "hamming", "hamming-hc"):
             raise ValueError(
-                "scout_init_code must be False, True/'balanced' or 'hamming', "
+                "scout_init_code must be False, True/'balanced', 'hamming' or 'hamming-hc', "
                 f"got {self.scout_init_code!r}"
             )
-        if self.scout_init_code == "hamming" and self.M < 7:
+        if str(self.scout_init_code).startswith("hamming") and self.M < 7:
             raise ValueError(f"scout_init_code='hamming' needs M >= 7, got M = {self.M}")
         if len(self.channels) < 1:
             raise ValueError("channels must name at least one channel")
@@ -282,10 +286,11 @@ class NoiselessConfig(TrainingSchedule):
 # Settings that train fast in large batches (bench/README.md has the measurements).
 # The paper's N(0, 0.01^2) initialisation and 64-64 layers stay the `paper` default.
 _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
-#: The scout of ``quick``/``default`` starts from a Hamming(7,4) decoder and learns 10x more
-#: slowly than the guide (two timescales). Measured at 300 s (bench/README.md, "Joint-learning
-#: variants"): from a random scout the team deadlocks at p_e = 0.2 and ends 31% above LB at
-#: p_e = 0; from the Hamming decoder at full speed it still deadlocks at p_e = 0.2.
+#: With M >= 7 the scout of ``quick``/``default`` is a Hamming(7,4) decoder with the HC mapping
+#: that stays fixed while the guide learns (``train_scout=False``), and the learning rates decay
+#: to 0.1x. Measured at the ``default`` budget (bench/README.md, "Joint-learning variants"): a
+#: learning scout, even at this 10x lower rate (used when M < 7), degrades the code at
+#: p_e > 0 (3.68 / 10.4 steps at p_e = 0.1 / 0.2 against 2.89 / 4.48 with the fixed scout).
 _FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
 
 #: name -> (episodes, env steps per member, num_envs, updates_per_step, lambda in episodes, scout
@@ -294,11 +299,11 @@ _FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
 #: (bench/README.md), so ``quick`` (3M env steps, ~11.7K updates; with the SNR sweeps' joint
 #: columns trained at 2 of their 9 SNRs, see ``Fidelity.joint_snr_stride``) keeps every figure
 #: within 10 minutes on 2 cores, and ``default`` (12M, every point) within about an hour.
-#: ``quick`` is a smoke-level budget: the joint teams have left the deadlock but are far from
-#: converged (7-15 steps at p_e <= 0.1).
+#: ``default`` takes 2 updates per vector step: at 1 the guide is not converged at p_e = 0.2
+#: (4.73 steps against 4.48 at 2). ``quick`` is a smoke-level budget.
 _JOINT_BUDGETS: dict[str, tuple[int, int, int, float, float, int]] = {
     "quick": (10**9, 3_000_000, 256, 1.0, 2_000.0, 1_000),
-    "default": (10**9, 12_000_000, 256, 1.0, 20_000.0, 30_000),
+    "default": (10**9, 12_000_000, 256, 2.0, 20_000.0, 30_000),
 }
 _NOISELESS_BUDGETS: dict[str, tuple[int, int, int, float, float]] = {
     "quick": (1_000_000, 10_000_000, 256, 1.0, 10_000.0),
@@ -328,11 +333,14 @@ def default_joint_config(
     if fidelity == "paper":
         return replace(base, **overrides)
     episodes, env_steps, num_envs, ups, lam, delay = _JOINT_BUDGETS[fidelity]
+    hamming = M >= 7
     cfg = replace(
         base,
         guide_dqn=_FAST_DQN,
         scout=_FAST_SCOUT,
-        scout_init_code="hamming" if M >= 7 else "balanced",
+        scout_init_code="hamming-hc" if hamming else "balanced",
+        train_scout=not hamming,
+        lr_final_ratio=0.1,
         scout_init_steps=1000,
         guide_ddpg=DDPGConfig(init_std=None, batch_size=256),
         epsilon=EpsilonSchedule(decay_episodes=lam),
@@ -469,6 +477,11 @@ def _set_lr(optimizers: list[tuple[torch.optim.Optimizer, float]], ratio: float,
 def _initial_code(kind: bool | str, words: Tensor, K: int, A: int, gen) -> Tensor:
     """``[K, W]`` the move each of the ``W`` words should decode to, per member."""
     W = words.shape[0]
+    if kind == "hamming-hc":
+        from effcomm.codes import Hamming74, hc_mapping
+
+        message = Hamming74().decode_hard_symbols(words[:, :7])  # [W] in 0..15
+        return hc_mapping().message_to_move[message].expand(K, -1).clone()
     if kind == "hamming":
         from effcomm.codes import Hamming74
 
@@ -777,7 +790,7 @@ def train_joint(
         steps += 1
         finished = rec.add(ep_len)
         n_up, credit = _updates_due(credit, float(finished.double().mean()), c)
-        scout_on = rec.total >= c.scout_delay_episodes  # [K], per member
+        scout_on = (rec.total >= c.scout_delay_episodes) & c.train_scout  # [K], per member
         frac = _progress(
             c, float(rec.total.double().mean()), time.perf_counter() - start, steps * N
         )
