@@ -98,8 +98,8 @@ def _cmd_list() -> int:
         print(f"{fig.name}: {fig.caption}")
         if fig.needs:
             print(f"  needs {fig.needs}")
-        if not fig.csvs:
-            print("  (figure only, no CSV) drawn from the bsc_grid_world agents of the same OUT")
+        if fig.draws_from:
+            print(f"  (figure only, no CSV) drawn from the {fig.draws_from} agents of the same OUT")
         for csv in fig.csvs:
             print(f"  Data/{csv.file}  x = {csv.x}")
             for col in csv.columns:
@@ -140,7 +140,7 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         columns = [c.strip() for c in args.columns.split(",") if c.strip()]
     _check_device(args.device)
     # Validate everything before touching --out.
-    if args.figure in ("all", "bsc_vis"):
+    if args.figure == "all" or figure_spec(args.figure).drawer is not None:
         if columns is not None:
             raise UsageError(f"--columns cannot be used with `reproduce {args.figure}`")
     else:

@@ -200,4 +200,4 @@ def reproduce_bsc_vis(
     txt = out / "Data" / "bsc_vis.txt"
     txt.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(txt, lambda tmp: tmp.write_text(text))
-    return VisResult(png, txt, ep_seed, notes)
+    return VisResult(png, txt, ep_seed, [*notes, f"episodes as text: {txt}"])

@@ -94,7 +94,12 @@ class FigureSpec:
     name: str
     caption: str
     csvs: tuple[CsvSpec, ...] = field(default_factory=tuple)
-    needs: str | None = None  # set for figures that have no CSV of their own (bsc_vis)
+    needs: str | None = None  # what a figure that cannot be computed yet is missing
+    #: a figure with no CSV of its own, drawn after ``draws_from``'s sweep from its runs in the
+    #: same OUT by ``drawer`` ("module:function", called as ``f(out, fidelity, seed, device)``
+    #: and returning an object with ``png_path`` and ``notes``).
+    draws_from: str | None = None
+    drawer: str | None = None
 
     def columns(self) -> list[ColumnSpec]:
         """The distinct columns over the figure's CSV files, in order of first appearance."""
@@ -307,6 +312,8 @@ REGISTRY: dict[str, FigureSpec] = {
         FigureSpec(
             "bsc_vis",
             "Codewords sent and path taken, separate (HC) against joint, M = 7, p_e = 0.2.",
+            draws_from="bsc_grid_world",
+            drawer="effcomm.experiments.bsc_vis:reproduce_bsc_vis",
         ),
         FigureSpec(
             "ch_coding_bler",

@@ -300,8 +300,8 @@ def reproduce(
         UsageError: unknown figure, column, fidelity or backend, or a column not available yet.
     """
     fig = figure_spec(figure)
-    if fig.name == "bsc_vis":
-        return _bsc_vis(out, fidelity, seed, device, columns, ReproduceResult())
+    if fig.drawer is not None:
+        return _draw(fig, out, fidelity, seed, device, columns, ReproduceResult())
     chosen = select_columns(fig, columns)
     chosen_names = {c.name for c in chosen}
     result = ReproduceResult()
@@ -333,8 +333,8 @@ def reproduce_all(
     plan = []
     result = ReproduceResult()
     for fig in REGISTRY.values():
-        if fig.name == "bsc_vis":
-            continue  # drawn after the sweep, from the bsc_grid_world agents
+        if fig.drawer is not None:
+            continue  # drawn after the sweep, from the runs of the figure it draws from
         if fig.needs is not None:
             result.notes.append(f"figure {fig.name} skipped: it needs {fig.needs}")
             continue
@@ -348,27 +348,29 @@ def reproduce_all(
         plan, out, fidelity, seed, seeds, jobs, device, progress, backend, address, command,
         "all", result,
     )  # fmt: skip
-    if "bsc_vis" in REGISTRY:  # after the sweep: it reuses the bsc_grid_world agents
-        vis = _bsc_vis(out, fidelity, seed, device, None, ReproduceResult())
-        result.notes += vis.notes
-        result.png_paths += vis.png_paths
+    for fig in REGISTRY.values():  # after the sweep: they reuse its runs
+        if fig.drawer is not None:
+            drawn = _draw(fig, out, fidelity, seed, device, None, ReproduceResult())
+            result.notes += drawn.notes
+            result.png_paths += drawn.png_paths
     return result
 
 
-def _bsc_vis(
-    out, fidelity: str, seed: int, device: str, columns, result: ReproduceResult
+def _draw(
+    fig: FigureSpec, out, fidelity: str, seed: int, device: str, columns, result: ReproduceResult
 ) -> ReproduceResult:
-    """The bsc_vis drawing (no CSV): :mod:`effcomm.experiments.bsc_vis`."""
-    from effcomm.experiments.bsc_vis import reproduce_bsc_vis
+    """A figure with no CSV (``FigureSpec.drawer``), e.g. bsc_vis."""
+    import importlib
 
     if columns:
-        raise UsageError("figure 'bsc_vis' has no columns; drop --columns")
+        raise UsageError(f"figure {fig.name!r} has no columns; drop --columns")
     if fidelity not in FIDELITIES:
         raise UsageError(f"unknown fidelity {fidelity!r}; valid: {', '.join(FIDELITIES)}")
-    vis = reproduce_bsc_vis(out, fidelity, seed, device)
-    result.png_path = vis.png_path
-    result.png_paths.append(vis.png_path)
-    result.notes += [*vis.notes, f"episodes as text: {vis.text_path}"]
+    module, name = fig.drawer.split(":")
+    drawn = getattr(importlib.import_module(module), name)(out, fidelity, seed, device)
+    result.png_path = drawn.png_path
+    result.png_paths.append(drawn.png_path)
+    result.notes += drawn.notes
     return result
 
 
