@@ -48,6 +48,8 @@ def test_list_names_every_figure_and_availability():
         (["reproduce", "bsc_grid_world", "--jobs", "0"], "--jobs must be >= 1"),
         (["reproduce", "bsc_grid_world", "--device", "tpu"], "--device must be cpu or cuda"),
         (["reproduce", "bsc_vis", "--columns", "BINARY"], "--columns cannot be used"),
+        (["reproduce", "awgn_grid_world", "--csv", "x.csv"], "valid: awgn_grid_world.csv,"),
+        (["reproduce", "all", "--csv", "awgn_grid_world.csv"], "--csv cannot be used"),
         (["reproduce", "bsc_grid_world", "--threads", "0"], "--threads must be >= 1"),
         (["eval", "/nonexistent/run"], "not a finished run folder"),
         (["codebook", "/nonexistent/run"], "not a run folder"),

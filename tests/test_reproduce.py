@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from effcomm.experiments import reproduce as rep
 from effcomm.experiments.codebook import codebook_report
 from effcomm.experiments.csvio import read_table
 from effcomm.experiments.reproduce import reproduce
@@ -105,3 +106,17 @@ def test_mdp_convergence_curve(tmp_path, tiny_grid_budget):
     assert x_name == "Step" and len(xs) >= 2 and xs == sorted(xs)
     assert all(1 <= v <= 200 for v in table["BPSK BSC"])
     assert "BPSK BSC_CI95" not in table  # training-episode means carry no interval
+
+
+def test_one_panel_then_the_whole_figure_reuses_its_points(tmp_path):
+    cols = ["OPT (HC)", "LB"]
+    part = rep.reproduce("awgn_grid_world", tmp_path, columns=["OPT (HC)"],
+                         csvs=["awgn_grid_world.csv"], progress=False)  # fmt: skip
+    assert part.computed == 9 and part.cached == 0
+    assert (tmp_path / "Data" / "awgn_grid_world.csv").exists()
+    assert not (tmp_path / "Data" / "awgn_grid_world_noisy.csv").exists()
+    whole = rep.reproduce("awgn_grid_world", tmp_path, columns=cols, progress=False)
+    assert whole.cached == 9  # the panel's OPT (HC) points
+    assert whole.computed == 9 + 18  # its LB, and both columns of the delta = 0.05 panel
+    with pytest.raises(rep.UsageError, match=r"valid: awgn_grid_world\.csv"):
+        rep.reproduce("awgn_grid_world", tmp_path, csvs=["nope.csv"], progress=False)

@@ -34,6 +34,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "figure", help="the paper's figure label, e.g. bsc_grid_world (see `list`), or all"
     )
     rep.add_argument("--columns", help='comma-separated columns, e.g. "OPT (HC),LB"')
+    rep.add_argument(
+        "--csv", help="comma-separated CSV files (panels) of the figure, e.g. awgn_grid_world.csv"
+    )
     rep.add_argument("--fidelity", default="quick", help=f"one of {', '.join(FIDELITIES)}")
     rep.add_argument("--out", default="results", help="output folder (default: results)")
     rep.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
@@ -133,18 +136,22 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         reproduce,
         reproduce_all,
         select_columns,
+        select_csvs,
     )
 
-    columns = None
+    columns = csvs = None
     if args.columns is not None:
         columns = [c.strip() for c in args.columns.split(",") if c.strip()]
+    if args.csv is not None:
+        csvs = [c.strip() for c in args.csv.split(",") if c.strip()]
     _check_device(args.device)
     # Validate everything before touching --out.
     if args.figure == "all" or figure_spec(args.figure).drawer is not None:
-        if columns is not None:
-            raise UsageError(f"--columns cannot be used with `reproduce {args.figure}`")
+        for flag, value in (("--columns", columns), ("--csv", csvs)):
+            if value is not None:
+                raise UsageError(f"{flag} cannot be used with `reproduce {args.figure}`")
     else:
-        select_columns(figure_spec(args.figure), columns)
+        select_columns(select_csvs(figure_spec(args.figure), csvs), columns)
     check_options(args.fidelity, args.jobs, args.seeds, args.backend, args.address)
     if args.threads is not None:
         if args.threads < 1:
@@ -168,7 +175,7 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         if args.figure == "all":
             result = reproduce_all(out, **options)
         else:
-            result = reproduce(args.figure, out, columns=columns, **options)
+            result = reproduce(args.figure, out, columns=columns, csvs=csvs, **options)
     except KeyboardInterrupt:
         print(
             f"effcomm: interrupted; finished points are kept in {out / 'runs'}: run the same "

@@ -7,6 +7,7 @@ and an interrupted sweep resumes. The CSVs are built from the stored results.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
@@ -38,6 +39,7 @@ __all__ = [
     "reproduce",
     "reproduce_all",
     "select_columns",
+    "select_csvs",
 ]
 
 #: the most seeds per point ``--seeds`` accepts.
@@ -70,6 +72,19 @@ def figure_spec(name: str) -> FigureSpec:
         return REGISTRY[name]
     except KeyError:
         raise UsageError(f"unknown figure {name!r}; valid figures: {', '.join(REGISTRY)}") from None
+
+
+def select_csvs(fig: FigureSpec, requested: list[str] | None) -> FigureSpec:
+    """``fig`` with only the CSV files named in ``requested`` (None: all), else
+    :class:`UsageError` naming the valid files."""
+    if requested is None:
+        return fig
+    files = [c.file for c in fig.csvs]
+    unknown = [r for r in requested if r not in files]
+    if unknown or not requested:
+        valid = ", ".join(files) if files else "none (it has no CSV)"
+        raise UsageError(f"--csv {','.join(unknown)!r} is not a CSV of {fig.name}; valid: {valid}")
+    return dataclasses.replace(fig, csvs=tuple(c for c in fig.csvs if c.file in requested))
 
 
 def select_columns(fig: FigureSpec, requested: list[str] | None) -> list[ColumnSpec]:
@@ -272,6 +287,7 @@ def reproduce(
     backend: str = "local",
     address: str | None = None,
     command: list[str] | None = None,
+    csvs: list[str] | None = None,
 ) -> ReproduceResult:
     """Reproduce one figure of the registry into ``out/Data`` and ``out/figures``.
 
@@ -291,6 +307,8 @@ def reproduce(
         backend: "local" or "ray" (see :mod:`effcomm.experiments.backends`).
         address: the Ray cluster to connect to (default: a local Ray instance).
         command: the command line, recorded in ``out/sweep.json``.
+        csvs: only these CSV files (panels) of the figure, e.g. ``["awgn_grid_world.csv"]``;
+            default: all. Their points are the same as in a full run, which reuses them.
 
     Returns:
         A :class:`ReproduceResult`; ``failures`` lists the tasks that failed (their CSV cells
@@ -299,7 +317,7 @@ def reproduce(
     Raises:
         UsageError: unknown figure, column, fidelity or backend, or a column not available yet.
     """
-    fig = figure_spec(figure)
+    fig = select_csvs(figure_spec(figure), csvs)
     if fig.drawer is not None:
         return _draw(fig, out, fidelity, seed, device, columns, ReproduceResult())
     chosen = select_columns(fig, columns)
