@@ -188,7 +188,9 @@ def _joint_beats_separate(data: _Data, channel: str, name: str) -> Claim:
     return Claim(
         f"Joint learning beats separate learning (Hamming(7,4)) over {name}",
         ", ".join(files),
-        "; ".join(parts) or "not run",
+        ("; ".join(parts) + " (means over the noisy points; PASS: joint's mean below)")
+        if parts
+        else "not run",
         "joint below separate at every noisy point",
         _verdict(ok),
     )
