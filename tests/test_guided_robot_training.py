@@ -227,44 +227,13 @@ def test_frozen_hc_scout_keeps_the_hc_hamming_decoder_while_the_guide_learns():
         assert torch.equal(a, b)  # the scout's weights never moved
 
 
-def test_interrupted_joint_training_resumes_bit_for_bit(tmp_path):
+def _interrupted_then_resumed(train, cfg, folder):
+    """``train(cfg)`` uninterrupted, and the same training stopped halfway (after some
+    checkpoints) then resumed from its checkpoint: ``(whole, resumed)``."""
     from effcomm.runs import Checkpointer, MetricsLog
 
-    for guide, ch in (("binary", ChannelSpec("bsc", p_e=0.1)),
-                      ("real", ChannelSpec("bn", snr_db=5.0))):  # fmt: skip
-        cfg = _small_joint(guide=guide, channels=(ch,), episodes=10**9, env_steps=32 * 200,
-                           scout_delay_episodes=0, history_every=10)  # fmt: skip
-        whole = train_joint(cfg)
-        folder = tmp_path / guide
-        ck = Checkpointer(folder / "train_state.pt", every_s=None, every_steps=25, tag="t")
-
-        points = len(whole.history.episodes)
-        assert points >= 4
-        seen = []
-
-        def stop(ep, s, snap, seen=seen, points=points):
-            seen.append(ep)
-            if len(seen) == points // 2:  # interrupted halfway, after some checkpoints
-                raise KeyboardInterrupt
-
-        with pytest.raises(KeyboardInterrupt):
-            train_joint(cfg, progress=stop, checkpoint=ck, metrics=MetricsLog(folder))
-        assert ck.saves >= 1
-        resumed = train_joint(cfg, checkpoint=ck, metrics=MetricsLog(folder))
-        for a, b in zip(whole.guide.parameters(), resumed.guide.parameters(), strict=True):
-            assert torch.equal(a, b)
-        for a, b in zip(whole.scout.parameters(), resumed.scout.parameters(), strict=True):
-            assert torch.equal(a, b)
-        assert whole.history.episodes == resumed.history.episodes
-        assert (folder / "metrics.csv").read_text().count("\n") == len(whole.history.episodes) + 1
-
-
-def test_interrupted_noiseless_training_resumes_bit_for_bit(tmp_path):
-    from effcomm.runs import Checkpointer, MetricsLog
-
-    cfg = _small_noiseless(episodes=10**9, env_steps=32 * 200, history_every=10)
-    whole = train_noiseless_dqn(cfg)
-    ck = Checkpointer(tmp_path / "train_state.pt", every_s=None, every_steps=25, tag="t")
+    whole = train(cfg)
+    ck = Checkpointer(folder / "train_state.pt", every_s=None, every_steps=25, tag="t")
     points = len(whole.history.episodes)
     assert points >= 4
     seen = []
@@ -275,11 +244,30 @@ def test_interrupted_noiseless_training_resumes_bit_for_bit(tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        train_noiseless_dqn(cfg, progress=stop, checkpoint=ck, metrics=MetricsLog(tmp_path))
+        train(cfg, progress=stop, checkpoint=ck, metrics=MetricsLog(folder))
     assert ck.saves >= 1
-    resumed = train_noiseless_dqn(cfg, checkpoint=ck, metrics=MetricsLog(tmp_path))
-    for a, b in zip(whole.q.parameters(), resumed.q.parameters(), strict=True):
-        assert torch.equal(a, b)
-    assert torch.equal(whole.tables, resumed.tables)
+    resumed = train(cfg, checkpoint=ck, metrics=MetricsLog(folder))
     assert whole.history.episodes == resumed.history.episodes
-    assert (tmp_path / "metrics.csv").read_text().count("\n") == points + 1
+    assert (folder / "metrics.csv").read_text().count("\n") == points + 1
+    return whole, resumed
+
+
+def _same_weights(a: torch.nn.Module, b: torch.nn.Module) -> bool:
+    return all(torch.equal(x, y) for x, y in zip(a.parameters(), b.parameters(), strict=True))
+
+
+def test_interrupted_joint_training_resumes_bit_for_bit(tmp_path):
+    for guide, ch in (("binary", ChannelSpec("bsc", p_e=0.1)),
+                      ("real", ChannelSpec("bn", snr_db=5.0))):  # fmt: skip
+        cfg = _small_joint(guide=guide, channels=(ch,), episodes=10**9, env_steps=32 * 200,
+                           scout_delay_episodes=0, history_every=10)  # fmt: skip
+        whole, resumed = _interrupted_then_resumed(train_joint, cfg, tmp_path / guide)
+        assert _same_weights(whole.guide, resumed.guide)
+        assert _same_weights(whole.scout, resumed.scout)
+
+
+def test_interrupted_noiseless_training_resumes_bit_for_bit(tmp_path):
+    cfg = _small_noiseless(episodes=10**9, env_steps=32 * 200, history_every=10)
+    whole, resumed = _interrupted_then_resumed(train_noiseless_dqn, cfg, tmp_path)
+    assert _same_weights(whole.q, resumed.q)
+    assert torch.equal(whole.tables, resumed.tables)

@@ -85,6 +85,17 @@ def _expected_next(values: np.ndarray, move_next: np.ndarray, noise_next: np.nda
     return (1.0 - delta) * after_move + delta * after_noise
 
 
+def _fixed_point(q_of, W: np.ndarray, goal: np.ndarray, tol: float, max_iter: int, what: str):
+    """Iterate ``W <- min_a q_of(W)[..., a]`` (0 at the goal) until it moves less than ``tol``."""
+    for _ in range(max_iter):
+        new = np.where(goal, 0.0, q_of(W).min(-1))
+        diff = np.abs(new - W).max()
+        W = new
+        if diff < tol:
+            return W
+    raise RuntimeError(f"{what} did not converge in {max_iter} sweeps")
+
+
 @lru_cache(maxsize=32)
 def value_iteration(L: int = 8, delta: float = 0.0, tol: float = 1e-10, max_iter: int = 100_000):
     """Solve ``V(g, s) = 1 + min_a E[V(g, s')]``, ``V(g, g) = 0``, for the expected steps.
@@ -100,17 +111,12 @@ def value_iteration(L: int = 8, delta: float = 0.0, tol: float = 1e-10, max_iter
     move_next = next_cell_table(L, _MOVES)  # [C, 16]
     noise_next = next_cell_table(L, _NOISE)  # [C, 8]
     goal = np.eye(C, dtype=bool)
-    V = np.zeros((C, C))
-    for _ in range(max_iter):
-        q = 1.0 + _expected_next(V, move_next, noise_next, delta)  # [C, C, 16]
-        new = np.where(goal, 0.0, q.min(-1))
-        diff = np.abs(new - V).max()
-        V = new
-        if diff < tol:
-            break
-    else:
-        raise RuntimeError(f"value iteration did not converge in {max_iter} sweeps")
-    q = 1.0 + _expected_next(V, move_next, noise_next, delta)
+
+    def q_of(V: np.ndarray) -> np.ndarray:
+        return 1.0 + _expected_next(V, move_next, noise_next, delta)  # [C, C, 16]
+
+    V = _fixed_point(q_of, np.zeros((C, C)), goal, tol, max_iter, "value iteration")
+    q = q_of(V)
     # Break numerical near-ties towards the lowest move index.
     best = q.min(-1, keepdims=True)
     policy = np.argmax(q <= best + 1e-9, axis=-1)
@@ -184,19 +190,14 @@ def channel_aware_optimal_policy(
     allowed = q0 <= q0.min(-1, keepdims=True) + 1e-9  # the noiseless-optimal moves
     goal = np.eye(C, dtype=bool)
     conf = np.asarray(confusion, dtype=np.float64)
-    W = base.steps.copy()
-    for _ in range(max_iter):
+
+    def q_of(W: np.ndarray) -> np.ndarray:
         executed = _expected_next(W, move_next, noise_next, delta)  # [C, C, 16] per executed move
         q = 1.0 + executed @ conf.T  # q[..., a] = 1 + sum_b conf[a, b] executed[..., b]
-        new = np.where(goal, 0.0, np.where(allowed, q, np.inf).min(-1))
-        diff = np.abs(new - W).max()
-        W = new
-        if diff < tol:
-            break
-    else:
-        raise RuntimeError(f"channel-aware value iteration did not converge in {max_iter} sweeps")
-    executed = _expected_next(W, move_next, noise_next, delta)
-    q = np.where(allowed, 1.0 + executed @ conf.T, np.inf)
+        return np.where(allowed, q, np.inf)
+
+    W = _fixed_point(q_of, base.steps.copy(), goal, tol, max_iter, "channel-aware value iteration")
+    q = q_of(W)
     policy = np.where(goal, 0, np.argmax(q <= q.min(-1, keepdims=True) + 1e-9, axis=-1))
     return GridSolution(L, delta, W, policy)
 
@@ -241,16 +242,13 @@ def word_optimal_policy(
     move_next = next_cell_table(L, _MOVES)
     noise_next = next_cell_table(L, _NOISE)
     goal = np.eye(C, dtype=bool)
-    W = value_iteration(L, delta).steps.copy()  # a lower bound: the iteration rises to the fixpoint
-    for _ in range(max_iter):
-        q = 1.0 + _expected_next(W, move_next, noise_next, delta) @ conf.T  # [C, C, W]
-        new = np.where(goal, 0.0, q.min(-1))
-        diff = np.abs(new - W).max()
-        W = new
-        if diff < tol:
-            break
-    else:
-        raise RuntimeError(f"word-level value iteration did not converge in {max_iter} sweeps")
-    q = 1.0 + _expected_next(W, move_next, noise_next, delta) @ conf.T
+
+    def q_of(W: np.ndarray) -> np.ndarray:
+        return 1.0 + _expected_next(W, move_next, noise_next, delta) @ conf.T  # [C, C, W]
+
+    # From the noiseless values, a lower bound: the iteration rises to the fixed point.
+    W = _fixed_point(q_of, value_iteration(L, delta).steps.copy(), goal, tol, max_iter,
+                     "word-level value iteration")  # fmt: skip
+    q = q_of(W)
     policy = np.where(goal, 0, q.argmin(-1))
     return GridSolution(L, delta, W, policy)

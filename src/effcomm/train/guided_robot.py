@@ -246,8 +246,10 @@ class JointConfig(TrainingSchedule):
                 "scout_init_code must be False, True/'balanced', 'hamming' or 'hamming-hc', "
                 f"got {self.scout_init_code!r}"
             )
-        if str(self.scout_init_code).startswith("hamming") and self.M < 7:
-            raise ValueError(f"scout_init_code='hamming' needs M >= 7, got M = {self.M}")
+        if self.scout_init_code in ("hamming", "hamming-hc") and self.M < 7:
+            raise ValueError(
+                f"scout_init_code={self.scout_init_code!r} needs M >= 7, got M = {self.M}"
+            )
         if len(self.channels) < 1:
             raise ValueError("channels must name at least one channel")
         if len(self.deltas) not in (1, len(self.channels)):
@@ -477,15 +479,12 @@ def _set_lr(optimizers: list[tuple[torch.optim.Optimizer, float]], ratio: float,
 def _initial_code(kind: bool | str, words: Tensor, K: int, A: int, gen) -> Tensor:
     """``[K, W]`` the move each of the ``W`` words should decode to, per member."""
     W = words.shape[0]
-    if kind == "hamming-hc":
+    if kind in ("hamming", "hamming-hc"):
         from effcomm.codes import Hamming74, hc_mapping
 
         message = Hamming74().decode_hard_symbols(words[:, :7])  # [W] in 0..15
-        return hc_mapping().message_to_move[message].expand(K, -1).clone()
-    if kind == "hamming":
-        from effcomm.codes import Hamming74
-
-        message = Hamming74().decode_hard_symbols(words[:, :7])  # [W] in 0..15
+        if kind == "hamming-hc":
+            return hc_mapping().message_to_move[message].expand(K, -1).clone()
         return torch.stack([torch.randperm(A, generator=gen)[message] for _ in range(K)])
     perm = torch.stack([torch.randperm(W, generator=gen) for _ in range(K)])  # [K, W]
     return perm % A  # balanced: each move W / A times (when A divides W)
@@ -748,16 +747,11 @@ def train_joint(
             opt.load_state_dict(sd)
         for obj, key in ((gbuf, "gbuf"), (sbuf, "sbuf"), (rec, "rec")):
             restore_state(obj, saved[key])
-        for env, st in zip(envs, saved["envs"], strict=True):
-            restore_state(env, st)
-        gen.set_state(saved["gen"])
         if not binary:
             restore_state(ou, saved["ou"])
         pending = None if saved["pending"] is None else tuple(saved["pending"])
-        credit, updates, steps = saved["credit"], saved["updates"], saved["steps"]
-        start -= saved["seconds"]
-        if metrics is not None and saved["metrics"] is not None:
-            metrics.load_state(saved["metrics"])
+        credit, updates, steps, seconds = _restore_loop(saved, envs, gen, metrics)
+        start -= seconds
     while True:
         q = torch.stack([_pair_ids(e) for e in envs])  # [K, N]
         o1 = obs_table[q]  # [K, N, 2L^2]
@@ -781,7 +775,9 @@ def train_joint(
         next_q = torch.stack([_pair_ids_of_obs(o[4]["final_observation"], L) for o in out])
         ep_len = torch.stack([o[4]["episode_length"] for o in out])  # [K, N]
         gbuf.add(q=q, action=a1, reward=reward, next_q=next_q, done=term)
-        if central:  # the scout's transition is complete now: its target needs only s'
+        if not c.train_scout:
+            pass  # a fixed scout never samples its replay
+        elif central:  # the scout's transition is complete now: its target needs only s'
             sbuf.add(obs=y, action=a2, reward=reward, next_q=next_q, done=term)
         else:
             pending = (y, a2, reward, term)
@@ -795,7 +791,7 @@ def train_joint(
             c, float(rec.total.double().mean()), time.perf_counter() - start, steps * N
         )
         _set_lr(opts, c.lr_final_ratio, frac)
-        if len(gbuf) >= max(c.learning_starts, 1) and len(sbuf) >= 1:
+        if len(gbuf) >= max(c.learning_starts, 1) and (len(sbuf) >= 1 or not c.train_scout):
             for _ in range(n_up):
                 b = gbuf.sample(gcfg_batch, gen)
                 guide.update(obs_table[b["q"]], b["action"], b["reward"],
@@ -815,18 +811,9 @@ def train_joint(
         before = len(rec.history.episodes)
         rec.maybe_record(mean_total)
         elapsed = time.perf_counter() - start
-        if metrics is not None and len(rec.history.episodes) > before:
-            metrics.log(
-                round(mean_total),
-                mean_steps=float(np.mean(rec.history.steps[-1])),
-                epsilon=float(eps.mean()),
-                updates=updates,
-                train_seconds=elapsed,
-            )
-        if progress is not None and len(rec.history.episodes) > before:
-            t_cb = time.perf_counter()
-            progress(round(mean_total), elapsed, lambda t=elapsed: snapshot(t))
-            start += time.perf_counter() - t_cb  # callback time is not training time
+        if len(rec.history.episodes) > before:
+            # callback time is not training time
+            start += _report(rec, mean_total, eps, updates, elapsed, metrics, progress, snapshot)
         if checkpoint is not None:
             checkpoint.maybe_save(steps, train_state)
         if _budget_spent(c, rec, steps * N, elapsed):
@@ -896,13 +883,8 @@ def train_noiseless_dqn(
         dqn.optimizer.load_state_dict(saved["optimizer"])
         restore_state(buf, saved["buf"])
         restore_state(rec, saved["rec"])
-        for env, st in zip(envs, saved["envs"], strict=True):
-            restore_state(env, st)
-        gen.set_state(saved["gen"])
-        credit, updates, steps = saved["credit"], saved["updates"], saved["steps"]
-        start -= saved["seconds"]
-        if metrics is not None and saved["metrics"] is not None:
-            metrics.load_state(saved["metrics"])
+        credit, updates, steps, seconds = _restore_loop(saved, envs, gen, metrics)
+        start -= seconds
     while True:
         q = torch.stack([_pair_ids(e) for e in envs])
         eps = c.epsilon(rec.total)  # [K]
@@ -930,23 +912,55 @@ def train_noiseless_dqn(
         before = len(rec.history.episodes)
         rec.maybe_record(mean_total)
         elapsed = time.perf_counter() - start
-        if metrics is not None and len(rec.history.episodes) > before:
-            metrics.log(
-                round(mean_total),
-                mean_steps=float(np.mean(rec.history.steps[-1])),
-                epsilon=float(eps.mean()),
-                updates=updates,
-                train_seconds=elapsed,
-            )
-        if progress is not None and len(rec.history.episodes) > before:
-            t_cb = time.perf_counter()
-            progress(round(mean_total), elapsed, lambda t=elapsed: snapshot(t))
-            start += time.perf_counter() - t_cb
+        if len(rec.history.episodes) > before:
+            # callback time is not training time
+            start += _report(rec, mean_total, eps, updates, elapsed, metrics, progress, snapshot)
         if checkpoint is not None:
             checkpoint.maybe_save(steps, train_state)
         if _budget_spent(c, rec, steps * N, elapsed):
             break
     return snapshot(time.perf_counter() - start)
+
+
+def _report(
+    rec: _Recorder,
+    mean_total: float,
+    eps: Tensor,
+    updates: int,
+    elapsed: float,
+    metrics: MetricsLog | None,
+    progress: Any,
+    snapshot: Any,
+) -> float:
+    """At a new history point: log it to ``metrics`` and call ``progress``. Returns the seconds
+    the callback took."""
+    if metrics is not None:
+        metrics.log(
+            round(mean_total),
+            mean_steps=float(np.mean(rec.history.steps[-1])),
+            epsilon=float(eps.mean()),
+            updates=updates,
+            train_seconds=elapsed,
+        )
+    if progress is None:
+        return 0.0
+    t_cb = time.perf_counter()
+    progress(round(mean_total), elapsed, lambda: snapshot(elapsed))
+    return time.perf_counter() - t_cb
+
+
+def _restore_loop(
+    saved: dict[str, Any], envs: list[GuidedRobotVecEnv], gen: torch.Generator,
+    metrics: MetricsLog | None,
+) -> tuple[float, int, int, float]:  # fmt: skip
+    """Restore the envs, the generator and the metrics of a checkpoint; returns its
+    ``(credit, updates, steps, seconds)``."""
+    for env, st in zip(envs, saved["envs"], strict=True):
+        restore_state(env, st)
+    gen.set_state(saved["gen"])
+    if metrics is not None and saved["metrics"] is not None:
+        metrics.load_state(saved["metrics"])
+    return saved["credit"], saved["updates"], saved["steps"], saved["seconds"]
 
 
 def _budget_spent(c: TrainingSchedule, rec: _Recorder, env_steps: int,
