@@ -55,7 +55,14 @@ def _stamp(paths: list[Path]) -> dict[Path, tuple[int, int]]:
 def _interrupt_after(cmd: list[str], out: Path, finished: int, sig: int) -> subprocess.Popen:
     """Start ``cmd`` and send ``sig`` once ``finished`` points have results."""
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+    def default_sigint() -> None:
+        # A shell's background job starts with SIGINT ignored, and the child would inherit
+        # that: give it the disposition of a command typed at a terminal.
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, preexec_fn=default_sigint)  # fmt: skip
     deadline = time.monotonic() + 120
     while len(_results(out)) < finished:
         assert proc.poll() is None, f"the sweep ended before the interrupt: {proc.stderr.read()}"
