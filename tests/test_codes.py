@@ -153,3 +153,39 @@ def test_rc_mapping_is_a_seeded_permutation():
     assert not torch.equal(a.move_to_message, c.move_to_message)
     assert torch.equal(a.message_to_move[a.move_to_message], torch.arange(16))
     assert sorted(a.move_to_message.tolist()) == list(range(16))
+
+
+@pytest.mark.parametrize("n", [7, 8, 10, 11])
+def test_extended_hamming_codebook_is_linear_and_extends_hamming(n):
+    from effcomm.codes import extended_hamming_codebook
+
+    cb = extended_hamming_codebook(n)
+    assert cb.shape == (16, n)
+    assert torch.equal(cb[:, :7], Hamming74().codebook)
+    # linear: the sum of two codewords of messages a, b is the codeword of a XOR b
+    a, b = torch.meshgrid(torch.arange(16), torch.arange(16), indexing="ij")
+    assert torch.equal(cb[a] ^ cb[b], cb[a ^ b])
+    d = int(cb[1:].sum(1).min())
+    # the best binary (n,4) codes (Griesmer bound): d = 3, 4, 4, 5 for n = 7, 8, 10, 11
+    assert d == {7: 3, 8: 4, 10: 4, 11: 5}[n]
+
+
+def test_nearest_codeword_corrects_what_the_distance_allows():
+    from effcomm.codes import extended_hamming_codebook, nearest_codeword
+
+    cb = extended_hamming_codebook(11)  # d = 5: any 2 errors are corrected
+    messages = torch.arange(16).repeat_interleave(55)
+    pairs = torch.combinations(torch.arange(11), 2)  # [55, 2]
+    error = torch.zeros(16 * 55, 11, dtype=torch.long)
+    rows = torch.arange(16 * 55)
+    error[rows, pairs.repeat(16, 1)[:, 0]] = 1
+    error[rows, pairs.repeat(16, 1)[:, 1]] = 1
+    assert torch.equal(nearest_codeword(cb[messages] ^ error, cb), messages)
+
+
+@pytest.mark.parametrize("n", [6, 65, 7.0])
+def test_extended_hamming_codebook_rejects_bad_lengths(n):
+    from effcomm.codes import extended_hamming_codebook
+
+    with pytest.raises(ValueError, match="n must be"):
+        extended_hamming_codebook(n)

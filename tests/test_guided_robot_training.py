@@ -271,3 +271,37 @@ def test_interrupted_noiseless_training_resumes_bit_for_bit(tmp_path):
     whole, resumed = _interrupted_then_resumed(train_noiseless_dqn, cfg, tmp_path)
     assert _same_weights(whole.q, resumed.q)
     assert torch.equal(whole.tables, resumed.tables)
+
+
+def test_hamming_initial_code_at_m10_decodes_the_extended_code():
+    from effcomm.codes import extended_hamming_codebook, hc_mapping
+    from effcomm.envs.guided_robot import message_index_to_symbols
+    from effcomm.train.guided_robot import _initial_code
+
+    words = message_index_to_symbols(torch.arange(1024), 10)  # [1024, 10]
+    code = _initial_code(
+        "extended-hamming-hc", words, K=1, A=16, gen=torch.Generator().manual_seed(0)
+    )
+    cb = extended_hamming_codebook(10)  # d = 4: one error corrected, all 10 channel uses count
+    symbols = 1.0 - 2.0 * cb.float()
+    index = {tuple(w.tolist()): i for i, w in enumerate(words)}
+    moves = hc_mapping().message_to_move
+    for m in range(16):
+        for j in range(10):
+            received = symbols[m].clone()
+            received[j] = -received[j]
+            assert int(code[0, index[tuple(received.tolist())]]) == int(moves[m])
+
+
+def test_extended_hamming_equals_hamming_at_m7_and_is_the_default_above():
+    from effcomm.envs.guided_robot import message_index_to_symbols
+    from effcomm.train.guided_robot import _initial_code, default_joint_config
+
+    words = message_index_to_symbols(torch.arange(128), 7)
+    gen = torch.Generator()
+    assert torch.equal(
+        _initial_code("extended-hamming-hc", words, 1, 16, gen),
+        _initial_code("hamming-hc", words, 1, 16, gen),
+    )
+    assert default_joint_config("quick", M=7).scout_init_code == "hamming-hc"
+    assert default_joint_config("default", M=10).scout_init_code == "extended-hamming-hc"

@@ -7,7 +7,9 @@ from effcomm.codes.hamming import (
     bits_to_int,
     bler_bsc,
     bler_hard_awgn,
+    extended_hamming_codebook,
     int_to_bits,
+    nearest_codeword,
 )
 from effcomm.codes.mappings import DIRECTIONS, MOVE_LIST, MoveMapping, hc_mapping, rc_mapping
 
@@ -21,7 +23,9 @@ __all__ = [
     "bits_to_int",
     "bler_bsc",
     "bler_hard_awgn",
+    "extended_hamming_codebook",
     "hc_mapping",
     "int_to_bits",
+    "nearest_codeword",
     "rc_mapping",
 ]

@@ -24,7 +24,9 @@ __all__ = [
     "bits_to_int",
     "bler_bsc",
     "bler_hard_awgn",
+    "extended_hamming_codebook",
     "int_to_bits",
+    "nearest_codeword",
 ]
 
 _P = [[1, 1, 0], [1, 0, 1], [0, 1, 1], [1, 1, 1]]
@@ -165,3 +167,41 @@ class Hamming74:
         """The minimum Hamming distance between distinct codewords (3 for this code)."""
         cb = self.codebook
         return min(int((cb[i] ^ cb[j]).sum()) for i, j in itertools.combinations(range(16), 2))
+
+
+def extended_hamming_codebook(n: int) -> Tensor:
+    """``[16, n]`` codeword bits of Hamming(7,4) extended by ``n - 7`` parity bits (``n >= 7``).
+
+    Each added bit is the parity of a subset of the 4 data bits, chosen greedily (one bit at a
+    time, over the 15 nonempty subsets) to maximise the minimum distance and then to minimise the
+    number of codewords at that distance; ties go to the smallest subset mask. ``n = 7`` is
+    Hamming(7,4) itself, ``n = 8`` its extended (8,4,4) code, ``n = 10`` a (10,4,4) code (the
+    largest minimum distance of any binary (10,4) code, by the Griesmer bound). The code is
+    linear, and its first 7 columns are Hamming(7,4). This is the code of a fixed scout that
+    decodes ``M = n`` channel uses (``effcomm.train.guided_robot``).
+    """
+    if not isinstance(n, int) or isinstance(n, bool) or not 7 <= n <= 64:
+        raise ValueError(f"n must be an integer in [7, 64], got {n!r}")
+    data = int_to_bits(torch.arange(16), 4)  # [16, 4]
+    codebook = (data @ G) % 2  # [16, 7]
+    for _ in range(n - 7):
+        best = None
+        for mask in range(1, 16):
+            bit = (data @ int_to_bits(torch.tensor(mask), 4)) % 2  # [16]
+            weights = torch.cat([codebook, bit[:, None]], 1)[1:].sum(1)  # nonzero codewords
+            d = int(weights.min())
+            key = (-d, int((weights == d).sum()))
+            if best is None or key < best[0]:
+                best = (key, bit)
+        codebook = torch.cat([codebook, best[1][:, None]], 1)
+    return codebook
+
+
+def nearest_codeword(words: Tensor, codebook: Tensor) -> Tensor:
+    """Minimum-Hamming-distance decoding: bits ``[..., n]`` -> message integers ``[...]``.
+
+    ``codebook`` is ``[16, n]``; of equally near codewords the one of the smallest message wins.
+    On a perfect code such as Hamming(7,4) this is syndrome decoding.
+    """
+    distance = (words.long().unsqueeze(-2) ^ codebook.to(words.device)).sum(-1)  # [..., 16]
+    return distance.argmin(-1)

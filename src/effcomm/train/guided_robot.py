@@ -188,6 +188,10 @@ class TrainingSchedule:
             check_int("env_steps", self.env_steps, 1)
 
 
+#: scout initial codes that decode a Hamming code (see ``JointConfig.scout_init_code``)
+_HAMMING_CODES = ("hamming", "hamming-hc", "extended-hamming", "extended-hamming-hc")
+
+
 @dataclass(frozen=True)
 class JointConfig(TrainingSchedule):
     """Joint learning of acting and communicating: one ensemble of ``K = len(channels)`` teams
@@ -229,7 +233,10 @@ class JointConfig(TrainingSchedule):
     #: ``"hamming"``: fit it instead to syndrome decoding of Hamming(7,4) (of the first 7 channel
     #: uses when M > 7) followed by a random permutation of the 16 moves: an RC-like code that
     #: the team then adapts (M >= 7). ``"hamming-hc"``: the same with the HC mapping of moves to
-    #: messages instead of a random one.
+    #: messages instead of a random one. ``"extended-hamming"`` / ``"extended-hamming-hc"``: the
+    #: same with nearest-codeword decoding of Hamming(7,4) extended by M - 7 parity bits
+    #: (:func:`effcomm.codes.extended_hamming_codebook`; a (10,4,4) code at M = 10), so that
+    #: every channel use counts; at M = 7 they equal ``"hamming"`` / ``"hamming-hc"``.
     scout_init_code: bool | str = False
     scout_init_steps: int = 300
 
@@ -241,12 +248,12 @@ class JointConfig(TrainingSchedule):
             raise ValueError(f"guide must be 'binary' or 'real', got {self.guide!r}")
         if self.scout_target not in ("own", "guide"):
             raise ValueError(f"scout_target must be 'own' or 'guide', got {self.scout_target!r}")
-        if self.scout_init_code not in (False, True, "balanced", "hamming", "hamming-hc"):
+        if self.scout_init_code not in (False, True, "balanced", *_HAMMING_CODES):
             raise ValueError(
-                "scout_init_code must be False, True/'balanced', 'hamming' or 'hamming-hc', "
-                f"got {self.scout_init_code!r}"
+                "scout_init_code must be False, True/'balanced' or one of "
+                f"{', '.join(map(repr, _HAMMING_CODES))}, got {self.scout_init_code!r}"
             )
-        if self.scout_init_code in ("hamming", "hamming-hc") and self.M < 7:
+        if self.scout_init_code in _HAMMING_CODES and self.M < 7:
             raise ValueError(
                 f"scout_init_code={self.scout_init_code!r} needs M >= 7, got M = {self.M}"
             )
@@ -340,7 +347,9 @@ def default_joint_config(
         base,
         guide_dqn=_FAST_DQN,
         scout=_FAST_SCOUT,
-        scout_init_code="hamming-hc" if hamming else "balanced",
+        scout_init_code=("extended-hamming-hc" if M > 7 else "hamming-hc")
+        if hamming
+        else "balanced",
         train_scout=not hamming,
         lr_final_ratio=0.1,
         scout_init_steps=1000,
@@ -479,11 +488,15 @@ def _set_lr(optimizers: list[tuple[torch.optim.Optimizer, float]], ratio: float,
 def _initial_code(kind: bool | str, words: Tensor, K: int, A: int, gen) -> Tensor:
     """``[K, W]`` the move each of the ``W`` words should decode to, per member."""
     W = words.shape[0]
-    if kind in ("hamming", "hamming-hc"):
-        from effcomm.codes import Hamming74, hc_mapping
+    if kind in _HAMMING_CODES:
+        from effcomm.codes import Hamming74, extended_hamming_codebook, hc_mapping, nearest_codeword
 
-        message = Hamming74().decode_hard_symbols(words[:, :7])  # [W] in 0..15
-        if kind == "hamming-hc":
+        if kind.startswith("extended"):
+            codebook = extended_hamming_codebook(words.shape[1])
+            message = nearest_codeword((words < 0).long(), codebook)  # [W] in 0..15
+        else:
+            message = Hamming74().decode_hard_symbols(words[:, :7])
+        if kind.endswith("-hc"):
             return hc_mapping().message_to_move[message].expand(K, -1).clone()
         return torch.stack([torch.randperm(A, generator=gen)[message] for _ in range(K)])
     perm = torch.stack([torch.randperm(W, generator=gen) for _ in range(K)])  # [K, W]
