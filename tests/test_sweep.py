@@ -419,3 +419,31 @@ def test_a_trained_column_hash_covers_its_agents_settings(monkeypatch):
     assert task_hash(sep) == before[1]  # the noiseless DQN has no scout
     monkeypatch.setattr(gr, "_FAST_DQN", dataclasses.replace(gr._FAST_DQN, lr=3e-4))
     assert task_hash(sep) != before[1]
+
+
+def test_a_joint_column_hash_covers_the_settings_its_m_chooses(monkeypatch):
+    """At M = 10 the scout decodes an extended code: changing that code's name reruns the M = 10
+    points and leaves the M = 7 ones."""
+    import dataclasses
+
+    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+    from effcomm.experiments.store import task_hash
+    from effcomm.train import guided_robot as gr
+
+    m7, m10 = REGISTRY["bw_affec"].csvs
+    assert (m7.M, m10.M) == (7, 10)
+    quick = FIDELITIES["quick"]
+    tasks = [points.make_tasks(c, c.columns[0], 0, quick, "cpu")[0] for c in (m7, m10)]
+    before = [task_hash(t) for t in tasks]
+    real = next(c for c in m10.columns if c.kind == "REAL")
+    before_real = task_hash(points.make_tasks(m10, real, 0, quick, "cpu")[0])
+    original = gr.default_joint_config
+
+    def renamed(fidelity, *a, M=7, **kw):
+        cfg = original(fidelity, *a, M=M, **kw)
+        return dataclasses.replace(cfg, scout_init_code="extended-hamming") if M > 7 else cfg
+
+    monkeypatch.setattr(gr, "default_joint_config", renamed)
+    assert task_hash(tasks[0]) == before[0]
+    assert task_hash(tasks[1]) != before[1]
+    assert task_hash(points.make_tasks(m10, real, 0, quick, "cpu")[0]) != before_real

@@ -92,7 +92,12 @@ def _budget(task: Task) -> Any:
     if task.column.kind == "HAMMING_DQN":
         cfg = gr.default_noiseless_config(name)
     else:
-        cfg = gr.default_joint_config(name)
+        # the guide and M choose settings too (the scout's code at M > 7)
+        real = "REAL" in task.column.kind
+        channels = (gr.ChannelSpec("awgn", snr_db=0.0),) if real else (gr.ChannelSpec("bsc"),)
+        cfg = gr.default_joint_config(
+            name, channels, guide="real" if real else "binary", M=task.csv.M
+        )
     d = gr.config_to_dict(cfg)
     for per_point in ("channels", "deltas", "seed", "guide", "M"):
         d.pop(per_point, None)
