@@ -172,3 +172,18 @@ def test_bad_parameters_name_themselves():
         DDPGConfig(actor_lr=0.0)
     with pytest.raises(ValueError, match="theta"):
         OUNoise((1, 1, 1), theta=-1.0)
+
+
+def test_forward_at_equals_the_gathered_forward_with_its_gradients():
+    gen = torch.Generator().manual_seed(0)
+    a, b = (EnsembleMLP(3, 10, 1024, init_std=None, generator=torch.Generator().manual_seed(1))
+            for _ in range(2))  # fmt: skip
+    x = torch.randn(3, 32, 10, generator=gen)
+    index = torch.randint(0, 1024, (3, 32), generator=gen)
+    full = a(x).gather(-1, index.unsqueeze(-1)).squeeze(-1)
+    at = b.forward_at(x, index)
+    torch.testing.assert_close(at, full)  # float32 rounding only
+    full.square().sum().backward()
+    at.square().sum().backward()
+    for pa, pb in zip(a.parameters(), b.parameters(), strict=True):
+        torch.testing.assert_close(pb.grad, pa.grad)

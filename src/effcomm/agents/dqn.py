@@ -85,6 +85,20 @@ class EnsembleMLP(nn.Module):
                 x = torch.relu(x)
         return x
 
+    def forward_at(self, x: Tensor, index: Tensor) -> Tensor:
+        """The outputs at ``index`` only: ``x: [K, B, in_dim]``, ``index: [K, B]`` (long) ->
+        ``[K, B]``, equal to ``forward(x).gather(-1, index[..., None])[..., 0]`` up to rounding.
+
+        The last layer is evaluated for the indexed output of each sample alone: with many
+        outputs (``2^M`` channel words) it is most of the cost of a Q update otherwise.
+        """
+        n = len(self.weights)
+        for i in range(n - 1):
+            x = torch.relu(torch.baddbmm(self.biases[i], x, self.weights[i]))
+        w, b = self.weights[-1], self.biases[-1]  # [K, H, A], [K, 1, A]
+        rows = w.transpose(1, 2).gather(1, index.unsqueeze(-1).expand(-1, -1, w.shape[1]))
+        return (x * rows).sum(-1) + b[:, 0, :].gather(1, index)
+
     def member(self, k: int) -> EnsembleMLP:
         """A copy of model ``k`` alone, as an ensemble of one."""
         out = copy.deepcopy(self)
@@ -210,7 +224,7 @@ class DQN(nn.Module):
         """
         if target is None:
             target = self.td_target(reward, next_obs, done)
-        q = self.q(obs).gather(-1, action.long().unsqueeze(-1)).squeeze(-1)  # [K, B]
+        q = self.q.forward_at(obs, action.long())  # [K, B]
         return 0.5 * (target - q).pow(2).mean(dim=1)
 
     def update(
