@@ -305,3 +305,33 @@ def test_extended_hamming_equals_hamming_at_m7_and_is_the_default_above():
     )
     assert default_joint_config("quick", M=7).scout_init_code == "hamming-hc"
     assert default_joint_config("default", M=10).scout_init_code == "extended-hamming-hc"
+
+
+def test_ml_fitted_scout_decodes_awgn_outputs_about_as_well_as_ml():
+    """Fitted on AWGN outputs labelled by ML decoding, the scout's message error rate on fresh
+    outputs is within 5 standard errors (of a difference of two 20K-sample rates) of ML's plus a
+    1-point fitting allowance; fitted at the words only, it is worse (measured: 0.250 against
+    0.228 with 1000 steps, bench/scout_decoders.py)."""
+    from effcomm.channels import AWGN
+    from effcomm.codes import Hamming74, hc_mapping
+
+    code, hc = Hamming74(), hc_mapping()
+    message = torch.randint(0, 16, (20_000,), generator=torch.Generator().manual_seed(0))
+    y = AWGN(0.0)(code.modulate(message), generator=torch.Generator().manual_seed(1))
+    ml = (code.decode_soft(y) != message).double().mean().item()
+    rates = []
+    for kind in ("extended-hamming-hc-ml", "hamming-hc"):
+        cfg = _small_joint(scout_init_code=kind, scout_init_steps=300, train_scout=False,
+                           episodes=10**9, env_steps=32,
+                           channels=(ChannelSpec("awgn", snr_db=0.0),))  # fmt: skip
+        move = train_joint(cfg)[0].decode(y)
+        rates.append((move != hc.message_to_move[message]).double().mean().item())
+    se = math.sqrt(2 * ml * (1 - ml) / 20_000)
+    assert rates[0] <= ml + 0.01 + 5 * se
+    assert rates[0] < rates[1]
+
+
+def test_ml_fit_needs_a_channel_with_a_likelihood():
+    with pytest.raises(ValueError, match="scout_init_code"):
+        _small_joint(scout_init_code="extended-hamming-hc-ml",
+                     channels=(ChannelSpec("bsc", p_e=0.1),))  # fmt: skip

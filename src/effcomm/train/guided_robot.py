@@ -189,7 +189,14 @@ class TrainingSchedule:
 
 
 #: scout initial codes that decode a Hamming code (see ``JointConfig.scout_init_code``)
-_HAMMING_CODES = ("hamming", "hamming-hc", "extended-hamming", "extended-hamming-hc")
+_HAMMING_CODES = (
+    "hamming",
+    "hamming-hc",
+    "extended-hamming",
+    "extended-hamming-hc",
+    "extended-hamming-ml",
+    "extended-hamming-hc-ml",
+)
 
 
 @dataclass(frozen=True)
@@ -237,6 +244,8 @@ class JointConfig(TrainingSchedule):
     #: same with nearest-codeword decoding of Hamming(7,4) extended by M - 7 parity bits
     #: (:func:`effcomm.codes.extended_hamming_codebook`; a (10,4,4) code at M = 10), so that
     #: every channel use counts; at M = 7 they equal ``"hamming"`` / ``"hamming-hc"``.
+    #: ``"extended-hamming-ml"`` / ``"extended-hamming-hc-ml"``: also fitted, on outputs of each
+    #: member's own channel, to maximum-likelihood decoding of that code (AWGN and BN channels).
     scout_init_code: bool | str = False
     scout_init_steps: int = 300
 
@@ -252,6 +261,13 @@ class JointConfig(TrainingSchedule):
             raise ValueError(
                 "scout_init_code must be False, True/'balanced' or one of "
                 f"{', '.join(map(repr, _HAMMING_CODES))}, got {self.scout_init_code!r}"
+            )
+        if str(self.scout_init_code).endswith("-ml") and any(
+            c.kind not in ("awgn", "bn") for c in self.channels
+        ):
+            raise ValueError(
+                f"scout_init_code={self.scout_init_code!r} fits ML decoding of the channel: "
+                "channels must be 'awgn' or 'bn' (BSC's ML decoder is 'extended-hamming-hc')"
             )
         if self.scout_init_code in _HAMMING_CODES and self.M < 7:
             raise ValueError(
@@ -485,38 +501,92 @@ def _set_lr(optimizers: list[tuple[torch.optim.Optimizer, float]], ratio: float,
             g["lr"] = base * scale
 
 
+def _decode_words(kind: str, words: Tensor) -> Tensor:
+    """``[W]`` the message (0..15) that a Hamming kind's decoder gives each BPSK word
+    ``words: [W, M]``."""
+    from effcomm.codes import Hamming74, extended_hamming_codebook, nearest_codeword
+
+    if kind.startswith("extended"):
+        return nearest_codeword((words < 0).long(), extended_hamming_codebook(words.shape[1]))
+    return Hamming74().decode_hard_symbols(words[:, :7])
+
+
+def _message_moves(kind: str, K: int, A: int, gen: torch.Generator) -> Tensor:
+    """``[K, 16]`` each member's move for each message: the HC mapping, or a random one."""
+    from effcomm.codes import hc_mapping
+
+    if "-hc" in kind:
+        return hc_mapping().message_to_move.expand(K, -1).clone()
+    return torch.stack([torch.randperm(A, generator=gen) for _ in range(K)])
+
+
 def _initial_code(kind: bool | str, words: Tensor, K: int, A: int, gen) -> Tensor:
     """``[K, W]`` the move each of the ``W`` words should decode to, per member."""
     W = words.shape[0]
     if kind in _HAMMING_CODES:
-        from effcomm.codes import Hamming74, extended_hamming_codebook, hc_mapping, nearest_codeword
-
-        if kind.startswith("extended"):
-            codebook = extended_hamming_codebook(words.shape[1])
-            message = nearest_codeword((words < 0).long(), codebook)  # [W] in 0..15
-        else:
-            message = Hamming74().decode_hard_symbols(words[:, :7])
-        if kind.endswith("-hc"):
-            return hc_mapping().message_to_move[message].expand(K, -1).clone()
-        return torch.stack([torch.randperm(A, generator=gen)[message] for _ in range(K)])
+        return _message_moves(kind, K, A, gen)[:, _decode_words(kind, words)]
     perm = torch.stack([torch.randperm(W, generator=gen) for _ in range(K)])  # [K, W]
     return perm % A  # balanced: each move W / A times (when A divides W)
 
 
+def _ml_samples(
+    channels: list[Channel], symbols: Tensor, batch: int, gen: torch.Generator
+) -> tuple[Tensor, Tensor]:
+    """Codewords through each member's channel, and what the channel's ML decoder makes of them.
+
+    Args:
+        channels: ``K`` channels (with ``log_likelihood``).
+        symbols: ``[16, M]`` the code's BPSK codewords.
+
+    Returns:
+        ``y: [K, batch, M]`` channel outputs and ``[K, batch]`` their ML-decoded messages.
+    """
+    ys, decoded = [], []
+    for ch in channels:
+        message = torch.randint(0, symbols.shape[0], (batch,), generator=gen)
+        ch.reset(generator=gen)
+        y = ch(symbols[message], generator=gen)
+        ys.append(y)
+        decoded.append(ch.log_likelihood(y, symbols).argmax(-1))
+    return torch.stack(ys), torch.stack(decoded)
+
+
 def _fit_initial_code(
-    scout: DQN, words: Tensor, kind: bool | str, steps: int, gen: torch.Generator
+    scout: DQN,
+    words: Tensor,
+    kind: bool | str,
+    steps: int,
+    gen: torch.Generator,
+    channels: list[Channel] | None = None,
 ) -> None:
     """Fit ``scout.q`` (and copy it to the target) so that each word of ``words: [W, M]`` is
     greedily decoded to its move of :func:`_initial_code`: Q = 0 for that move, -1 for the
-    others."""
+    others. The ``-ml`` kinds add, at every step, 512 codewords sent through each member's
+    channel (``channels``), labelled with the move of their maximum-likelihood decoding: a fit at
+    the words alone leaves the network's answer to channel outputs far from +-1 (noise bursts)
+    to chance."""
     K, A = scout.num_models, scout.num_actions
-    code = _initial_code(kind, words, K, A, gen)
+    ml = isinstance(kind, str) and kind.endswith("-ml")
+    if ml:
+        from effcomm.codes import extended_hamming_codebook
+
+        moves = _message_moves(kind, K, A, gen)  # [K, 16]
+        code = moves[:, _decode_words(kind, words)]
+        symbols = 1.0 - 2.0 * extended_hamming_codebook(words.shape[1]).float()  # [16, M]
+    else:
+        code = _initial_code(kind, words, K, A, gen)
     W = words.shape[0]
     target = torch.full((K, W, A), -1.0).scatter_(2, code.unsqueeze(-1), 0.0)
     x = words.expand(K, -1, -1)
     opt = torch.optim.Adam(scout.q.parameters(), lr=3e-3)
     for _ in range(steps):
-        loss = (scout.q(x) - target).pow(2).mean(dim=(1, 2)).sum()
+        xs, ts = x, target
+        if ml:
+            y, message = _ml_samples(channels, symbols, 512, gen)
+            move = moves.gather(1, message)  # [K, 512]
+            t_y = torch.full((K, y.shape[1], A), -1.0).scatter_(2, move.unsqueeze(-1), 0.0)
+            xs, ts = torch.cat([x, y], 1), torch.cat([target, t_y], 1)
+        loss = (scout.q(xs) - ts).pow(2).mean(dim=(1, 2)).sum()
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
@@ -700,7 +770,8 @@ def train_joint(
         ou = OUNoise((K, N, M), c.guide_ddpg.ou_theta, c.guide_ddpg.ou_sigma, generator=gen)
     scout = DQN(M, GuidedRobotVecEnv.num_moves, c.scout, K, gen)
     if c.scout_init_code:
-        _fit_initial_code(scout, symbols, c.scout_init_code, c.scout_init_steps, gen)
+        _fit_initial_code(scout, symbols, c.scout_init_code, c.scout_init_steps, gen,
+                          [spec.build() for spec in c.channels])  # fmt: skip
     if binary:
         opts = [(guide.optimizer, c.guide_dqn.lr)]
     else:
