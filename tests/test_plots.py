@@ -43,3 +43,21 @@ def test_quick_trains_joint_columns_at_the_ends_of_the_snr_sweeps():
     bsc = REGISTRY["bsc_grid_world"].csvs[0]
     (task,) = make_tasks(bsc, next(c for c in bsc.columns if c.kind == "BINARY"), 0, quick, "cpu")
     assert task.rows == tuple(range(len(bsc.points)))  # the p_e sweep is trained everywhere
+
+
+def test_a_one_panel_figure_wraps_its_title_to_its_width(tmp_path, monkeypatch):
+    import dataclasses
+
+    csv = REGISTRY["bn_grid_world"].csvs[0]
+    fig = dataclasses.replace(REGISTRY["bn_grid_world"], csvs=(csv,))  # as `--csv` draws it
+    table = {c.name: [3.0] * len(csv.points) for c in csv.columns}
+    drawn = []
+    monkeypatch.setattr(plt, "close", lambda f: drawn.append(f))
+    plot_figure(fig, {csv.file: ("SNR", list(csv.points), table)}, tmp_path / "f.png")
+    title = drawn[0]._suptitle
+    assert len(fig.caption) > 80
+    assert max(len(line) for line in title.get_text().splitlines()) <= 80
+    renderer = drawn[0].canvas.get_renderer()
+    box = title.get_window_extent(renderer)
+    assert box.x0 >= 0 and box.x1 <= drawn[0].bbox.x1  # inside the figure
+    plt.close("all")

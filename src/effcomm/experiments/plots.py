@@ -4,6 +4,7 @@ intervals drawn as bands."""
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -134,7 +135,8 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
             ax.legend(fontsize=6, loc="best", framealpha=0.7)
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
-    figure.suptitle(fig.caption, fontsize=10)
+    # wrapped to the figure's width: one 6-inch panel holds about 80 characters at 10 pt
+    figure.suptitle(textwrap.fill(fig.caption, width=80 * ncols), fontsize=10)
     figure.tight_layout()
 
     def write(tmp: Path) -> None:
