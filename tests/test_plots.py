@@ -61,3 +61,9 @@ def test_a_one_panel_figure_wraps_its_title_to_its_width(tmp_path, monkeypatch):
     box = title.get_window_extent(renderer)
     assert box.x0 >= 0 and box.x1 <= drawn[0].bbox.x1  # inside the figure
     plt.close("all")
+
+
+def test_bw_affec_labels_each_panel_with_its_bandwidth():
+    m7, m10 = REGISTRY["bw_affec"].csvs
+    assert all("$M=7$" in c.label for c in m7.columns)
+    assert all("$M=10$" in c.label and "$M=7$" not in c.label for c in m10.columns)

@@ -7,7 +7,7 @@ column names (the x column first, extra columns of our own after the paper's, 95
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -289,7 +289,11 @@ REGISTRY: dict[str, FigureSpec] = {
                     "grid",
                     "awgn",
                     _SNR_GRID,
-                    tuple(c for c in _grid_columns(True, False) if c.kind in ("BINARY", "REAL")),
+                    tuple(
+                        replace(c, label=c.label.replace("$M=7$", "$M=10$"))
+                        for c in _grid_columns(True, False)
+                        if c.kind in ("BINARY", "REAL")
+                    ),
                     M=10,
                     panel="$M=10$",
                 ),
