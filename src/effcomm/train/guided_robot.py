@@ -566,15 +566,16 @@ def _fit_initial_code(
     the words alone leaves the network's answer to channel outputs far from +-1 (noise bursts)
     to chance."""
     K, A = scout.num_models, scout.num_actions
+    if kind in _HAMMING_CODES:
+        moves = _message_moves(kind, K, A, gen)  # [K, 16]
+        code = moves[:, _decode_words(kind, words)]  # as _initial_code, keeping ``moves``
+    else:
+        code = _initial_code(kind, words, K, A, gen)
     ml = isinstance(kind, str) and kind.endswith("-ml")
     if ml:
         from effcomm.codes import extended_hamming_codebook
 
-        moves = _message_moves(kind, K, A, gen)  # [K, 16]
-        code = moves[:, _decode_words(kind, words)]
         symbols = 1.0 - 2.0 * extended_hamming_codebook(words.shape[1]).float()  # [16, M]
-    else:
-        code = _initial_code(kind, words, K, A, gen)
     W = words.shape[0]
     target = torch.full((K, W, A), -1.0).scatter_(2, code.unsqueeze(-1), 0.0)
     x = words.expand(K, -1, -1)
