@@ -229,3 +229,30 @@ def test_burst_log_likelihood_matches_enumeration_of_state_paths():
                 p *= math.exp(-d * d / (2 * var[s])) / math.sqrt(2 * math.pi * var[s])
             total += p
         assert ll[b, k].item() == pytest.approx(math.log(total), rel=1e-9)
+
+
+def test_llr_over_awgn_is_2y_over_the_noise_variance_and_scaled_is_y():
+    ch = AWGN(3.0)
+    y = torch.linspace(-3, 3, 13).reshape(1, 13)
+    assert torch.allclose(ch.llr(y), 2 * y / ch.noise_var, rtol=1e-5)
+    assert torch.allclose(ch.scaled_llr(y), y, atol=1e-5)
+
+
+def test_burst_llr_is_the_two_state_mixture_and_bounded_near_the_words():
+    """Per use, p(y | x) = (1 - p_b) N(y; x, s_n^2) + p_b N(y; x, s_n^2 + s_b^2)."""
+    ch = BurstNoise.from_expected_snr(20.0, 0.1)
+    y = torch.linspace(-5, 5, 41, dtype=torch.float64).reshape(41, 1)
+    v = (ch.noise_var, ch.noise_var + ch.sigma_b**2)
+
+    def density(x: float) -> torch.Tensor:
+        return sum(
+            w * torch.exp(-((y - x) ** 2) / (2 * s)) / math.sqrt(2 * math.pi * s)
+            for w, s in zip((0.9, 0.1), v, strict=True)
+        )
+
+    assert torch.allclose(ch.llr(y), (density(1.0) / density(-1.0)).log(), rtol=1e-6)
+    scaled = ch.scaled_llr(y)
+    assert torch.allclose(ch.scaled_llr(torch.tensor([1.0, -1.0])), torch.tensor([1.0, -1.0]))
+    assert torch.equal(scaled, -ch.scaled_llr(-y))
+    # an output in [3, 5] is far likelier a burst than a clean +1: it counts for under half
+    assert scaled[y >= 3].abs().max() < 0.5

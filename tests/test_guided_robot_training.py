@@ -335,3 +335,56 @@ def test_ml_fit_needs_a_channel_with_a_likelihood():
     with pytest.raises(ValueError, match="scout_init_code"):
         _small_joint(scout_init_code="extended-hamming-hc-ml",
                      channels=(ChannelSpec("bsc", p_e=0.1),))  # fmt: skip
+
+
+def test_scout_input_llr_is_the_default_over_bursty_noise_only_and_keeps_old_hashes():
+    from effcomm.train.guided_robot import config_from_dict, config_to_dict, default_joint_config
+
+    bn = default_joint_config("default", channels=(ChannelSpec("bn", snr_db=5.0, p_b=0.1),))
+    awgn = default_joint_config("default", channels=(ChannelSpec("awgn", snr_db=5.0),))
+    assert (bn.scout_input, awgn.scout_input) == ("llr", "output")
+    # the field is left out at its default, so configs saved before it keep their hash
+    assert "scout_input" not in config_to_dict(awgn)
+    assert config_to_dict(bn)["scout_input"] == "llr"
+    assert config_from_dict(config_to_dict(bn)) == bn
+    assert config_from_dict(config_to_dict(awgn)) == awgn
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"scout_input": "soft"},
+        {"scout_input": "llr", "channels": (ChannelSpec("bsc", p_e=0.1),)},
+        {"scout_input": "llr", "channels": (ChannelSpec("awgn", snr_db=math.inf),)},
+    ],
+)
+def test_bad_scout_input_raises_naming_it(kw):
+    with pytest.raises(ValueError, match="scout_input"):
+        _small_joint(**kw)
+
+
+def test_llr_scout_decodes_bursty_outputs_better_than_hard_decisions():
+    """Over BN (p_b = 0.1, expected SNR 20 dB) the fixed Hamming scout on raw outputs is fooled
+    by bursts (measured 0.067 message errors against 0.018 for hard decisions,
+    bench/scout_decoders.py); on the scaled LLR it beats hard decisions. 20K messages; the
+    margin is 4 standard errors of the difference of two 20K-sample rates."""
+    from effcomm.channels import BurstNoise
+    from effcomm.codes import Hamming74, hc_mapping
+
+    code, hc = Hamming74(), hc_mapping()
+    ch = BurstNoise.from_expected_snr(20.0, 0.1)
+    spec = ChannelSpec("bn", snr_db=ch.low_snr_db, p_b=0.1)
+    message = torch.randint(0, 16, (20_000,), generator=torch.Generator().manual_seed(0))
+    y = ch(code.modulate(message), generator=torch.Generator().manual_seed(1))
+    move = hc.message_to_move[message]
+    hard = (hc.message_to_move[code.decode_hard_symbols(y)] != move).double().mean().item()
+    rates = {}
+    for scout_input in ("llr", "output"):
+        cfg = _small_joint(scout_init_code="hamming-hc", scout_init_steps=1000,
+                           train_scout=False, episodes=10**9, env_steps=32, channels=(spec,),
+                           scout_input=scout_input)  # fmt: skip
+        team = train_joint(cfg)[0]
+        rates[scout_input] = (team.decode(y) != move).double().mean().item()
+    se = math.sqrt(2 * hard * (1 - hard) / 20_000)
+    assert rates["llr"] < hard - 4 * se
+    assert rates["output"] > hard + 4 * se

@@ -447,3 +447,27 @@ def test_a_joint_column_hash_covers_the_settings_its_m_chooses(monkeypatch):
     assert task_hash(tasks[0]) == before[0]
     assert task_hash(tasks[1]) != before[1]
     assert task_hash(points.make_tasks(m10, real, 0, quick, "cpu")[0]) != before_real
+
+
+def test_a_bursty_joint_column_hash_covers_its_scout_input(monkeypatch):
+    """Over bursty noise the default scout observes the scaled LLR: going back to the raw
+    output reruns the BN joint points and leaves the BSC ones."""
+    import dataclasses
+
+    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+    from effcomm.experiments.store import task_hash
+    from effcomm.train import guided_robot as gr
+
+    quick = FIDELITIES["quick"]
+    bn, bsc = REGISTRY["bn_grid_world"].csvs[0], REGISTRY["bsc_grid_world"].csvs[0]
+    tasks = [points.make_tasks(c, c.columns[0], 0, quick, "cpu")[0] for c in (bn, bsc)]
+    assert [t.column.kind for t in tasks] == ["BINARY", "BINARY"]
+    before = [task_hash(t) for t in tasks]
+    original = gr.default_joint_config
+
+    def raw(*a, **kw):
+        return dataclasses.replace(original(*a, **kw), scout_input="output")
+
+    monkeypatch.setattr(gr, "default_joint_config", raw)
+    assert task_hash(tasks[0]) != before[0]
+    assert task_hash(tasks[1]) == before[1]

@@ -154,3 +154,29 @@ class Channel(nn.Module):
             ``[B, K]`` log-likelihoods.
         """
         raise NotImplementedError(f"{type(self).__name__} has no likelihood model")
+
+    def llr(self, y: Tensor) -> Tensor:
+        """Per-use log-likelihood ratio ``log p(y_i | x_i = +1) - log p(y_i | x_i = -1)``.
+
+        Each use is scored alone, from the channel's stationary state: for a channel with memory
+        this is the marginal per-use LLR (exact for the paper's bursty noise, whose states are
+        i.i.d.). Needs :meth:`log_likelihood`.
+
+        Args:
+            y: ``[..., M]`` channel outputs.
+
+        Returns:
+            ``[..., M]`` LLRs.
+        """
+        candidates = torch.tensor([[1.0], [-1.0]], dtype=y.dtype, device=y.device)
+        ll = self.log_likelihood(y.reshape(-1, 1), candidates)  # [n, 2]
+        return (ll[:, 0] - ll[:, 1]).reshape(y.shape)
+
+    def scaled_llr(self, y: Tensor) -> Tensor:
+        """:meth:`llr` divided by the LLR of a noiseless ``+1``, so that ``+-1`` map to ``+-1``.
+
+        Over AWGN this is ``y`` itself. Over bursty noise a large output, likely a burst, counts
+        for little (the LLR is bounded near ``|y| = 1`` by the chance of a burst), which is what
+        a receiver fitted at the BPSK words needs. ``[..., M] -> [..., M]``.
+        """
+        return self.llr(y) / self.llr(torch.ones(1, dtype=y.dtype, device=y.device))

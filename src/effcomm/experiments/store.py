@@ -92,9 +92,15 @@ def _budget(task: Task) -> Any:
     if task.column.kind == "HAMMING_DQN":
         cfg = gr.default_noiseless_config(name)
     else:
-        # the guide and M choose settings too (the scout's code at M > 7)
+        # the guide, M and the channel kind choose settings too (the scout's code at M > 7,
+        # its input over bursty noise)
         real = "REAL" in task.column.kind
-        channels = (gr.ChannelSpec("awgn", snr_db=0.0),) if real else (gr.ChannelSpec("bsc"),)
+        if task.csv.channel == "bn":
+            channels = (gr.ChannelSpec("bn", snr_db=0.0, p_b=task.csv.p_b),)
+        elif real:
+            channels = (gr.ChannelSpec("awgn", snr_db=0.0),)
+        else:
+            channels = (gr.ChannelSpec("bsc"),)
         cfg = gr.default_joint_config(
             name, channels, guide="real" if real else "binary", M=task.csv.M
         )

@@ -248,6 +248,11 @@ class JointConfig(TrainingSchedule):
     #: member's own channel, to maximum-likelihood decoding of that code (AWGN and BN channels).
     scout_init_code: bool | str = False
     scout_init_steps: int = 300
+    #: what the scout observes: ``"output"``, the channel output ``y`` (the paper); ``"llr"``,
+    #: each use's LLR scaled so that ``+-1`` map to ``+-1`` (:meth:`Channel.scaled_llr`: ``y``
+    #: itself over AWGN, a burst's large outputs squashed over bursty noise), a fixed front end
+    #: of a receiver that knows its channel's statistics (AWGN and BN channels).
+    scout_input: str = "output"
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -268,6 +273,15 @@ class JointConfig(TrainingSchedule):
             raise ValueError(
                 f"scout_init_code={self.scout_init_code!r} fits ML decoding of the channel: "
                 "channels must be 'awgn' or 'bn' (BSC's ML decoder is 'extended-hamming-hc')"
+            )
+        if self.scout_input not in ("output", "llr"):
+            raise ValueError(f"scout_input must be 'output' or 'llr', got {self.scout_input!r}")
+        if self.scout_input == "llr" and any(
+            c.kind not in ("awgn", "bn") or not math.isfinite(c.snr_db) for c in self.channels
+        ):
+            raise ValueError(
+                "scout_input='llr' needs 'awgn' or 'bn' channels with a finite snr_db "
+                "(over BSC the scaled LLR is the output itself)"
             )
         if self.scout_init_code in _HAMMING_CODES and self.M < 7:
             raise ValueError(
@@ -367,6 +381,9 @@ def default_joint_config(
         if hamming
         else "balanced",
         train_scout=not hamming,
+        # over AWGN the scaled LLR is y itself; over bursts it keeps the fixed scout's soft
+        # decoding at least as good as hard decisions (bench/scout_decoders.py)
+        scout_input="llr" if any(ch.kind == "bn" for ch in channels) else "output",
         lr_final_ratio=0.1,
         scout_init_steps=1000,
         guide_ddpg=DDPGConfig(init_std=None, batch_size=256),
@@ -551,6 +568,14 @@ def _ml_samples(
     return torch.stack(ys), torch.stack(decoded)
 
 
+def _scout_view(channels: list[Channel], y: Tensor, scout_input: str) -> Tensor:
+    """What the scouts observe of ``y: [K, N, M]``, member ``k`` through ``channels[k]``
+    (see ``JointConfig.scout_input``)."""
+    if scout_input == "output":
+        return y
+    return torch.stack([ch.scaled_llr(y[k]) for k, ch in enumerate(channels)])
+
+
 def _fit_initial_code(
     scout: DQN,
     words: Tensor,
@@ -558,6 +583,7 @@ def _fit_initial_code(
     steps: int,
     gen: torch.Generator,
     channels: list[Channel] | None = None,
+    scout_input: str = "output",
 ) -> None:
     """Fit ``scout.q`` (and copy it to the target) so that each word of ``words: [W, M]`` is
     greedily decoded to its move of :func:`_initial_code`: Q = 0 for that move, -1 for the
@@ -584,6 +610,7 @@ def _fit_initial_code(
         xs, ts = x, target
         if ml:
             y, message = _ml_samples(channels, symbols, 512, gen)
+            y = _scout_view(channels, y, scout_input)
             move = moves.gather(1, message)  # [K, 512]
             t_y = torch.full((K, y.shape[1], A), -1.0).scatter_(2, move.unsqueeze(-1), 0.0)
             xs, ts = torch.cat([x, y], 1), torch.cat([target, t_y], 1)
@@ -630,6 +657,7 @@ class TrainedJoint:
     def __post_init__(self) -> None:
         self._obs_table = guide_observation_table(self.config.L)
         self._symbols = message_index_to_symbols(torch.arange(2**self.config.M), self.config.M)
+        self._views = [spec.build() for spec in self.config.channels]
 
     def __len__(self) -> int:
         return self.config.num_models
@@ -680,7 +708,8 @@ class TrainedJoint:
     def decode(self, y: Tensor) -> Tensor:
         """The greedy scout's moves ``[N]`` for channel outputs ``y: [N, M]``."""
         self._single()
-        return self.scout(y.cpu()[None].float())[0].argmax(dim=-1).to(y.device)
+        obs = _scout_view(self._views, y.cpu()[None].float(), self.config.scout_input)
+        return self.scout(obs)[0].argmax(dim=-1).to(y.device)
 
     def act(self, env: GuidedRobotVecEnv) -> Tensor:
         """One greedy step of the chain: ``[N]`` moves (calls ``env.transmit``)."""
@@ -770,9 +799,10 @@ def train_joint(
         action_field = ((M,), torch.float32)
         ou = OUNoise((K, N, M), c.guide_ddpg.ou_theta, c.guide_ddpg.ou_sigma, generator=gen)
     scout = DQN(M, GuidedRobotVecEnv.num_moves, c.scout, K, gen)
+    views = [spec.build() for spec in c.channels]  # the scouts' front ends, not the envs'
     if c.scout_init_code:
-        _fit_initial_code(scout, symbols, c.scout_init_code, c.scout_init_steps, gen,
-                          [spec.build() for spec in c.channels])  # fmt: skip
+        _fit_initial_code(scout, symbols, c.scout_init_code, c.scout_init_steps, gen, views,
+                          c.scout_input)  # fmt: skip
     if binary:
         opts = [(guide.optimizer, c.guide_dqn.lr)]
     else:
@@ -850,6 +880,7 @@ def train_joint(
                 msg = guide.message(o1, ou.sample())
             a1 = msg
         y = torch.stack([e.transmit(msg[k]) for k, e in enumerate(envs)])  # [K, N, M]
+        y = _scout_view(views, y, c.scout_input)
         if pending is not None:
             sbuf.add(obs=pending[0], action=pending[1], reward=pending[2], next_obs=y,
                      done=pending[3])  # fmt: skip
@@ -1077,6 +1108,8 @@ def config_to_dict(config: JointConfig | NoiselessConfig) -> dict[str, Any]:
     """JSON-ready dict (``inf`` becomes the string "inf")."""
     d = asdict(config)
     d["type"] = type(config).__name__
+    if d.get("scout_input") == "output":  # a later field: configs before it keep their hash
+        del d["scout_input"]
     for ch in d.get("channels", []):
         if math.isinf(ch["snr_db"]):
             ch["snr_db"] = "inf"
