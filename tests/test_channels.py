@@ -8,7 +8,16 @@ import math
 import pytest
 import torch
 
-from effcomm.channels import AWGN, BSC, BurstNoise, Noiseless, bpsk, hard_decision, power_normalize
+from effcomm.channels import (
+    AWGN,
+    BSC,
+    BurstNoise,
+    Channel,
+    Noiseless,
+    bpsk,
+    hard_decision,
+    power_normalize,
+)
 
 # Tolerances are K_SE standard errors of the estimate: a correct implementation fails with
 # probability < 1e-4 per check (|z| > 4).
@@ -235,7 +244,9 @@ def test_llr_over_awgn_is_2y_over_the_noise_variance_and_scaled_is_y():
     ch = AWGN(3.0)
     y = torch.linspace(-3, 3, 13).reshape(1, 13)
     assert torch.allclose(ch.llr(y), 2 * y / ch.noise_var, rtol=1e-5)
-    assert torch.allclose(ch.scaled_llr(y), y, atol=1e-5)
+    assert torch.allclose(Channel.scaled_llr(ch, y), y, atol=1e-5)  # the generic formula
+    for exact in (ch, AWGN(math.inf), BSC(0.1), BSC(0.0), Noiseless()):
+        assert torch.equal(exact.scaled_llr(y), y)
 
 
 def test_burst_llr_is_the_two_state_mixture_and_bounded_near_the_words():

@@ -354,8 +354,7 @@ def test_scout_input_llr_is_the_default_over_bursty_noise_only_and_keeps_old_has
     "kw",
     [
         {"scout_input": "soft"},
-        {"scout_input": "llr", "channels": (ChannelSpec("bsc", p_e=0.1),)},
-        {"scout_input": "llr", "channels": (ChannelSpec("awgn", snr_db=math.inf),)},
+        {"scout_input": "llr", "channels": (ChannelSpec("bn", snr_db=math.inf, p_b=0.1),)},
     ],
 )
 def test_bad_scout_input_raises_naming_it(kw):

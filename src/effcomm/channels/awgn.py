@@ -47,5 +47,10 @@ class AWGN(Channel):
         score = 2.0 * (y @ c.T) - c.pow(2).sum(-1)
         return score / (2.0 * max(self.noise_var, 1e-300))
 
+    def scaled_llr(self, y: Tensor) -> Tensor:
+        """The LLR ``2y / noise_var`` scaled so that ``+-1`` map to ``+-1``: ``y`` itself, exactly
+        (at any SNR, infinite included)."""
+        return y
+
     def extra_repr(self) -> str:
         return f"snr_db={self._snr_db}"

@@ -54,5 +54,10 @@ class BSC(Channel):
         inv_sigma = math.sqrt(2.0) * float(erfcinv(2.0 * self.p_e))
         return 20.0 * math.log10(inv_sigma)
 
+    def scaled_llr(self, y: Tensor) -> Tensor:
+        """The LLR ``y log((1 - p_e) / p_e)`` scaled so that ``+-1`` map to ``+-1``: ``y``
+        itself (at ``p_e = 0`` too)."""
+        return y
+
     def extra_repr(self) -> str:
         return f"p_e={self.p_e}"

@@ -23,5 +23,9 @@ class Noiseless(Channel):
     def snr_db(self) -> float:
         return math.inf
 
+    def scaled_llr(self, y: Tensor) -> Tensor:
+        """``y`` itself (the limit of the scaled LLR of a vanishing noise)."""
+        return y
+
     def extra_repr(self) -> str:
         return ""

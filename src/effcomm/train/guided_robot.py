@@ -250,8 +250,8 @@ class JointConfig(TrainingSchedule):
     scout_init_steps: int = 300
     #: what the scout observes: ``"output"``, the channel output ``y`` (the paper); ``"llr"``,
     #: each use's LLR scaled so that ``+-1`` map to ``+-1`` (:meth:`Channel.scaled_llr`: ``y``
-    #: itself over AWGN, a burst's large outputs squashed over bursty noise), a fixed front end
-    #: of a receiver that knows its channel's statistics (AWGN and BN channels).
+    #: itself over AWGN, BSC and the noiseless channel, a burst's large outputs squashed over
+    #: bursty noise), a fixed front end of a receiver that knows its channel's statistics.
     scout_input: str = "output"
 
     def __post_init__(self) -> None:
@@ -277,11 +277,11 @@ class JointConfig(TrainingSchedule):
         if self.scout_input not in ("output", "llr"):
             raise ValueError(f"scout_input must be 'output' or 'llr', got {self.scout_input!r}")
         if self.scout_input == "llr" and any(
-            c.kind not in ("awgn", "bn") or not math.isfinite(c.snr_db) for c in self.channels
+            c.kind == "bn" and not math.isfinite(c.snr_db) for c in self.channels
         ):
             raise ValueError(
-                "scout_input='llr' needs 'awgn' or 'bn' channels with a finite snr_db "
-                "(over BSC the scaled LLR is the output itself)"
+                "scout_input='llr' needs a finite snr_db on 'bn' channels (the LLR of a "
+                "noiseless low state is infinite)"
             )
         if self.scout_init_code in _HAMMING_CODES and self.M < 7:
             raise ValueError(
