@@ -187,3 +187,25 @@ def test_forward_at_equals_the_gathered_forward_with_its_gradients():
     at.square().sum().backward()
     for pa, pb in zip(a.parameters(), b.parameters(), strict=True):
         torch.testing.assert_close(pb.grad, pa.grad)
+
+
+def test_ddpg_message_noise_is_scale_free_on_the_message():
+    """With ``noise_on="message"`` the same noise moves the message as much whatever the actor's
+    output scale; on the actor output (the paper's) a 100x larger output hides it."""
+    gen = torch.Generator().manual_seed(0)
+    obs = torch.randn(1, 64, 6, generator=gen)
+    noise = 0.3 * torch.randn(1, 64, 3, generator=gen)
+    moved = {}
+    for noise_on in ("actor", "message"):
+        ddpg = DDPG(6, 3, DDPGConfig(init_std=None, noise_on=noise_on), generator=gen)
+        for scale in (1.0, 100.0):
+            with torch.no_grad():  # the actor's output times ``scale``
+                ddpg.actor.weights[-1].mul_(scale)
+                ddpg.actor.biases[-1].mul_(scale)
+            m = ddpg.message(obs, noise)
+            assert torch.allclose(m.pow(2).sum(-1), torch.full((1, 64), 3.0), atol=1e-4)
+            moved[noise_on, scale] = (m - ddpg.message(obs)).norm(dim=-1).mean().item()
+    assert moved["actor", 100.0] < 0.05 * moved["actor", 1.0]
+    assert moved["message", 100.0] == pytest.approx(moved["message", 1.0], rel=0.05)
+    with pytest.raises(ValueError, match="noise_on"):
+        DDPGConfig(noise_on="critic")

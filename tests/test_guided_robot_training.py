@@ -337,7 +337,7 @@ def test_ml_fit_needs_a_channel_with_a_likelihood():
                      channels=(ChannelSpec("bsc", p_e=0.1),))  # fmt: skip
 
 
-def test_scout_input_llr_is_the_default_over_bursty_noise_only_and_keeps_old_hashes():
+def test_late_fields_scout_input_and_noise_on_keep_old_hashes_at_their_defaults():
     from effcomm.train.guided_robot import config_from_dict, config_to_dict, default_joint_config
 
     bn = default_joint_config("default", channels=(ChannelSpec("bn", snr_db=5.0, p_b=0.1),))
@@ -348,6 +348,11 @@ def test_scout_input_llr_is_the_default_over_bursty_noise_only_and_keeps_old_has
     assert config_to_dict(bn)["scout_input"] == "llr"
     assert config_from_dict(config_to_dict(bn)) == bn
     assert config_from_dict(config_to_dict(awgn)) == awgn
+    real = default_joint_config("default", guide="real", channels=awgn.channels)
+    assert "noise_on" not in config_to_dict(real)["guide_ddpg"]
+    moved = replace(real, guide_ddpg=replace(real.guide_ddpg, noise_on="message"))
+    assert config_to_dict(moved)["guide_ddpg"]["noise_on"] == "message"
+    assert config_from_dict(config_to_dict(moved)) == moved
 
 
 @pytest.mark.parametrize(

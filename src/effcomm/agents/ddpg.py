@@ -48,6 +48,11 @@ class DDPGConfig:
     ou_theta: float = 0.15
     #: OU noise scale (in units of the actor output, before normalisation).
     ou_sigma: float = 0.2
+    #: where the exploration noise goes. ``"actor"``: on the actor output, before normalising
+    #: (Algorithm "robot_awgn"), so its effect shrinks as the output grows (a trained guide's
+    #: outputs range over norms 0.07-12). ``"message"``: on the normalised message, which is
+    #: then normalised again, so the noise is ``ou_sigma`` per channel use whatever the scale.
+    noise_on: str = "actor"
 
     def __post_init__(self) -> None:
         for name in ("actor_lr", "critic_lr"):
@@ -56,6 +61,8 @@ class DDPGConfig:
         check_learning_config(self)
         if self.ou_theta < 0 or self.ou_sigma < 0:
             raise ValueError("ou_theta and ou_sigma must be >= 0")
+        if self.noise_on not in ("actor", "message"):
+            raise ValueError(f"noise_on must be 'actor' or 'message', got {self.noise_on!r}")
 
 
 class DDPG(nn.Module):
@@ -94,11 +101,13 @@ class DDPG(nn.Module):
 
     def message(self, obs: Tensor, noise: Tensor | None = None, target: bool = False) -> Tensor:
         """Power-normalised messages ``[K, N, M]`` of ``obs: [K, N, obs_dim]``, with optional
-        exploration ``noise: [K, N, M]`` added before normalising."""
+        exploration ``noise: [K, N, M]`` (see ``DDPGConfig.noise_on``)."""
         raw = (self.actor_target if target else self.actor)(obs)
-        if noise is not None:
-            raw = raw + noise
-        return power_normalize(raw)
+        if noise is None:
+            return power_normalize(raw)
+        if self.config.noise_on == "actor":
+            return power_normalize(raw + noise)
+        return power_normalize(power_normalize(raw) + noise)
 
     def value(self, obs: Tensor, message: Tensor, target: bool = False) -> Tensor:
         """``Q(o, m)``: ``[K, B, obs_dim]``, ``[K, B, M]`` -> ``[K, B]``."""

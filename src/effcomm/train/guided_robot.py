@@ -1104,12 +1104,25 @@ def _tuples(v: Any) -> Any:
     return tuple(_tuples(x) for x in v) if isinstance(v, list) else v
 
 
+#: fields added after results were stored: left out of a config's dict at their default, so
+#: that the stored results keep their config hash.
+_LATE_FIELDS: tuple[tuple[tuple[str, ...], Any], ...] = (
+    (("scout_input",), "output"),
+    (("guide_ddpg", "noise_on"), "actor"),
+)
+
+
 def config_to_dict(config: JointConfig | NoiselessConfig) -> dict[str, Any]:
     """JSON-ready dict (``inf`` becomes the string "inf")."""
     d = asdict(config)
     d["type"] = type(config).__name__
-    if d.get("scout_input") == "output":  # a later field: configs before it keep their hash
-        del d["scout_input"]
+    for path, default in _LATE_FIELDS:
+        *parents, name = path
+        node = d
+        for key in parents:
+            node = node.get(key) or {}
+        if name in node and node[name] == default:
+            del node[name]
     for ch in d.get("channels", []):
         if math.isinf(ch["snr_db"]):
             ch["snr_db"] = "inf"
