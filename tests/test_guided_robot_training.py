@@ -343,6 +343,10 @@ def test_late_fields_scout_input_and_noise_on_keep_old_hashes_at_their_defaults(
     bn = default_joint_config("default", channels=(ChannelSpec("bn", snr_db=5.0, p_b=0.1),))
     awgn = default_joint_config("default", channels=(ChannelSpec("awgn", snr_db=5.0),))
     assert (bn.scout_input, awgn.scout_input) == ("llr", "output")
+    # the LLR of BPSK inputs: a REAL guide over bursty noise keeps the raw output
+    assert default_joint_config("default", guide="real", channels=bn.channels).scout_input == (
+        "output"
+    )
     # the field is left out at its default, so configs saved before it keep their hash
     assert "scout_input" not in config_to_dict(awgn)
     assert config_to_dict(bn)["scout_input"] == "llr"

@@ -382,8 +382,11 @@ def default_joint_config(
         else "balanced",
         train_scout=not hamming,
         # over AWGN the scaled LLR is y itself; over bursts it keeps the fixed scout's soft
-        # decoding at least as good as hard decisions (bench/scout_decoders.py)
-        scout_input="llr" if any(ch.kind == "bn" for ch in channels) else "output",
+        # decoding at least as good as hard decisions (bench/scout_decoders.py). The LLR is that
+        # of BPSK inputs: a REAL guide's other amplitudes would be squashed as bursts.
+        scout_input="llr"
+        if guide == "binary" and any(ch.kind == "bn" for ch in channels)
+        else "output",
         lr_final_ratio=0.1,
         scout_init_steps=1000,
         guide_ddpg=DDPGConfig(init_std=None, batch_size=256),
