@@ -709,7 +709,8 @@ class TrainedJoint:
 
     @torch.no_grad()
     def decode(self, y: Tensor) -> Tensor:
-        """The greedy scout's moves ``[N]`` for channel outputs ``y: [N, M]``."""
+        """The greedy scout's moves ``[N]`` for channel outputs ``y: [N, M]`` (seen through its
+        front end, ``config.scout_input``)."""
         self._single()
         obs = _scout_view(self._views, y.cpu()[None].float(), self.config.scout_input)
         return self.scout(obs)[0].argmax(dim=-1).to(y.device)
