@@ -347,6 +347,10 @@ def test_late_fields_scout_input_and_noise_on_keep_old_hashes_at_their_defaults(
     assert default_joint_config("default", guide="real", channels=bn.channels).scout_input == (
         "output"
     )
+    # a noiseless low state has no finite LLR: the default falls back to the output
+    assert default_joint_config("default", channels=(ChannelSpec("bn", p_b=0.1),)).scout_input == (
+        "output"
+    )
     # the field is left out at its default, so configs saved before it keep their hash
     assert "scout_input" not in config_to_dict(awgn)
     assert config_to_dict(bn)["scout_input"] == "llr"

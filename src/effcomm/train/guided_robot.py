@@ -355,6 +355,12 @@ def _check_fidelity(fidelity: str) -> None:
         raise ValueError(f"fidelity must be one of {FIDELITIES}, got {fidelity!r}")
 
 
+def _bursty_with_finite_llr(channels: tuple[ChannelSpec, ...]) -> bool:
+    """Some channel is bursty, and every bursty one has a finite LLR (a noisy low state)."""
+    bursty = [ch for ch in channels if ch.kind == "bn"]
+    return bool(bursty) and all(math.isfinite(ch.snr_db) for ch in bursty)
+
+
 def default_joint_config(
     fidelity: str,
     channels: tuple[ChannelSpec, ...] = (ChannelSpec("bsc", p_e=0.0),),
@@ -384,9 +390,7 @@ def default_joint_config(
         # over AWGN the scaled LLR is y itself; over bursts it keeps the fixed scout's soft
         # decoding at least as good as hard decisions (bench/scout_decoders.py). The LLR is that
         # of BPSK inputs: a REAL guide's other amplitudes would be squashed as bursts.
-        scout_input="llr"
-        if guide == "binary" and any(ch.kind == "bn" for ch in channels)
-        else "output",
+        scout_input="llr" if guide == "binary" and _bursty_with_finite_llr(channels) else "output",
         lr_final_ratio=0.1,
         scout_init_steps=1000,
         guide_ddpg=DDPGConfig(init_std=None, batch_size=256),
