@@ -50,8 +50,9 @@ class DDPGConfig:
     ou_sigma: float = 0.2
     #: where the exploration noise goes. ``"actor"``: on the actor output, before normalising
     #: (Algorithm "robot_awgn"), so its effect shrinks as the output grows (a trained guide's
-    #: outputs range over norms 0.07-12). ``"message"``: on the normalised message, which is
-    #: then normalised again, so the noise is ``ou_sigma`` per channel use whatever the scale.
+    #: output norms differ widely between states, bench/README.md). ``"message"``: on the
+    #: normalised message, which is then normalised again, so the noise is ``ou_sigma`` per
+    #: channel use whatever the scale.
     noise_on: str = "actor"
 
     def __post_init__(self) -> None:
