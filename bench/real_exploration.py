@@ -1,9 +1,13 @@
-"""Where the REAL guide's exploration noise goes: on the actor output (the paper's Algorithm
-"robot_awgn", ``DDPGConfig(noise_on="actor")``) or on the normalised message
-(``noise_on="message"``, ``ou_sigma=0.3``). One 2-member ensemble (AWGN 23 and 3 dB) of the
-``default`` REAL recipe per variant, the same seeds, then 10K greedy evaluation episodes each.
+"""REAL guide variants. Where the exploration noise goes: on the actor output (the paper's
+Algorithm "robot_awgn", ``DDPGConfig(noise_on="actor")``) or on the normalised message
+(``noise_on="message"``, ``ou_sigma=0.3``); and the BPSK words as candidates
+(``candidates=16``), alone and with the message entering the critic's second layer
+(``action_layer=1``). One 2-member ensemble (AWGN 23 and 3 dB) of the ``default`` REAL recipe per
+variant, the same seeds, then 10K greedy evaluation episodes each.
 
-    OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py --env-steps 3000000   # ~10 min
+    OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py --env-steps 3000000   # ~25 min
+    OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py \
+        --variants candidates+layer2 --env-steps 12000000   # the default budget
 """
 
 from __future__ import annotations
@@ -17,18 +21,30 @@ import torch
 from effcomm.evaluation import episode_lengths
 from effcomm.train import guided_robot as gr
 
-VARIANTS = {"actor": {}, "message": {"noise_on": "message", "ou_sigma": 0.3}}
+VARIANTS = {
+    "actor": {},
+    "message": {"noise_on": "message", "ou_sigma": 0.3},
+    "candidates": {"candidates": 16},
+    "candidates+layer2": {"candidates": 16, "action_layer": 1},
+}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env-steps", type=int, default=3_000_000, help="per member")
+    parser.add_argument("--variants", default=",".join(VARIANTS),
+                        help=f"comma-separated, of {', '.join(VARIANTS)}")  # fmt: skip
     args = parser.parse_args()
+    names = args.variants.split(",")
+    unknown = sorted(set(names) - set(VARIANTS))
+    if unknown:
+        parser.error(f"--variants: unknown {', '.join(unknown)}; choose from {', '.join(VARIANTS)}")
     torch.set_num_threads(1)
     channels = (gr.ChannelSpec("awgn", snr_db=23.0), gr.ChannelSpec("awgn", snr_db=3.0))
-    print(f"{'noise on':8s} {'env steps':>10s} {'train s':>8s} {'channel':12s} {'steps':>14s} "
+    print(f"{'variant':17s} {'env steps':>10s} {'train s':>8s} {'channel':12s} {'steps':>14s} "
           f"{'t_max':>5s}")  # fmt: skip
-    for name, ddpg in VARIANTS.items():
+    for name in names:
+        ddpg = VARIANTS[name]
         cfg = gr.default_joint_config("default", channels=channels, guide="real",
                                       env_steps=args.env_steps)  # fmt: skip
         cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **ddpg))
@@ -38,7 +54,7 @@ def main() -> None:
         for k, spec in enumerate(channels):
             s = episode_lengths(team[k].make_env(10_000, seed=123), team[k].act)
             print(
-                f"{name:8s} {args.env_steps:10d} {seconds:8.0f} {spec.label():12s} "
+                f"{name:17s} {args.env_steps:10d} {seconds:8.0f} {spec.label():12s} "
                 f"{s.mean.value:7.3f} ± {s.mean.ci95:.3f} {s.truncated:5d}",
                 flush=True,
             )

@@ -4,6 +4,7 @@ import math
 
 import pytest
 import torch
+from torch import Tensor
 
 from effcomm.agents.ddpg import DDPG, DDPGConfig
 from effcomm.agents.dqn import DQN, DQNConfig, EnsembleMLP, soft_update
@@ -209,3 +210,78 @@ def test_ddpg_message_noise_is_scale_free_on_the_message():
     assert moved["message", 100.0] == pytest.approx(moved["message", 1.0], rel=0.05)
     with pytest.raises(ValueError, match="noise_on"):
         DDPGConfig(noise_on="critic")
+
+
+def test_ddpg_best_words_is_the_critics_best_candidate():
+    """With 256 candidates of the 8 words of M = 3 every word is drawn (miss probability per
+    sample 8 (7/8)^256 < 1e-13), so the best candidate is the critic's argmax over all words."""
+    target = torch.tensor([0.9, -0.3, 0.5])
+    ddpg = DDPG(2, 3, DDPGConfig(init_std=None, candidates=256), num_models=2)
+    ddpg.value = lambda obs, m, target_=False: -(m - target).pow(2).sum(-1)  # a known critic
+    obs = torch.randn(2, 5, 2)
+    w, q = ddpg.best_words(obs, torch.Generator().manual_seed(0))
+    assert w.shape == (2, 5, 3) and q.shape == (2, 5)
+    assert torch.equal(w, target.sign().expand(2, 5, 3))
+    torch.testing.assert_close(q, -(target.sign() - target).pow(2).sum().expand(2, 5))
+
+
+def _bandit_message(config: DDPGConfig, updates: int = 400) -> Tensor:
+    """Train a DDPG guide on a one-state bandit whose reward is 1 when the message's signs are
+    ``(-, +, -)`` and 0 otherwise, its actor starting in the opposite orthant; the greedy
+    message ``[M = 3]`` at the end."""
+    gen = torch.Generator().manual_seed(0)
+    ddpg = DDPG(1, 3, config, generator=gen)
+    with torch.no_grad():
+        ddpg.actor.biases[-1].copy_(torch.tensor([3.0, -3.0, 3.0]))
+    obs = torch.ones(1, 128, 1)
+    good = torch.tensor([-1.0, 1.0, -1.0])
+    done = torch.ones(1, 128, dtype=torch.bool)
+    for _ in range(updates):
+        with torch.no_grad():  # half the batch random words, half the actor's noisy message
+            m = ddpg.message(obs, 0.05 * torch.randn(1, 128, 3, generator=gen))
+            words = 1.0 - 2.0 * torch.randint(0, 2, (1, 64, 3), generator=gen).float()
+            m[:, :64] = words
+            reward = (m.sign() == good).all(-1).float()
+        ddpg.update(obs, m, reward, obs, done, generator=gen)
+    return ddpg.message(obs[:, :1])[0, 0].detach()
+
+
+def test_ddpg_candidates_move_the_message_into_the_rewarded_region():
+    """A reward piecewise constant in the message: the candidate step carries the actor into
+    the rewarded orthant, whose value the critic learns from the random words (fixed seeds)."""
+    m = _bandit_message(DDPGConfig(init_std=None, candidates=8))
+    assert torch.equal(m.sign(), torch.tensor([-1.0, 1.0, -1.0])), m
+    # the paper's DDPG, the same data: the flat critic leaves the actor where it started
+    m = _bandit_message(DDPGConfig(init_std=None))
+    assert torch.equal(m.sign(), torch.tensor([1.0, -1.0, 1.0])), m
+
+
+def test_ddpg_action_layer_feeds_the_message_to_the_second_layer():
+    gen = torch.Generator().manual_seed(0)
+    ddpg = DDPG(6, 3, DDPGConfig(init_std=None, action_layer=1), num_models=2, generator=gen)
+    assert ddpg.critic_obs.weights[0].shape == (2, 6, 64)  # the observation alone
+    assert ddpg.critic.weights[0].shape == (2, 64 + 3, 64)
+    obs = torch.randn(2, 5, 6, generator=gen)
+    m = ddpg.message(obs)
+    reward, done = torch.randn(2, 5, generator=gen), torch.zeros(2, 5, dtype=torch.bool)
+    before = [p.detach().clone() for p in (*ddpg.critic_obs.parameters(), *ddpg.actor.parameters())]
+    ddpg.update(obs, m, reward, obs, done)
+    after = [*ddpg.critic_obs.parameters(), *ddpg.actor.parameters()]
+    assert all(not torch.equal(b, a) for b, a in zip(before, after, strict=True))
+    assert not torch.equal(ddpg.critic_obs_target.weights[0], ddpg.critic_obs.weights[0])
+    with torch.no_grad():  # the target path reads both target networks
+        ddpg.critic_obs_target.load_state_dict(ddpg.critic_obs.state_dict())
+        ddpg.critic_target.load_state_dict(ddpg.critic.state_dict())
+    torch.testing.assert_close(ddpg.value(obs, m, target=True), ddpg.value(obs, m))
+
+
+def test_ddpg_candidate_options_name_themselves():
+    for kwargs, name in [
+        ({"candidates": -1}, "candidates"),
+        ({"candidates": 5000}, "candidates"),
+        ({"candidates": True}, "candidates"),
+        ({"action_layer": 2}, "action_layer"),
+        ({"action_layer": 1, "hidden": ()}, "action_layer"),
+    ]:
+        with pytest.raises(ValueError, match=name):
+            DDPGConfig(**kwargs)

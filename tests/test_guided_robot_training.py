@@ -7,6 +7,7 @@ from dataclasses import replace
 import pytest
 import torch
 
+from effcomm.agents.ddpg import DDPGConfig
 from effcomm.agents.exploration import EpsilonSchedule
 from effcomm.baselines import lower_bound
 from effcomm.envs.guided_robot import GuidedRobotVecEnv
@@ -109,6 +110,20 @@ def test_real_guide_trains_and_normalises():
     env.reset()
     m = tr[0].message(env)
     assert torch.allclose(m.pow(2).sum(-1), torch.full((16,), 7.0), atol=1e-4)
+
+
+def test_real_guide_with_candidate_words_and_action_layer_trains():
+    cfg = _small_joint(
+        guide="real", channels=(ChannelSpec("awgn", snr_db=10.0),), episodes=300,
+        scout_delay_episodes=0, guide_ddpg=DDPGConfig(candidates=4, action_layer=1),
+    )  # fmt: skip
+    tr = train_joint(cfg)
+    env = tr[0].make_env(16, seed=0)
+    env.reset()
+    m = tr[0].message(env)
+    assert torch.allclose(m.pow(2).sum(-1), torch.full((16,), 7.0), atol=1e-4)
+    again = train_joint(cfg)  # the candidate words come from the run's generator
+    assert torch.equal(again[0].message(env), m)
 
 
 def test_config_round_trip():
@@ -337,7 +352,7 @@ def test_ml_fit_needs_a_channel_with_a_likelihood():
                      channels=(ChannelSpec("bsc", p_e=0.1),))  # fmt: skip
 
 
-def test_late_fields_scout_input_and_noise_on_keep_old_hashes_at_their_defaults():
+def test_late_fields_keep_old_hashes_at_their_defaults():
     from effcomm.train.guided_robot import config_from_dict, config_to_dict, default_joint_config
 
     bn = default_joint_config("default", channels=(ChannelSpec("bn", snr_db=5.0, p_b=0.1),))
@@ -361,6 +376,11 @@ def test_late_fields_scout_input_and_noise_on_keep_old_hashes_at_their_defaults(
     moved = replace(real, guide_ddpg=replace(real.guide_ddpg, noise_on="message"))
     assert config_to_dict(moved)["guide_ddpg"]["noise_on"] == "message"
     assert config_from_dict(config_to_dict(moved)) == moved
+    for name, value in (("candidates", 16), ("action_layer", 1)):
+        assert name not in config_to_dict(real)["guide_ddpg"]
+        moved = replace(real, guide_ddpg=replace(real.guide_ddpg, **{name: value}))
+        assert config_to_dict(moved)["guide_ddpg"][name] == value
+        assert config_from_dict(config_to_dict(moved)) == moved
 
 
 @pytest.mark.parametrize(

@@ -6,6 +6,11 @@ guide's action *is* the transmitted message (``||m||^2 = M``); the env's own nor
 the identity. The critic ``Q_theta(o, m)`` sees the normalised message, and the policy gradient
 flows through the normalisation. Exploration adds Ornstein-Uhlenbeck noise to the actor output
 *before* normalising, as Algorithm "robot_awgn" does.
+
+Two options go beyond the paper (both off by default; bench/README.md has their measurements):
+``candidates`` lets the BPSK words, the BINARY guide's alphabet, take part in exploration and in
+the actor step, and ``action_layer = 1`` feeds the message to the critic's second layer
+(Lillicrap et al.'s DDPG) instead of its input.
 """
 
 from __future__ import annotations
@@ -54,6 +59,16 @@ class DDPGConfig:
     #: normalised message, which is then normalised again, so the noise is ``ou_sigma`` per
     #: channel use whatever the scale.
     noise_on: str = "actor"
+    #: 0: the paper's DDPG. ``n > 0``: with the run's epsilon the guide sends a uniformly random
+    #: BPSK word instead of its noisy actor output, and each actor step also pulls the message
+    #: ``mu(o)`` towards the best of ``n`` random words under the critic, where that word's value
+    #: beats ``mu(o)``'s. A fixed decoder makes ``Q(o, m)`` nearly piecewise constant in ``m`` at
+    #: high SNR: the policy gradient alone hardly moves a message into a better decoding region.
+    candidates: int = 0
+    #: the critic layer that the message enters: 0, its input with the observation (the paper's
+    #: ``Q(o, a)``); 1, its second layer, after a layer of the observation alone (Lillicrap et
+    #: al.'s DDPG), so that the first layer's features are the state's and not the message's.
+    action_layer: int = 0
 
     def __post_init__(self) -> None:
         for name in ("actor_lr", "critic_lr"):
@@ -62,13 +77,23 @@ class DDPGConfig:
         check_learning_config(self)
         if self.ou_theta < 0 or self.ou_sigma < 0:
             raise ValueError("ou_theta and ou_sigma must be >= 0")
+        if isinstance(self.candidates, bool) or not (
+            isinstance(self.candidates, int) and 0 <= self.candidates <= 4096
+        ):
+            raise ValueError(f"candidates must be an int in [0, 4096], got {self.candidates!r}")
+        if self.action_layer not in (0, 1):
+            raise ValueError(f"action_layer must be 0 or 1, got {self.action_layer!r}")
+        if self.action_layer == 1 and not self.hidden:
+            raise ValueError("action_layer=1 needs at least one hidden layer (hidden)")
         if self.noise_on not in ("actor", "message"):
             raise ValueError(f"noise_on must be 'actor' or 'message', got {self.noise_on!r}")
 
 
 class DDPG(nn.Module):
     """``K`` DDPG guides: actor ``[K, B, obs_dim] -> [K, B, M]``, critic ``[K, B, obs_dim + M]
-    -> [K, B, 1]``, their target copies and two Adam optimisers.
+    -> [K, B, 1]`` (with ``action_layer = 1``: ``critic_obs`` ``[K, B, obs_dim] -> [K, B, H]``,
+    then ``critic`` ``[K, B, H + M] -> [K, B, 1]``), their target copies and two Adam
+    optimisers.
 
     Args:
         obs_dim: observation features.
@@ -90,11 +115,19 @@ class DDPG(nn.Module):
         self.config = c = config or DDPGConfig()
         self.M = M
         self.actor = EnsembleMLP(num_models, obs_dim, M, c.hidden, c.init_std, generator)
-        self.critic = EnsembleMLP(num_models, obs_dim + M, 1, c.hidden, c.init_std, generator)
+        h = c.hidden
+        if c.action_layer == 0:
+            self.critic = EnsembleMLP(num_models, obs_dim + M, 1, h, c.init_std, generator)
+            critic_params = list(self.critic.parameters())
+        else:
+            self.critic_obs = EnsembleMLP(num_models, obs_dim, h[0], (), c.init_std, generator)
+            self.critic = EnsembleMLP(num_models, h[0] + M, 1, h[1:], c.init_std, generator)
+            self.critic_obs_target = copy.deepcopy(self.critic_obs).requires_grad_(False)
+            critic_params = [*self.critic_obs.parameters(), *self.critic.parameters()]
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.actor_lr, foreach=True)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=c.critic_lr, foreach=True)
+        self.critic_opt = torch.optim.Adam(critic_params, lr=c.critic_lr, foreach=True)
 
     @property
     def num_models(self) -> int:
@@ -113,7 +146,25 @@ class DDPG(nn.Module):
     def value(self, obs: Tensor, message: Tensor, target: bool = False) -> Tensor:
         """``Q(o, m)``: ``[K, B, obs_dim]``, ``[K, B, M]`` -> ``[K, B]``."""
         net = self.critic_target if target else self.critic
+        if self.config.action_layer == 1:
+            obs = torch.relu((self.critic_obs_target if target else self.critic_obs)(obs))
         return net(torch.cat([obs, message], dim=-1)).squeeze(-1)
+
+    @torch.no_grad()
+    def best_words(
+        self, obs: Tensor, generator: torch.Generator | None = None
+    ) -> tuple[Tensor, Tensor]:
+        """The best of ``config.candidates`` uniformly random BPSK words under the critic, for
+        each of ``obs: [K, B, obs_dim]``: the words ``[K, B, M]`` and their values ``[K, B]``."""
+        K, B, _ = obs.shape
+        n = self.config.candidates
+        bits = torch.randint(0, 2, (K, B, n, self.M), generator=generator, device=obs.device)
+        words = 1.0 - 2.0 * bits.float()  # [K, B, n, M]
+        o = obs.unsqueeze(2).expand(-1, -1, n, -1).reshape(K, B * n, -1)
+        q = self.value(o, words.reshape(K, B * n, self.M)).view(K, B, n)
+        best_q, best = q.max(-1)
+        pick = best[..., None, None].expand(-1, -1, 1, self.M)
+        return words.gather(2, pick).squeeze(2), best_q
 
     @torch.no_grad()
     def td_target(self, reward: Tensor, next_obs: Tensor, done: Tensor) -> Tensor:
@@ -136,9 +187,19 @@ class DDPG(nn.Module):
         return critic_loss, policy_loss
 
     def update(
-        self, obs: Tensor, message: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
+        self,
+        obs: Tensor,
+        message: Tensor,
+        reward: Tensor,
+        next_obs: Tensor,
+        done: Tensor,
+        generator: torch.Generator | None = None,
     ) -> tuple[Tensor, Tensor]:
         """One critic step, one actor step (through the updated critic), soft target updates.
+
+        With ``config.candidates`` the actor's loss adds, for each sample whose best candidate
+        word ``w`` (:meth:`best_words`, drawn from ``generator``) beats its message under the
+        critic, ``mean_i (mu(o)_i - w_i)^2``.
 
         Returns:
             ``[K]`` critic and policy losses, detached.
@@ -149,10 +210,19 @@ class DDPG(nn.Module):
         critic_loss.sum().backward()
         self.critic_opt.step()
         # The critic's parameters get gradients from the policy loss too; only the actor steps.
-        policy_loss = -self.value(obs, self.message(obs)).mean(dim=1)
+        m = self.message(obs)
+        q_m = self.value(obs, m)
+        policy_loss = -q_m.mean(dim=1)
+        actor_loss = policy_loss
+        if self.config.candidates:
+            w, q_w = self.best_words(obs, generator)
+            better = (q_w > q_m.detach()).float()  # [K, B]
+            actor_loss = actor_loss + (better * (m - w).pow(2).mean(-1)).mean(dim=1)
         self.actor_opt.zero_grad(set_to_none=True)
-        policy_loss.sum().backward()
+        actor_loss.sum().backward()
         self.actor_opt.step()
         soft_update(self.critic_target, self.critic, self.config.tau)
+        if self.config.action_layer == 1:
+            soft_update(self.critic_obs_target, self.critic_obs, self.config.tau)
         soft_update(self.actor_target, self.actor, self.config.tau)
         return critic_loss.detach(), policy_loss.detach()

@@ -846,6 +846,7 @@ def train_joint(
         )  # fmt: skip
 
     pending: tuple[Tensor, Tensor, Tensor, Tensor] | None = None
+    guide_rng = {} if binary else {"generator": gen}  # DDPG's candidate words
     credit, updates, steps = 0.0, 0, 0
     start = time.perf_counter()
 
@@ -886,6 +887,10 @@ def train_joint(
         else:
             with torch.no_grad():
                 msg = guide.message(o1, ou.sample())
+            if c.guide_ddpg.candidates:  # epsilon-greedy over the BPSK words
+                flip = torch.rand(K, N, generator=gen) < eps[:, None]
+                words = 1.0 - 2.0 * torch.randint(0, 2, (K, N, M), generator=gen).float()
+                msg = torch.where(flip[..., None], words, msg)
             a1 = msg
         y = torch.stack([e.transmit(msg[k]) for k, e in enumerate(envs)])  # [K, N, M]
         y = _scout_view(views, y, c.scout_input)
@@ -919,7 +924,7 @@ def train_joint(
             for _ in range(n_up):
                 b = gbuf.sample(gcfg_batch, gen)
                 guide.update(obs_table[b["q"]], b["action"], b["reward"],
-                             obs_table[b["next_q"]], b["done"])  # fmt: skip
+                             obs_table[b["next_q"]], b["done"], **guide_rng)  # fmt: skip
                 if bool(scout_on.any()):
                     s = sbuf.sample(c.scout.batch_size, gen)
                     active = None if bool(scout_on.all()) else scout_on
@@ -1117,6 +1122,8 @@ def _tuples(v: Any) -> Any:
 _LATE_FIELDS: tuple[tuple[tuple[str, ...], Any], ...] = (
     (("scout_input",), "output"),
     (("guide_ddpg", "noise_on"), "actor"),
+    (("guide_ddpg", "candidates"), 0),
+    (("guide_ddpg", "action_layer"), 0),
 )
 
 
