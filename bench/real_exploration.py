@@ -2,10 +2,10 @@
 Algorithm "robot_awgn", ``DDPGConfig(noise_on="actor")``) or on the normalised message
 (``noise_on="message"``, ``ou_sigma=0.3``); and the BPSK words as candidates
 (``candidates=16``), alone and with the message entering the critic's second layer
-(``action_layer=1``). One 2-member ensemble (AWGN 23 and 3 dB) of the ``default`` REAL recipe per
-variant, the same seeds, then 10K greedy evaluation episodes each.
+(``action_layer=1``); and the BINARY guide for reference. One 2-member ensemble (AWGN 23 and 3 dB)
+of the ``default`` recipe per variant, the same seeds, then 10K greedy evaluation episodes each.
 
-    OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py --env-steps 3000000   # ~25 min
+    OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py --env-steps 3000000   # ~30 min
     OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py \
         --variants candidates+layer2 --env-steps 12000000   # the default budget
 """
@@ -21,7 +21,9 @@ import torch
 from effcomm.evaluation import episode_lengths
 from effcomm.train import guided_robot as gr
 
+#: variant -> DDPGConfig fields; "binary" is the reference, the BINARY guide's recipe.
 VARIANTS = {
+    "binary": None,
     "actor": {},
     "message": {"noise_on": "message", "ou_sigma": 0.3},
     "candidates": {"candidates": 16},
@@ -45,9 +47,11 @@ def main() -> None:
           f"{'t_max':>5s}")  # fmt: skip
     for name in names:
         ddpg = VARIANTS[name]
-        cfg = gr.default_joint_config("default", channels=channels, guide="real",
+        cfg = gr.default_joint_config("default", channels=channels,
+                                      guide="binary" if ddpg is None else "real",
                                       env_steps=args.env_steps)  # fmt: skip
-        cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **ddpg))
+        if ddpg is not None:
+            cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **ddpg))
         start = time.perf_counter()
         team = gr.train_joint(cfg)
         seconds = time.perf_counter() - start
