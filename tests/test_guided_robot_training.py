@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import pytest
 import torch
+from torch import Tensor
 
 from effcomm.agents.ddpg import DDPGConfig
 from effcomm.agents.exploration import EpsilonSchedule
@@ -17,6 +18,7 @@ from effcomm.train.guided_robot import (
     ChannelSpec,
     JointConfig,
     NoiselessConfig,
+    TrainedJoint,
     config_from_dict,
     config_to_dict,
     default_joint_config,
@@ -100,29 +102,29 @@ def test_same_seed_same_result():
     )
 
 
-def test_real_guide_trains_and_normalises():
+def _real_messages(**overrides) -> tuple[Tensor, TrainedJoint, GuidedRobotVecEnv]:
+    """Train a small REAL team over AWGN 10 dB; its greedy messages ``[16, 7]`` on a fresh env,
+    after checking their power normalisation."""
     cfg = _small_joint(
-        guide="real", channels=(ChannelSpec("awgn", snr_db=10.0),), episodes=500,
-        scout_delay_episodes=0,
+        guide="real", channels=(ChannelSpec("awgn", snr_db=10.0),), scout_delay_episodes=0,
+        **overrides,
     )  # fmt: skip
-    tr = train_joint(cfg)
-    env = tr[0].make_env(16, seed=0)
+    tr = train_joint(cfg)[0]
+    env = tr.make_env(16, seed=0)
     env.reset()
-    m = tr[0].message(env)
+    m = tr.message(env)
     assert torch.allclose(m.pow(2).sum(-1), torch.full((16,), 7.0), atol=1e-4)
+    return m, tr, env
+
+
+def test_real_guide_trains_and_normalises():
+    _real_messages(episodes=500)
 
 
 def test_real_guide_with_candidate_words_and_action_layer_trains():
-    cfg = _small_joint(
-        guide="real", channels=(ChannelSpec("awgn", snr_db=10.0),), episodes=300,
-        scout_delay_episodes=0, guide_ddpg=DDPGConfig(candidates=4, action_layer=1),
-    )  # fmt: skip
-    tr = train_joint(cfg)
-    env = tr[0].make_env(16, seed=0)
-    env.reset()
-    m = tr[0].message(env)
-    assert torch.allclose(m.pow(2).sum(-1), torch.full((16,), 7.0), atol=1e-4)
-    again = train_joint(cfg)  # the candidate words come from the run's generator
+    options = {"episodes": 300, "guide_ddpg": DDPGConfig(candidates=4, action_layer=1)}
+    m, tr, env = _real_messages(**options)
+    again = train_joint(tr.config)  # the candidate words come from the run's generator
     assert torch.equal(again[0].message(env), m)
 
 

@@ -158,8 +158,9 @@ class DDPG(nn.Module):
         each of ``obs: [K, B, obs_dim]``: the words ``[K, B, M]`` and their values ``[K, B]``."""
         K, B, _ = obs.shape
         n = self.config.candidates
-        bits = torch.randint(0, 2, (K, B, n, self.M), generator=generator, device=obs.device)
-        words = 1.0 - 2.0 * bits.float()  # [K, B, n, M]
+        where = obs.device if generator is None else generator.device  # a CPU generator on GPU
+        bits = torch.randint(0, 2, (K, B, n, self.M), generator=generator, device=where)
+        words = 1.0 - 2.0 * bits.to(obs.device).float()  # [K, B, n, M]
         o = obs.unsqueeze(2).expand(-1, -1, n, -1).reshape(K, B * n, -1)
         q = self.value(o, words.reshape(K, B * n, self.M)).view(K, B, n)
         best_q, best = q.max(-1)
