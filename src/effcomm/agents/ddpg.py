@@ -23,7 +23,7 @@ from torch import Tensor, nn
 
 from effcomm.agents.dqn import EnsembleMLP, soft_update
 from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD, check_learning_config
-from effcomm.channels.base import power_normalize
+from effcomm.channels.base import bpsk, power_normalize
 
 __all__ = ["DDPG", "DDPGConfig"]
 
@@ -160,7 +160,7 @@ class DDPG(nn.Module):
         n = self.config.candidates
         where = obs.device if generator is None else generator.device  # a CPU generator on GPU
         bits = torch.randint(0, 2, (K, B, n, self.M), generator=generator, device=where)
-        words = 1.0 - 2.0 * bits.to(obs.device).float()  # [K, B, n, M]
+        words = bpsk(bits.to(obs.device))  # [K, B, n, M]
         o = obs.unsqueeze(2).expand(-1, -1, n, -1).reshape(K, B * n, -1)
         q = self.value(o, words.reshape(K, B * n, self.M)).view(K, B, n)
         best_q, best = q.max(-1)

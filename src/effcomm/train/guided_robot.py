@@ -49,7 +49,7 @@ from effcomm.agents.dqn import DQN, DQNConfig, EnsembleMLP
 from effcomm.agents.exploration import EpsilonSchedule, OUNoise
 from effcomm.agents.replay import ReplayBuffer
 from effcomm.channels import AWGN, BSC, BurstNoise, Channel, Noiseless
-from effcomm.channels.base import power_normalize
+from effcomm.channels.base import bpsk, power_normalize
 from effcomm.envs.guided_robot import GuidedRobotVecEnv, check_int, message_index_to_symbols
 from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
 
@@ -889,7 +889,7 @@ def train_joint(
                 msg = guide.message(o1, ou.sample())
             if c.guide_ddpg.candidates:  # epsilon-greedy over the BPSK words
                 flip = torch.rand(K, N, generator=gen) < eps[:, None]
-                words = 1.0 - 2.0 * torch.randint(0, 2, (K, N, M), generator=gen).float()
+                words = bpsk(torch.randint(0, 2, (K, N, M), generator=gen))
                 msg = torch.where(flip[..., None], words, msg)
             a1 = msg
         y = torch.stack([e.transmit(msg[k]) for k, e in enumerate(envs)])  # [K, N, M]
