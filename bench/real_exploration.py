@@ -1,8 +1,10 @@
 """REAL guide variants. Where the exploration noise goes: on the actor output (the paper's
 Algorithm "robot_awgn", ``DDPGConfig(noise_on="actor")``) or on the normalised message
 (``noise_on="message"``, ``ou_sigma=0.3``); and the BPSK words as candidates
-(``candidates=16``), alone and with the message entering the critic's second layer
-(``action_layer=1``); and the BINARY guide for reference. One 2-member ensemble (AWGN 23 and 3 dB)
+(``candidates=16``), alone, with the message entering the critic's second layer
+(``action_layer=1``), and with the critic bootstrapped from the best word (``max_target``) at
+64, 128 and 256 hidden units (``critic_hidden``; ``wide+max`` widens the actor too); and the
+BINARY guide for reference. One 2-member ensemble (AWGN 23 and 3 dB)
 of the ``default`` recipe per variant, the same seeds, then 10K greedy evaluation episodes each.
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py --env-steps 3000000   # ~30 min
@@ -28,6 +30,10 @@ VARIANTS = {
     "message": {"noise_on": "message", "ou_sigma": 0.3},
     "candidates": {"candidates": 16},
     "candidates+layer2": {"candidates": 16, "action_layer": 1},
+    "mid+max": {"candidates": 16, "max_target": True, "critic_hidden": (128, 128)},
+    "wide+max": {"candidates": 16, "max_target": True, "hidden": (256, 256)},
+    "wide-critic+max": {"candidates": 16, "max_target": True, "critic_hidden": (256, 256)},
+    "candidates+max": {"candidates": 16, "max_target": True},
 }
 
 

@@ -1,6 +1,7 @@
 """DQN, DDPG, replay and exploration: values against hand computation."""
 
 import math
+from dataclasses import replace
 
 import pytest
 import torch
@@ -275,8 +276,43 @@ def test_ddpg_action_layer_feeds_the_message_to_the_second_layer():
     torch.testing.assert_close(ddpg.value(obs, m, target=True), ddpg.value(obs, m))
 
 
+def test_ddpg_max_target_bootstraps_from_the_best_word_or_the_actor():
+    """With a known critic (valued alike online and target) and all 8 words of M = 3 drawn,
+    ``max_target`` bootstraps from ``max(Q(o', mu(o')), max_w Q(o', w))``; the paper's target
+    from ``Q(o', mu(o'))`` alone."""
+    best = torch.tensor([0.9, -0.3, 0.5])
+    cfg = DDPGConfig(init_std=None, candidates=256, max_target=True, gamma=0.5)
+    ddpg = DDPG(2, 3, cfg, num_models=1)
+    ddpg.value = lambda obs, m, target_=False: -(m - best).pow(2).sum(-1)
+    next_obs = torch.randn(1, 4, 2)
+    reward, done = torch.ones(1, 4), torch.tensor([[False, False, False, True]])
+    q_actor = ddpg.value(next_obs, ddpg.message(next_obs, target=True))
+    q_word = -(best.sign() - best).pow(2).sum()
+    y = ddpg.td_target(reward, next_obs, done, torch.Generator().manual_seed(0))
+    expected = 1.0 + 0.5 * torch.maximum(q_actor, q_word) * torch.tensor([1.0, 1, 1, 0])
+    torch.testing.assert_close(y, expected)
+    paper = DDPG(2, 3, replace(cfg, max_target=False, candidates=0), num_models=1)
+    paper.value = ddpg.value
+    paper.actor = ddpg.actor_target
+    paper.actor_target = ddpg.actor_target
+    torch.testing.assert_close(paper.td_target(reward, next_obs, done),
+                               1.0 + 0.5 * q_actor * torch.tensor([1.0, 1, 1, 0]))  # fmt: skip
+
+
+def test_ddpg_critic_hidden_sizes_the_critic_alone():
+    ddpg = DDPG(6, 3, DDPGConfig(critic_hidden=(32, 16, 8)), num_models=2)
+    assert [w.shape[-1] for w in ddpg.critic.weights] == [32, 16, 8, 1]
+    assert [w.shape[-1] for w in ddpg.actor.weights] == [64, 64, 3]
+    obs = torch.randn(2, 5, 6)
+    assert ddpg.value(obs, ddpg.message(obs)).shape == (2, 5)
+
+
 def test_ddpg_candidate_options_name_themselves():
     for kwargs, name in [
+        ({"critic_hidden": (64, 0)}, "critic_hidden"),
+        ({"critic_hidden": [64]}, "critic_hidden"),
+        ({"max_target": 1}, "max_target"),
+        ({"max_target": True}, "max_target"),  # no candidates
         ({"candidates": -1}, "candidates"),
         ({"candidates": 5000}, "candidates"),
         ({"candidates": True}, "candidates"),

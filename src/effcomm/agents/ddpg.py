@@ -7,10 +7,12 @@ the identity. The critic ``Q_theta(o, m)`` sees the normalised message, and the 
 flows through the normalisation. Exploration adds Ornstein-Uhlenbeck noise to the actor output
 *before* normalising, as Algorithm "robot_awgn" does.
 
-Two options go beyond the paper (both off by default; bench/README.md has their measurements):
+Options that go beyond the paper (all off by default; bench/README.md has their measurements):
 ``candidates`` lets the BPSK words, the BINARY guide's alphabet, take part in exploration and in
-the actor step, and ``action_layer = 1`` feeds the message to the critic's second layer
-(Lillicrap et al.'s DDPG) instead of its input.
+the actor step; ``max_target`` bootstraps the critic from the best of those words, not only from
+the actor's message; ``critic_hidden`` sizes the critic apart from the actor; and
+``action_layer = 1`` feeds the message to the critic's second layer (Lillicrap et al.'s DDPG)
+instead of its input.
 """
 
 from __future__ import annotations
@@ -35,6 +37,9 @@ class DDPGConfig:
 
     #: hidden widths of actor and critic.
     hidden: tuple[int, ...] = PAPER_HIDDEN
+    #: hidden widths of the critic alone (None: ``hidden``). The critic must rank the messages
+    #: of every state: ``bench/real_critic.py`` measures how often its best word is right.
+    critic_hidden: tuple[int, ...] | None = None
     #: weights ~ N(0, init_std^2); None = PyTorch's default initialisation.
     init_std: float | None = PAPER_INIT_STD
     #: Adam learning rate of the actor.
@@ -69,6 +74,12 @@ class DDPGConfig:
     #: ``Q(o, a)``); 1, its second layer, after a layer of the observation alone (Lillicrap et
     #: al.'s DDPG), so that the first layer's features are the state's and not the message's.
     action_layer: int = 0
+    #: False: the paper's target ``r + gamma Q^-(o', mu^-(o'))``, the value of the current actor.
+    #: True (needs ``candidates``): ``r + gamma max(Q^-(o', mu^-(o')), Q^-(o', w))`` with ``w`` the
+    #: online critic's best of ``candidates`` random BPSK words at ``o'`` (a sampled max, as in
+    #: QT-Opt, chosen by the online critic and valued by the target one, as in double DQN), so
+    #: that the critic learns the values of the best words whatever the actor does.
+    max_target: bool = False
 
     def __post_init__(self) -> None:
         for name in ("actor_lr", "critic_lr"):
@@ -83,8 +94,21 @@ class DDPGConfig:
             raise ValueError(f"candidates must be an int in [0, 4096], got {self.candidates!r}")
         if self.action_layer not in (0, 1):
             raise ValueError(f"action_layer must be 0 or 1, got {self.action_layer!r}")
-        if self.action_layer == 1 and not self.hidden:
-            raise ValueError("action_layer=1 needs at least one hidden layer (hidden)")
+        if self.max_target not in (False, True):
+            raise ValueError(f"max_target must be True or False, got {self.max_target!r}")
+        if self.max_target and not self.candidates:
+            raise ValueError("max_target=True needs candidates > 0 (its words)")
+        widths = self.critic_hidden
+        if widths is not None and (
+            not isinstance(widths, tuple)
+            or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in widths)
+        ):
+            raise ValueError(
+                f"critic_hidden must be None or a tuple of ints >= 1, got {self.critic_hidden!r}"
+            )
+        if self.action_layer == 1 and not (self.hidden if self.critic_hidden is None
+                                           else self.critic_hidden):  # fmt: skip
+            raise ValueError("action_layer=1 needs a critic with a hidden layer (hidden)")
         if self.noise_on not in ("actor", "message"):
             raise ValueError(f"noise_on must be 'actor' or 'message', got {self.noise_on!r}")
 
@@ -115,7 +139,7 @@ class DDPG(nn.Module):
         self.config = c = config or DDPGConfig()
         self.M = M
         self.actor = EnsembleMLP(num_models, obs_dim, M, c.hidden, c.init_std, generator)
-        h = c.hidden
+        h = c.hidden if c.critic_hidden is None else c.critic_hidden
         if c.action_layer == 0:
             self.critic = EnsembleMLP(num_models, obs_dim + M, 1, h, c.init_std, generator)
             critic_params = list(self.critic.parameters())
@@ -168,10 +192,22 @@ class DDPG(nn.Module):
         return words.gather(2, pick).squeeze(2), best_q
 
     @torch.no_grad()
-    def td_target(self, reward: Tensor, next_obs: Tensor, done: Tensor) -> Tensor:
-        """``r + gamma Q^-(o', mu^-(o'))`` (zero bootstrap where ``done``): all ``[K, B]``."""
+    def td_target(
+        self,
+        reward: Tensor,
+        next_obs: Tensor,
+        done: Tensor,
+        generator: torch.Generator | None = None,
+    ) -> Tensor:
+        """``r + gamma Q^-(o', mu^-(o'))`` (zero bootstrap where ``done``; with
+        ``config.max_target`` the max of that and the best candidate word's target value): all
+        ``[K, B]``."""
         next_m = self.message(next_obs, target=True)
-        return reward + self.config.gamma * self.value(next_obs, next_m, True) * (~done.bool())
+        v = self.value(next_obs, next_m, True)
+        if self.config.max_target:
+            w, _ = self.best_words(next_obs, generator)
+            v = torch.maximum(v, self.value(next_obs, w, True))
+        return reward + self.config.gamma * v * (~done.bool())
 
     def losses(
         self, obs: Tensor, message: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
@@ -205,7 +241,7 @@ class DDPG(nn.Module):
         Returns:
             ``[K]`` critic and policy losses, detached.
         """
-        y = self.td_target(reward, next_obs, done)
+        y = self.td_target(reward, next_obs, done, generator)
         critic_loss = (y - self.value(obs, message)).pow(2).mean(dim=1)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.sum().backward()

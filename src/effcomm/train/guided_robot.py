@@ -929,7 +929,8 @@ def train_joint(
                     s = sbuf.sample(c.scout.batch_size, gen)
                     active = None if bool(scout_on.all()) else scout_on
                     if central:
-                        y_t = guide.td_target(s["reward"], obs_table[s["next_q"]], s["done"])
+                        y_t = guide.td_target(s["reward"], obs_table[s["next_q"]], s["done"],
+                                              **guide_rng)  # fmt: skip
                         scout.update(s["obs"], s["action"], s["reward"], None, s["done"],
                                      active, target=y_t)  # fmt: skip
                     else:
@@ -1124,6 +1125,8 @@ _LATE_FIELDS: tuple[tuple[tuple[str, ...], Any], ...] = (
     (("guide_ddpg", "noise_on"), "actor"),
     (("guide_ddpg", "candidates"), 0),
     (("guide_ddpg", "action_layer"), 0),
+    (("guide_ddpg", "critic_hidden"), None),
+    (("guide_ddpg", "max_target"), False),
 )
 
 
