@@ -218,7 +218,7 @@ def test_ddpg_best_words_is_the_critics_best_candidate():
     sample 8 (7/8)^256 < 1e-13), so the best candidate is the critic's argmax over all words."""
     target = torch.tensor([0.9, -0.3, 0.5])
     ddpg = DDPG(2, 3, DDPGConfig(init_std=None, candidates=256), num_models=2)
-    ddpg.value = lambda obs, m, target_=False: -(m - target).pow(2).sum(-1)  # a known critic
+    ddpg.values_of_words = lambda obs, m: -(m - target).pow(2).sum(-1)  # a known critic
     obs = torch.randn(2, 5, 2)
     w, q = ddpg.best_words(obs, torch.Generator().manual_seed(0))
     assert w.shape == (2, 5, 3) and q.shape == (2, 5)
@@ -284,6 +284,7 @@ def test_ddpg_max_target_bootstraps_from_the_best_word_or_the_actor():
     cfg = DDPGConfig(init_std=None, candidates=256, max_target=True, gamma=0.5)
     ddpg = DDPG(2, 3, cfg, num_models=1)
     ddpg.value = lambda obs, m, target_=False: -(m - best).pow(2).sum(-1)
+    ddpg.values_of_words = lambda obs, m: -(m - best).pow(2).sum(-1)
     next_obs = torch.randn(1, 4, 2)
     reward, done = torch.ones(1, 4), torch.tensor([[False, False, False, True]])
     q_actor = ddpg.value(next_obs, ddpg.message(next_obs, target=True))
@@ -297,6 +298,18 @@ def test_ddpg_max_target_bootstraps_from_the_best_word_or_the_actor():
     paper.actor_target = ddpg.actor_target
     torch.testing.assert_close(paper.td_target(reward, next_obs, done),
                                1.0 + 0.5 * q_actor * torch.tensor([1.0, 1, 1, 0]))  # fmt: skip
+
+
+@pytest.mark.parametrize("action_layer", [0, 1])
+def test_ddpg_values_of_words_equal_the_critic_of_each_pair(action_layer):
+    gen = torch.Generator().manual_seed(0)
+    cfg = DDPGConfig(init_std=None, action_layer=action_layer, critic_hidden=(16, 8))
+    ddpg = DDPG(6, 3, cfg, num_models=2, generator=gen)
+    obs = torch.randn(2, 5, 6, generator=gen)
+    words = torch.randn(2, 5, 4, 3, generator=gen)
+    pairs = ddpg.value(obs.unsqueeze(2).expand(-1, -1, 4, -1).reshape(2, 20, 6),
+                       words.reshape(2, 20, 3)).view(2, 5, 4)  # fmt: skip
+    torch.testing.assert_close(ddpg.values_of_words(obs, words), pairs)
 
 
 def test_ddpg_critic_hidden_sizes_the_critic_alone():

@@ -174,6 +174,19 @@ class DDPG(nn.Module):
             obs = torch.relu((self.critic_obs_target if target else self.critic_obs)(obs))
         return net(torch.cat([obs, message], dim=-1)).squeeze(-1)
 
+    def values_of_words(self, obs: Tensor, words: Tensor) -> Tensor:
+        """``Q(o, w)`` of ``n`` messages per observation: ``obs: [K, B, obs_dim]``, ``words:
+        [K, B, n, M]`` -> ``[K, B, n]``, equal to :meth:`value` of each pair. The observation's
+        share of the critic's first layer is computed once per observation, not ``n`` times."""
+        feat = obs if self.config.action_layer == 0 else torch.relu(self.critic_obs(obs))
+        d = feat.shape[-1]
+        w0, b0 = self.critic.weights[0], self.critic.biases[0]  # [K, d + M, H], [K, 1, H]
+        shared = torch.baddbmm(b0, feat, w0[:, :d])  # [K, B, H]
+        K, B, n, M = words.shape
+        z = torch.bmm(words.reshape(K, B * n, M), w0[:, d:]).view(K, B, n, -1)
+        z = z + shared.unsqueeze(2)  # [K, B, n, H]
+        return self.critic.tail(z, 1).squeeze(-1)
+
     @torch.no_grad()
     def best_words(
         self, obs: Tensor, generator: torch.Generator | None = None
@@ -185,9 +198,7 @@ class DDPG(nn.Module):
         where = obs.device if generator is None else generator.device  # a CPU generator on GPU
         bits = torch.randint(0, 2, (K, B, n, self.M), generator=generator, device=where)
         words = bpsk(bits.to(obs.device))  # [K, B, n, M]
-        o = obs.unsqueeze(2).expand(-1, -1, n, -1).reshape(K, B * n, -1)
-        q = self.value(o, words.reshape(K, B * n, self.M)).view(K, B, n)
-        best_q, best = q.max(-1)
+        best_q, best = self.values_of_words(obs, words).max(-1)
         pick = best[..., None, None].expand(-1, -1, 1, self.M)
         return words.gather(2, pick).squeeze(2), best_q
 

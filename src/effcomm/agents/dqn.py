@@ -85,6 +85,15 @@ class EnsembleMLP(nn.Module):
                 x = torch.relu(x)
         return x
 
+    def tail(self, z: Tensor, start: int) -> Tensor:
+        """The layers from ``start`` on: ``z: [K, ..., hidden[start - 1]]``, the output of layer
+        ``start - 1`` before its ReLU -> ``[K, ..., out_dim]`` (``start`` >= 1)."""
+        shape = z.shape
+        z = z.reshape(shape[0], -1, shape[-1])
+        for i in range(start, len(self.weights)):
+            z = torch.baddbmm(self.biases[i], torch.relu(z), self.weights[i])
+        return z.view(*shape[:-1], z.shape[-1])
+
     def forward_at(self, x: Tensor, index: Tensor) -> Tensor:
         """The outputs at ``index`` only: ``x: [K, B, in_dim]``, ``index: [K, B]`` (long) ->
         ``[K, B]``, equal to ``forward(x).gather(-1, index[..., None])[..., 0]`` up to rounding.
