@@ -3,6 +3,9 @@
 the critic's best BPSK word are decoded by the fixed scout to an optimal move (delta = 0).
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/real_critic.py --variant candidates+layer2   # ~5 min
+
+``--variant binary`` counts the BINARY guide's greedy word instead (its message and its
+critic's best word are the same).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from typing import ClassVar
 import torch
 
 from effcomm.agents import ddpg as ddpg_module
+from effcomm.agents import dqn as dqn_module
 from effcomm.baselines.grid_optimal import _MOVES, next_cell_table, value_iteration
 from effcomm.channels.base import power_normalize
 from effcomm.envs.guided_robot import message_index_to_symbols
@@ -33,23 +37,36 @@ class _Captured(ddpg_module.DDPG):
         _Captured.made.append(self)
 
 
+class _CapturedDQN(dqn_module.DQN):
+    """DQN that remembers its instances (the BINARY guide's and the scout's)."""
+
+    made: ClassVar[list[dqn_module.DQN]] = []
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        _CapturedDQN.made.append(self)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    real = [k for k, v in VARIANTS.items() if v is not None]
-    parser.add_argument("--variant", default="actor", choices=real)
+    parser.add_argument("--variant", default="actor", choices=list(VARIANTS),
+                        help="a REAL variant; binary: the BINARY guide")  # fmt: skip
     parser.add_argument("--snr-db", type=float, default=23.0)
     parser.add_argument("--env-steps", type=int, default=3_000_000)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    gr.DDPG = _Captured  # the trainer builds its guide from this module-level name
+    gr.DDPG = _Captured  # the trainer builds its guide from these module-level names
+    gr.DQN = _CapturedDQN
+    binary = VARIANTS[args.variant] is None
     channels = (gr.ChannelSpec("awgn", snr_db=args.snr_db),)
-    cfg = gr.default_joint_config("default", channels=channels, guide="real",
+    cfg = gr.default_joint_config("default", channels=channels,
+                                  guide="binary" if binary else "real",
                                   env_steps=args.env_steps)  # fmt: skip
-    cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **VARIANTS[args.variant]))
+    if not binary:
+        cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **VARIANTS[args.variant]))
     start = time.perf_counter()
     team = gr.train_joint(cfg)[0]
     seconds = time.perf_counter() - start
-    guide = _Captured.made[-1]
     s = episode_lengths(team.make_env(10_000, seed=123), team.act)
 
     L, C = cfg.L, cfg.L * cfg.L
@@ -62,9 +79,14 @@ def main() -> None:
     obs = gr.guide_observation_table(L)[q][None]  # [1, P, 2L^2]
     words = message_index_to_symbols(torch.arange(2**cfg.M), cfg.M).float()  # [W, M]
     with torch.no_grad():
-        actor_moves = team.decode(power_normalize(guide.actor(obs))[0])  # [P]
-        qw = torch.stack([guide.value(obs, w.expand(1, len(q), -1))[0] for w in words], -1)
-        critic_moves = team.decode(words)[qw.argmax(-1)]  # [P]
+        if binary:  # the guide's greedy word is its message; its Q head is its critic
+            guide_q = next(d for d in _CapturedDQN.made if d.q.out_dim == len(words))
+            actor_moves = critic_moves = team.decode(words)[guide_q.q(obs)[0].argmax(-1)]
+        else:
+            guide = _Captured.made[-1]
+            actor_moves = team.decode(power_normalize(guide.actor(obs))[0])  # [P]
+            w = words.expand(1, len(q), -1, -1)  # [1, P, W, M]
+            critic_moves = team.decode(words)[guide.values_of_words(obs, w)[0].argmax(-1)]
     frac_a = optimal.gather(1, actor_moves[:, None]).float().mean().item()
     frac_c = optimal.gather(1, critic_moves[:, None]).float().mean().item()
     print(

@@ -42,20 +42,29 @@ def main() -> None:
     parser.add_argument("--env-steps", type=int, default=3_000_000, help="per member")
     parser.add_argument("--variants", default=",".join(VARIANTS),
                         help=f"comma-separated, of {', '.join(VARIANTS)}")  # fmt: skip
+    parser.add_argument("--snrs", default="23,3", help="comma-separated AWGN SNRs in dB, "
+                        "one ensemble member each")  # fmt: skip
+    parser.add_argument("--seed", type=int, default=0, help="the training seed (>= 0)")
     args = parser.parse_args()
+    if args.seed < 0:
+        parser.error(f"--seed must be >= 0, got {args.seed}")
+    try:
+        snrs = [float(x) for x in args.snrs.split(",")]
+    except ValueError:
+        parser.error(f"--snrs must be comma-separated numbers in dB, got {args.snrs!r}")
     names = args.variants.split(",")
     unknown = sorted(set(names) - set(VARIANTS))
     if unknown:
         parser.error(f"--variants: unknown {', '.join(unknown)}; choose from {', '.join(VARIANTS)}")
     torch.set_num_threads(1)
-    channels = (gr.ChannelSpec("awgn", snr_db=23.0), gr.ChannelSpec("awgn", snr_db=3.0))
+    channels = tuple(gr.ChannelSpec("awgn", snr_db=x) for x in snrs)
     print(f"{'variant':17s} {'env steps':>10s} {'train s':>8s} {'channel':12s} {'steps':>14s} "
           f"{'t_max':>5s}")  # fmt: skip
     for name in names:
         ddpg = VARIANTS[name]
         cfg = gr.default_joint_config("default", channels=channels,
                                       guide="binary" if ddpg is None else "real",
-                                      env_steps=args.env_steps)  # fmt: skip
+                                      env_steps=args.env_steps, seed=args.seed)  # fmt: skip
         if ddpg is not None:
             cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **ddpg))
         start = time.perf_counter()
