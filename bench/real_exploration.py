@@ -33,6 +33,7 @@ VARIANTS = {
     "mid+max": {"candidates": 16, "max_target": True, "critic_hidden": (128, 128)},
     "wide+max": {"candidates": 16, "max_target": True, "hidden": (256, 256)},
     "wide-critic+max": {"candidates": 16, "max_target": True, "critic_hidden": (256, 256)},
+    "narrow2+max": {"candidates": 16, "max_target": True, "critic_hidden": (256, 64)},
     "candidates+max": {"candidates": 16, "max_target": True},
 }
 
