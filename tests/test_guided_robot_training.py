@@ -121,9 +121,15 @@ def test_real_guide_trains_and_normalises():
     _real_messages(episodes=500)
 
 
-def test_real_guide_with_candidate_words_and_action_layer_trains():
-    options = {"episodes": 300, "guide_ddpg": DDPGConfig(candidates=4, action_layer=1)}
-    m, tr, env = _real_messages(**options)
+@pytest.mark.parametrize(
+    "ddpg",
+    [
+        DDPGConfig(candidates=4, action_layer=1),
+        DDPGConfig(candidates=4, max_target=True, critic_hidden=(32, 16)),
+    ],
+)
+def test_real_guide_with_candidate_words_trains(ddpg):
+    m, tr, env = _real_messages(episodes=300, guide_ddpg=ddpg)
     again = train_joint(tr.config)  # the candidate words come from the run's generator
     assert torch.equal(again[0].message(env), m)
 
@@ -378,11 +384,14 @@ def test_late_fields_keep_old_hashes_at_their_defaults():
     moved = replace(real, guide_ddpg=replace(real.guide_ddpg, noise_on="message"))
     assert config_to_dict(moved)["guide_ddpg"]["noise_on"] == "message"
     assert config_from_dict(config_to_dict(moved)) == moved
-    for name, value in (("candidates", 16), ("action_layer", 1)):
-        assert name not in config_to_dict(real)["guide_ddpg"]
-        moved = replace(real, guide_ddpg=replace(real.guide_ddpg, **{name: value}))
-        assert config_to_dict(moved)["guide_ddpg"][name] == value
-        assert config_from_dict(config_to_dict(moved)) == moved
+    for kw in ({"candidates": 16}, {"action_layer": 1}, {"critic_hidden": (256, 256)},
+               {"candidates": 16, "max_target": True}):  # fmt: skip
+        moved = replace(real, guide_ddpg=replace(real.guide_ddpg, **kw))
+        for name, value in kw.items():
+            assert name not in config_to_dict(real)["guide_ddpg"]
+            assert config_to_dict(moved)["guide_ddpg"][name] == value
+        # through JSON, as run folders store it (tuples come back as lists)
+        assert config_from_dict(json.loads(json.dumps(config_to_dict(moved)))) == moved
 
 
 @pytest.mark.parametrize(
