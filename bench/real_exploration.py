@@ -4,8 +4,9 @@ Algorithm "robot_awgn", ``DDPGConfig(noise_on="actor")``) or on the normalised m
 (``candidates=16``), alone, with the message entering the critic's second layer
 (``action_layer=1``), and with the critic bootstrapped from the best word (``max_target``) at
 64, 128 and 256 hidden units (``critic_hidden``; ``wide+max`` widens the actor too); and the
-BINARY guide for reference. One 2-member ensemble (AWGN 23 and 3 dB)
-of the ``default`` recipe per variant, the same seeds, then 10K greedy evaluation episodes each.
+BINARY guide for reference. One ensemble of the ``default`` recipe per variant (a member per
+``--snrs`` entry, AWGN 23 and 3 dB by default), the same seeds, then 10K greedy evaluation
+episodes each.
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py --env-steps 3000000   # ~30 min
     OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py \

@@ -289,6 +289,7 @@ def test_ddpg_max_target_bootstraps_from_the_best_word_or_the_actor():
     reward, done = torch.ones(1, 4), torch.tensor([[False, False, False, True]])
     q_actor = ddpg.value(next_obs, ddpg.message(next_obs, target=True))
     q_word = -(best.sign() - best).pow(2).sum()
+    assert (q_word > q_actor).all()  # so the max differs from the paper's target here
     y = ddpg.td_target(reward, next_obs, done, torch.Generator().manual_seed(0))
     expected = 1.0 + 0.5 * torch.maximum(q_actor, q_word) * torch.tensor([1.0, 1, 1, 0])
     torch.testing.assert_close(y, expected)

@@ -81,6 +81,11 @@ class DDPGConfig:
     #: that the critic learns the values of the best words whatever the actor does.
     max_target: bool = False
 
+    @property
+    def critic_widths(self) -> tuple[int, ...]:
+        """The critic's hidden widths: ``critic_hidden``, or ``hidden`` where it is None."""
+        return self.hidden if self.critic_hidden is None else self.critic_hidden
+
     def __post_init__(self) -> None:
         for name in ("actor_lr", "critic_lr"):
             if not getattr(self, name) > 0:
@@ -103,11 +108,8 @@ class DDPGConfig:
             not isinstance(widths, tuple)
             or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in widths)
         ):
-            raise ValueError(
-                f"critic_hidden must be None or a tuple of ints >= 1, got {self.critic_hidden!r}"
-            )
-        if self.action_layer == 1 and not (self.hidden if self.critic_hidden is None
-                                           else self.critic_hidden):  # fmt: skip
+            raise ValueError(f"critic_hidden must be None or a tuple of ints >= 1, got {widths!r}")
+        if self.action_layer == 1 and not self.critic_widths:
             raise ValueError("action_layer=1 needs a critic with a hidden layer (hidden)")
         if self.noise_on not in ("actor", "message"):
             raise ValueError(f"noise_on must be 'actor' or 'message', got {self.noise_on!r}")
@@ -139,7 +141,7 @@ class DDPG(nn.Module):
         self.config = c = config or DDPGConfig()
         self.M = M
         self.actor = EnsembleMLP(num_models, obs_dim, M, c.hidden, c.init_std, generator)
-        h = c.hidden if c.critic_hidden is None else c.critic_hidden
+        h = c.critic_widths
         if c.action_layer == 0:
             self.critic = EnsembleMLP(num_models, obs_dim + M, 1, h, c.init_std, generator)
             critic_params = list(self.critic.parameters())
