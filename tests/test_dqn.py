@@ -280,15 +280,18 @@ def test_ddpg_max_target_bootstraps_from_the_best_word_or_the_actor():
     """With a known critic (valued alike online and target) and all 8 words of M = 3 drawn,
     ``max_target`` bootstraps from ``max(Q(o', mu(o')), max_w Q(o', w))``; the paper's target
     from ``Q(o', mu(o'))`` alone."""
-    best = torch.tensor([0.9, -0.3, 0.5])
+    # The critic peaks at a BPSK word, so the actor's message (a.s. not that word) is valued
+    # strictly below it whatever the initialisation.
+    best = torch.tensor([1.0, -1.0, 1.0])
+    gen = torch.Generator().manual_seed(0)
     cfg = DDPGConfig(init_std=None, candidates=256, max_target=True, gamma=0.5)
-    ddpg = DDPG(2, 3, cfg, num_models=1)
+    ddpg = DDPG(2, 3, cfg, num_models=1, generator=gen)
     ddpg.value = lambda obs, m, target_=False: -(m - best).pow(2).sum(-1)
     ddpg.values_of_words = lambda obs, m: -(m - best).pow(2).sum(-1)
-    next_obs = torch.randn(1, 4, 2)
+    next_obs = torch.randn(1, 4, 2, generator=gen)
     reward, done = torch.ones(1, 4), torch.tensor([[False, False, False, True]])
     q_actor = ddpg.value(next_obs, ddpg.message(next_obs, target=True))
-    q_word = -(best.sign() - best).pow(2).sum()
+    q_word = torch.tensor(0.0)
     assert (q_word > q_actor).all()  # so the max differs from the paper's target here
     y = ddpg.td_target(reward, next_obs, done, torch.Generator().manual_seed(0))
     expected = 1.0 + 0.5 * torch.maximum(q_actor, q_word) * torch.tensor([1.0, 1, 1, 0])
