@@ -33,7 +33,7 @@ VARIANTS = {
     "candidates+layer2": {"candidates": 16, "action_layer": 1},
     "mid+max": {"candidates": 16, "max_target": True, "critic_hidden": (128, 128)},
     "wide+max": {"candidates": 16, "max_target": True, "hidden": (256, 256)},
-    "wide-critic+max": {"candidates": 16, "max_target": True, "critic_hidden": (256, 256)},
+    "wide-critic+max": gr.REAL_RECIPES["max-target"],  # the "REAL (MAX TARGET)" column
     "narrow2+max": {"candidates": 16, "max_target": True, "critic_hidden": (256, 64)},
     "candidates+max": {"candidates": 16, "max_target": True},
 }

@@ -394,6 +394,24 @@ def test_late_fields_keep_old_hashes_at_their_defaults():
         assert config_from_dict(json.loads(json.dumps(config_to_dict(moved)))) == moved
 
 
+def test_real_recipes_set_the_real_guide_and_keep_the_paper_s_by_default():
+    from effcomm.train.guided_robot import REAL_RECIPES, config_to_dict, default_joint_config
+
+    awgn = (ChannelSpec("awgn", snr_db=5.0),)
+    for fidelity in ("quick", "default", "paper"):
+        paper = default_joint_config(fidelity, guide="real", channels=awgn)
+        same = default_joint_config(fidelity, guide="real", channels=awgn, real_recipe="paper")
+        assert config_to_dict(same) == config_to_dict(paper)  # stored hashes kept
+        maxq = default_joint_config(fidelity, guide="real", channels=awgn, real_recipe="max-target")
+        assert maxq.guide_ddpg == replace(paper.guide_ddpg, **REAL_RECIPES["max-target"])
+        assert maxq.guide_ddpg != paper.guide_ddpg
+        assert replace(maxq, guide_ddpg=paper.guide_ddpg) == paper  # nothing else changes
+    with pytest.raises(ValueError, match="real_recipe must be one of paper, max-target"):
+        default_joint_config("default", guide="real", channels=awgn, real_recipe="wide")
+    with pytest.raises(ValueError, match="real_recipe='max-target' needs guide='real'"):
+        default_joint_config("default", channels=awgn, real_recipe="max-target")
+
+
 @pytest.mark.parametrize(
     "kw",
     [

@@ -167,3 +167,25 @@ def test_grid_beyond_rows_check_baselines_and_lb(tmp_path):
     assert _status(claims, "HAMMING (HC/RC) within 5%") == "FAIL"
     (row,) = [c for c in claims if c.claim.startswith("HAMMING (HC/RC)")]
     assert "RC: worst +8.5%" in row.ours and row.beyond
+
+
+def test_the_opt_in_real_column_gets_its_own_claims_only_where_it_was_run(tmp_path):
+    out = _out(tmp_path)
+    names = [c.claim for c in evaluate_claims(out)]
+    assert not any(n.startswith("REAL (MAX TARGET)") for n in names)
+    write_table(
+        out / "Data" / "awgn_grid_world.csv",
+        "SNR",
+        SNR,
+        {
+            "BINARY": [9.0, 6.0, 4.0, 3.0],
+            "REAL": [6.0, 4.5, 3.8, 2.9],
+            # below BINARY at 0-3 dB, above it at 6-9 dB: beats it on the mean, most at low SNR
+            "REAL (MAX TARGET)": [8.0, 5.5, 4.1, 3.2],
+        },
+    )
+    claims = evaluate_claims(out)
+    (mine,) = [c for c in claims if c.claim.startswith("REAL (MAX TARGET) channel inputs")]
+    assert mine.status == "PASS" and mine.beyond and "BPSK − REAL (MAX TARGET) = +0.30" in mine.ours
+    assert _status(claims, "REAL (MAX TARGET)'s gain over BPSK is largest at low SNR") == "PASS"
+    assert _status(claims, "REAL channel inputs beat BPSK") == "PASS"  # the paper's column

@@ -120,3 +120,23 @@ def test_one_panel_then_the_whole_figure_reuses_its_points(tmp_path):
     assert whole.computed == 9 + 18  # its LB, and both columns of the delta = 0.05 panel
     with pytest.raises(rep.UsageError, match=r"valid: awgn_grid_world\.csv"):
         rep.reproduce("awgn_grid_world", tmp_path, csvs=["nope.csv"], progress=False)
+
+
+def test_the_opt_in_real_max_target_column_trains_only_when_named(tmp_path, tiny_grid_budget):
+    """``REAL (MAX TARGET)`` is left out of a default run and trains its own recipe when named:
+    the 256-256 critic bootstrapped from the best candidate word, in its own run folder."""
+    from effcomm.experiments.registry import REGISTRY
+    from effcomm.train.checkpoint import load_run
+
+    fig = REGISTRY["awgn_grid_world"]
+    assert "REAL (MAX TARGET)" not in [c.name for c in rep.select_columns(fig, None)]
+    assert [c.kind for c in rep.select_columns(fig, ["REAL (MAX TARGET)"])] == ["REAL_MAX"]
+    res = reproduce("awgn_grid_world", tmp_path, columns=["REAL (MAX TARGET)"],
+                    csvs=["awgn_grid_world.csv"], progress=False)  # fmt: skip
+    assert res.computed == 1 and not res.failures  # one ensemble: 0 and 23 dB at quick
+    _, _, table = read_table(tmp_path / "Data" / "awgn_grid_world.csv")
+    trained = [v for v in table["REAL (MAX TARGET)"] if not math.isnan(v)]
+    assert len(trained) == 2 and all(1 <= v <= 200 for v in trained)
+    folder = tmp_path / "runs" / "awgn_grid_world" / "real_max_target" / "quick-s0" / "row0"
+    ddpg = load_run(folder).agent.config.guide_ddpg
+    assert (ddpg.candidates, ddpg.max_target, ddpg.critic_widths) == (16, True, (256, 256))

@@ -471,3 +471,23 @@ def test_a_bursty_joint_column_hash_covers_its_scout_input(monkeypatch):
     monkeypatch.setattr(gr, "default_joint_config", raw)
     assert task_hash(tasks[0]) != before[0]
     assert task_hash(tasks[1]) == before[1]
+
+
+def test_the_real_max_target_column_hash_covers_its_recipe(monkeypatch):
+    """``REAL (MAX TARGET)`` hashes its own DDPG options: changing the recipe reruns its points
+    and leaves REAL's."""
+    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+    from effcomm.experiments.store import task_hash
+    from effcomm.train import guided_robot as gr
+
+    csv = REGISTRY["awgn_grid_world"].csvs[0]
+    cols = {c.name: c for c in csv.columns}
+    quick = FIDELITIES["quick"]
+    real, maxq = (points.make_tasks(csv, cols[n], 0, quick, "cpu")[0]
+                  for n in ("REAL", "REAL (MAX TARGET)"))  # fmt: skip
+    before = task_hash(real), task_hash(maxq)
+    assert before[0] != before[1]
+    recipes = {**gr.REAL_RECIPES, "max-target": {**gr.REAL_RECIPES["max-target"], "candidates": 8}}
+    monkeypatch.setattr(gr, "REAL_RECIPES", recipes)
+    assert task_hash(real) == before[0]
+    assert task_hash(maxq) != before[1]

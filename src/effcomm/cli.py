@@ -108,6 +108,8 @@ def _cmd_list() -> int:
             for col in csv.columns:
                 state = "available" if col.available else f"needs {col.needs}"
                 tag = " [extra]" if col.extra else ""
+                if col.opt_in:
+                    state += " (opt-in: only when named in --columns)"
                 print(f"    {col.name:<22}{tag:<8} {state}")
     return 0
 

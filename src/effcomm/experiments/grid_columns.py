@@ -26,6 +26,7 @@ from effcomm.experiments.points import (
     make_channel,
     run_dir,
 )
+from effcomm.experiments.registry import JOINT_KINDS
 from effcomm.runs import is_finished
 from effcomm.stats import Estimate
 
@@ -79,7 +80,7 @@ def train_joint_rows(task: Task, resumable: bool = False):
     from effcomm.train.guided_robot import default_joint_config, train_joint
 
     csv, rows = task.csv, task.rows
-    guide = "real" if task.column.kind == "REAL" else "binary"
+    guide, recipe = JOINT_KINDS[task.column.kind]
     cfg = default_joint_config(
         task.fidelity.name,
         channels=tuple(channel_spec(csv, r) for r in rows),
@@ -87,6 +88,7 @@ def train_joint_rows(task: Task, resumable: bool = False):
         guide=guide,
         M=csv.M,
         seed=_seed(task, csv.file, task.column.name),
+        real_recipe=recipe,
     )
     trained = _train(train_joint, cfg, run_dir(task) if resumable else None)
     return [trained[i] for i in range(len(rows))]
@@ -198,9 +200,9 @@ def grid_column(task: Task) -> TaskResult:
     """Compute a trained grid-world column (all its rows)."""
     if task.column.name in _CONVERGENCE:
         return _convergence(task)
-    if task.column.kind in ("BINARY", "REAL"):
+    if task.column.kind in JOINT_KINDS:
         return _joint(task)
     return _separate(task)
 
 
-GRID_KINDS = ("BINARY", "REAL", "HAMMING_DQN", *_CONVERGENCE)
+GRID_KINDS = (*JOINT_KINDS, "HAMMING_DQN", *_CONVERGENCE)

@@ -21,6 +21,7 @@ __all__ = ["plot_figure"]
 _STYLE = {  # kind -> (colour, linestyle, marker)
     "BINARY": ("tab:blue", "-", "o"),
     "REAL": ("tab:red", "-", "s"),
+    "REAL_MAX": ("tab:purple", "-", "P"),
     "HAMMING_DQN": (None, "--", "^"),
     "OPT": (None, ":", "D"),
     "LB": ("dimgray", "-", "x"),

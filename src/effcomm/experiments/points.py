@@ -15,7 +15,7 @@ from effcomm.baselines import hamming_bler, lower_bound, optimal_separation
 from effcomm.channels import AWGN, BSC, BurstNoise, Channel
 from effcomm.codes import hc_mapping, rc_mapping
 from effcomm.evaluation import episode_lengths
-from effcomm.experiments.registry import ColumnSpec, CsvSpec, Fidelity
+from effcomm.experiments.registry import JOINT_KINDS, ColumnSpec, CsvSpec, Fidelity
 from effcomm.runs import Checkpointer, MetricsLog, config_hash, save_run
 from effcomm.stats import Estimate, binomial_estimate
 
@@ -293,7 +293,7 @@ def make_tasks(
     rows = tuple(range(len(csv.points)))
     if column.kind in ROW_KINDS:
         return [Task(csv, column, (i,), seed, fidelity, device, workdir) for i in rows]
-    if column.kind in ("BINARY", "REAL") and csv.x == "SNR":
+    if column.kind in JOINT_KINDS and csv.x == "SNR":
         rows = rows[:: fidelity.joint_snr_stride]
     if column.kind in COLUMN_KINDS or column.kind in _grid_kinds():
         return [Task(csv, column, rows or (0,), seed, fidelity, device, workdir)]

@@ -13,6 +13,7 @@ import numpy as np
 
 __all__ = [
     "FIDELITIES",
+    "JOINT_KINDS",
     "REGISTRY",
     "ColumnSpec",
     "CsvSpec",
@@ -42,6 +43,8 @@ class ColumnSpec:
             columns of bsc_grid_world.csv).
         needs: None when the column can be computed now, else the capability it waits for.
         extra: True for our columns beyond the paper's (written after them).
+        opt_in: True for a column computed only when named (``--columns``), never by default:
+            its training costs far more than the fidelity's budget of the figure.
         label: the legend text, as in the paper.
     """
 
@@ -52,6 +55,7 @@ class ColumnSpec:
     delta: float | None = None
     needs: str | None = None
     extra: bool = False
+    opt_in: bool = False
 
     @property
     def available(self) -> bool:
@@ -155,15 +159,28 @@ def _learned(name: str, label: str, delta: float | None = None) -> ColumnSpec:
 
 _JOINT_BIN = "Joint learning and communication (BPSK, $M=7$)"
 _JOINT_REAL = "Joint learning and communication (Real, $M=7$)"
+_JOINT_REAL_MAX = "Joint learning and communication (Real, $M=7$): max target, 256-256 critic"
+
+#: column kind -> (guide, ``REAL_RECIPES`` key) of the joint-learning columns.
+JOINT_KINDS: dict[str, tuple[str, str]] = {
+    "BINARY": ("binary", "paper"),
+    "REAL": ("real", "paper"),
+    "REAL_MAX": ("real", "max-target"),
+}
 _SEP = "Separate learning and communication / {}"
 _OPT = "Optimal actions with Hamming code / {}"
 _LB = "Optimal actions without noise"
 
 
-def _grid_columns(real: bool, lb: bool, delta: float | None = None, suffix: str = "") -> list:
+def _grid_columns(
+    real: bool, lb: bool, delta: float | None = None, suffix: str = "", real_max: bool = False
+) -> list:
     cols = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
     if real:
         cols.append(_learned("REAL", _JOINT_REAL, delta))
+    if real_max:  # beyond the paper, opt-in: about 13x BINARY's training time
+        cols.append(ColumnSpec("REAL (MAX TARGET)", "REAL_MAX", _JOINT_REAL_MAX, delta=delta,
+                               extra=True, opt_in=True))  # fmt: skip
     for m in ("HC", "RC"):
         name = f"HAMMING{suffix} ({m})"
         cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta))
@@ -205,9 +222,11 @@ def _coding_columns(bn: bool = False) -> tuple[ColumnSpec, ...]:
     )
 
 
-def _grid_csv(file, channel, points, delta, real=True, lb=True, M=7, p_b=0.0, panel=""):
+def _grid_csv(
+    file, channel, points, delta, real=True, lb=True, M=7, p_b=0.0, panel="", real_max=False
+):
     x = "PE" if channel == "bsc" else "SNR"
-    cols = tuple(_grid_columns(real=real, lb=lb))
+    cols = tuple(_grid_columns(real=real, lb=lb, real_max=real_max))
     return CsvSpec(file, x, "grid", channel, points, cols, delta, M, p_b, panel)
 
 
@@ -258,9 +277,21 @@ REGISTRY: dict[str, FigureSpec] = {
             "awgn_grid_world",
             "Joint learning over an AWGN channel against separate learning with Hamming(7,4).",
             (
-                _grid_csv("awgn_grid_world.csv", "awgn", _SNR_GRID, 0.0, panel="$\\delta=0$"),
                 _grid_csv(
-                    "awgn_grid_world_noisy.csv", "awgn", _SNR_GRID, _NOISY, panel="$\\delta=0.05$"
+                    "awgn_grid_world.csv",
+                    "awgn",
+                    _SNR_GRID,
+                    0.0,
+                    panel="$\\delta=0$",
+                    real_max=True,
+                ),
+                _grid_csv(
+                    "awgn_grid_world_noisy.csv",
+                    "awgn",
+                    _SNR_GRID,
+                    _NOISY,
+                    panel="$\\delta=0.05$",
+                    real_max=True,
                 ),
             ),
         ),

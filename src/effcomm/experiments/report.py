@@ -20,7 +20,7 @@ import json
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from effcomm.experiments.csvio import read_table
@@ -196,40 +196,49 @@ def _joint_beats_separate(data: _Data, channel: str, name: str) -> Claim:
     )
 
 
-def _real_vs_bpsk(data: _Data) -> list[Claim]:
+def _real_vs_bpsk(data: _Data, real: str = "REAL") -> list[Claim]:
+    """The paper's two REAL claims for the column ``real`` (REAL, or our opt-in recipe)."""
     parts, ok, low_parts, low_ok = [], [], [], []
     for file, panel in (("awgn_grid_world.csv", "δ=0"), ("awgn_grid_world_noisy.csv", "δ=0.05")):
         t = data.table(file)
-        if t is None or "BINARY" not in t[1] or "REAL" not in t[1]:
+        if t is None or "BINARY" not in t[1] or real not in t[1]:
             continue
         xs, table = t
-        gain = _mean_diff(table["BINARY"], table["REAL"])
+        gain = _mean_diff(table["BINARY"], table[real])
         if not math.isfinite(gain):
             continue
-        parts.append(f"{panel}: BPSK − REAL = {gain:+.2f} steps")
+        parts.append(f"{panel}: BPSK − {real} = {gain:+.2f} steps")
         ok.append(gain > 0)
         half = len(xs) // 2
-        lo = _mean_diff(table["BINARY"], table["REAL"], range(half))
-        hi = _mean_diff(table["BINARY"], table["REAL"], range(half, len(xs)))
+        lo = _mean_diff(table["BINARY"], table[real], range(half))
+        hi = _mean_diff(table["BINARY"], table[real], range(half, len(xs)))
         low_parts.append(f"{panel}: gain {_fmt(lo)} at SNR ≤ {xs[half - 1]:g} dB, {_fmt(hi)} above")
         low_ok.append(lo > hi if math.isfinite(lo) and math.isfinite(hi) else None)
     src = "awgn_grid_world.csv, awgn_grid_world_noisy.csv"
     return [
         Claim(
-            "REAL channel inputs beat BPSK (joint learning, AWGN)",
+            f"{real} channel inputs beat BPSK (joint learning, AWGN)",
             src,
             "; ".join(parts) or "not run",
-            "REAL below BINARY",
+            f"{real} below BINARY",
             _verdict(ok),
         ),
         Claim(
-            "REAL's gain over BPSK is largest at low SNR",
+            f"{real}'s gain over BPSK is largest at low SNR",
             src,
             "; ".join(low_parts) or "not run",
             "largest gap at low SNR",
             _verdict(low_ok),
         ),
     ]
+
+
+def _real_max_vs_bpsk(data: _Data) -> list[Claim]:
+    """The REAL claims for the opt-in ``REAL (MAX TARGET)`` column, where it was run."""
+    claims = _real_vs_bpsk(data, "REAL (MAX TARGET)")
+    if claims[0].ours == "not run":
+        return []
+    return [replace(c, paper="(beyond the paper)", beyond=True) for c in claims]
 
 
 def _bursty_gap(data: _Data) -> Claim:
@@ -497,6 +506,7 @@ def evaluate_claims(out: str | Path) -> list[Claim]:
         lambda: [_joint_beats_separate(data, "awgn", "AWGN")],
         lambda: [_joint_beats_separate(data, "bn", "bursty noise")],
         lambda: _real_vs_bpsk(data),
+        lambda: _real_max_vs_bpsk(data),
         lambda: [_bursty_gap(data)],
         lambda: [_bandwidth(data)],
         lambda: _gain_claims(data),

@@ -88,12 +88,14 @@ def select_csvs(fig: FigureSpec, requested: list[str] | None) -> FigureSpec:
 
 
 def select_columns(fig: FigureSpec, requested: list[str] | None) -> list[ColumnSpec]:
-    """The columns to compute: ``requested`` (validated) or every column available now."""
+    """The columns to compute: ``requested`` (validated) or every column available now that is
+    not opt-in."""
     if fig.needs is not None:
         raise UsageError(f"figure {fig.name!r} needs {fig.needs}, which is not implemented yet")
     known = {c.name: c for c in fig.columns()}
     available = [c.name for c in known.values() if c.available]
     if requested is None:
+        available = [n for n in available if not known[n].opt_in]
         if not available:
             needs = sorted({c.needs for c in known.values()})
             raise UsageError(
@@ -342,7 +344,8 @@ def reproduce_all(
     address: str | None = None,
     command: list[str] | None = None,
 ) -> ReproduceResult:
-    """Every figure of the registry with every column available now, as one sweep.
+    """Every figure of the registry with every column available now (not the opt-in ones), as
+    one sweep.
 
     Figures that need what is not implemented (``FigureSpec.needs``) are skipped with a note;
     points shared by figures (``awgn_grid_world.csv`` of ``awgn_grid_world`` and ``bw_affec``)
@@ -356,7 +359,7 @@ def reproduce_all(
         if fig.needs is not None:
             result.notes.append(f"figure {fig.name} skipped: it needs {fig.needs}")
             continue
-        cols = [c for c in fig.columns() if c.available]
+        cols = [c for c in fig.columns() if c.available and not c.opt_in]
         result.skipped += [c for c in fig.columns() if not c.available]
         if not cols:
             result.notes.append(f"figure {fig.name} skipped: no column is available yet")

@@ -31,6 +31,7 @@ from typing import Any
 
 import effcomm
 from effcomm.experiments.points import ROW_KINDS, Task, TaskResult, run_dir
+from effcomm.experiments.registry import JOINT_KINDS
 from effcomm.io import atomic_write
 from effcomm.runs import config_hash
 from effcomm.stats import Estimate
@@ -94,16 +95,15 @@ def _budget(task: Task) -> Any:
     else:
         # the guide, M and the channel kind choose settings too (the scout's code at M > 7,
         # its input over bursty noise)
-        real = "REAL" in task.column.kind
+        guide, recipe = JOINT_KINDS[task.column.kind]
+        real = guide == "real"
         if task.csv.channel == "bn":
             channels = (gr.ChannelSpec("bn", snr_db=0.0, p_b=task.csv.p_b),)
         elif real:
             channels = (gr.ChannelSpec("awgn", snr_db=0.0),)
         else:
             channels = (gr.ChannelSpec("bsc"),)
-        cfg = gr.default_joint_config(
-            name, channels, guide="real" if real else "binary", M=task.csv.M
-        )
+        cfg = gr.default_joint_config(name, channels, guide=guide, M=task.csv.M, real_recipe=recipe)
     d = gr.config_to_dict(cfg)
     for per_point in ("channels", "deltas", "seed", "guide", "M"):
         d.pop(per_point, None)

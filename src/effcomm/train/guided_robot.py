@@ -55,6 +55,7 @@ from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
 
 __all__ = [
     "FIDELITIES",
+    "REAL_RECIPES",
     "ChannelSpec",
     "History",
     "JointConfig",
@@ -340,6 +341,14 @@ _FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
 #: within 10 minutes on 2 cores, and ``default`` (12M, every point) within about an hour.
 #: ``default`` takes 2 updates per vector step: at 1 the guide is not converged at p_e = 0.2
 #: (4.73 steps against 4.48 at 2). ``quick`` is a smoke-level budget.
+#: The REAL guide's recipes over the fidelity's DDPG (``default_joint_config(real_recipe=...)``):
+#: "paper", its networks and targets; "max-target", a 256-256 critic bootstrapped from the best
+#: of 16 candidate BPSK words (bench/README.md, "REAL guide variants": level with BINARY at the
+#: ``default`` budget where "paper" is 13-42% worse, at 13x BINARY's training time).
+REAL_RECIPES: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "max-target": {"candidates": 16, "max_target": True, "critic_hidden": (256, 256)},
+}
 _JOINT_BUDGETS: dict[str, tuple[int, int, int, float, float, int]] = {
     "quick": (10**9, 3_000_000, 256, 1.0, 2_000.0, 1_000),
     "default": (10**9, 12_000_000, 256, 2.0, 20_000.0, 30_000),
@@ -368,14 +377,24 @@ def default_joint_config(
     guide: str = "binary",
     M: int = 7,
     seed: int = 0,
+    real_recipe: str = "paper",
     **overrides: Any,
 ) -> JointConfig:
     """The joint-learning config of a fidelity: "paper" is the paper's algorithm (500K episodes,
     one at a time); "quick" and "default" train in large batches with the settings of
-    ``_FAST_DQN`` (see the module and bench/README.md)."""
+    ``_FAST_DQN`` (see the module and bench/README.md). ``real_recipe`` (a key of
+    :data:`REAL_RECIPES`) sets the REAL guide's DDPG options on top; ``overrides`` come last."""
     _check_fidelity(fidelity)
+    if real_recipe not in REAL_RECIPES:
+        raise ValueError(
+            f"real_recipe must be one of {', '.join(REAL_RECIPES)}, got {real_recipe!r}"
+        )
+    if real_recipe != "paper" and guide != "real":
+        raise ValueError(f"real_recipe={real_recipe!r} needs guide='real', got {guide!r}")
     base = JointConfig(guide=guide, channels=tuple(channels), deltas=tuple(deltas), M=M, seed=seed)
+    recipe = REAL_RECIPES[real_recipe]
     if fidelity == "paper":
+        base = replace(base, guide_ddpg=replace(base.guide_ddpg, **recipe))
         return replace(base, **overrides)
     episodes, env_steps, num_envs, ups, lam, delay = _JOINT_BUDGETS[fidelity]
     hamming = M >= 7
@@ -393,7 +412,7 @@ def default_joint_config(
         scout_input="llr" if guide == "binary" and _bursty_with_finite_llr(channels) else "output",
         lr_final_ratio=0.1,
         scout_init_steps=1000,
-        guide_ddpg=DDPGConfig(init_std=None, batch_size=256),
+        guide_ddpg=DDPGConfig(init_std=None, batch_size=256, **recipe),
         epsilon=EpsilonSchedule(decay_episodes=lam),
         episodes=episodes,
         env_steps=env_steps,
