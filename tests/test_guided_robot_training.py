@@ -400,16 +400,20 @@ def test_real_recipes_set_the_real_guide_and_keep_the_paper_s_by_default():
     awgn = (ChannelSpec("awgn", snr_db=5.0),)
     for fidelity in ("quick", "default", "paper"):
         paper = default_joint_config(fidelity, guide="real", channels=awgn)
-        same = default_joint_config(fidelity, guide="real", channels=awgn, real_recipe="paper")
-        assert config_to_dict(same) == config_to_dict(paper)  # stored hashes kept
+        # the paper's recipe writes none of the late DDPG fields: stored hashes are kept
+        late = {"candidates", "max_target", "critic_hidden"}
+        assert not late & set(config_to_dict(paper)["guide_ddpg"])
         maxq = default_joint_config(fidelity, guide="real", channels=awgn, real_recipe="max-target")
         assert maxq.guide_ddpg == replace(paper.guide_ddpg, **REAL_RECIPES["max-target"])
         assert maxq.guide_ddpg != paper.guide_ddpg
         assert replace(maxq, guide_ddpg=paper.guide_ddpg) == paper  # nothing else changes
-    with pytest.raises(ValueError, match="real_recipe must be one of paper, max-target"):
+    with pytest.raises(ValueError, match="real_recipe must be one of paper-ddpg, max-target"):
         default_joint_config("default", guide="real", channels=awgn, real_recipe="wide")
     with pytest.raises(ValueError, match="real_recipe='max-target' needs guide='real'"):
         default_joint_config("default", channels=awgn, real_recipe="max-target")
+    with pytest.raises(ValueError, match="real_recipe='max-target' sets guide_ddpg"):
+        default_joint_config("default", guide="real", channels=awgn, real_recipe="max-target",
+                             guide_ddpg=DDPGConfig())  # fmt: skip
 
 
 @pytest.mark.parametrize(

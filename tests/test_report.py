@@ -173,19 +173,20 @@ def test_the_opt_in_real_column_gets_its_own_claims_only_where_it_was_run(tmp_pa
     out = _out(tmp_path)
     names = [c.claim for c in evaluate_claims(out)]
     assert not any(n.startswith("REAL (MAX TARGET)") for n in names)
-    write_table(
-        out / "Data" / "awgn_grid_world.csv",
-        "SNR",
-        SNR,
-        {
-            "BINARY": [9.0, 6.0, 4.0, 3.0],
-            "REAL": [6.0, 4.5, 3.8, 2.9],
-            # below BINARY at 0-3 dB, above it at 6-9 dB: beats it on the mean, most at low SNR
-            "REAL (MAX TARGET)": [8.0, 5.5, 4.1, 3.2],
-        },
-    )
-    claims = evaluate_claims(out)
-    (mine,) = [c for c in claims if c.claim.startswith("REAL (MAX TARGET) channel inputs")]
-    assert mine.status == "PASS" and mine.beyond and "BPSK − REAL (MAX TARGET) = +0.30" in mine.ours
+    binary, ci = [9.0, 6.0, 4.0, 3.0], [0.1, 0.1, 0.1, 0.1]  # the difference's half-width 0.14
+
+    def claims_with(real_max):
+        write_table(out / "Data" / "awgn_grid_world.csv", "SNR", SNR,
+                    {"BINARY": binary, "REAL (MAX TARGET)": real_max,
+                     "BINARY_CI95": ci, "REAL (MAX TARGET)_CI95": ci})  # fmt: skip
+        return evaluate_claims(out)
+
+    # better at 0-3 dB, above BINARY by 0.1 at 6 dB (inside 0.14) and level at 9 dB: PASS
+    claims = claims_with([8.0, 5.5, 4.1, 3.0])
+    (mine,) = [c for c in claims if c.claim.startswith("REAL (MAX TARGET) is no worse")]
+    assert mine.status == "PASS" and mine.beyond and "δ=0: no worse" in mine.ours
     assert _status(claims, "REAL (MAX TARGET)'s gain over BPSK is largest at low SNR") == "PASS"
-    assert _status(claims, "REAL channel inputs beat BPSK") == "PASS"  # the paper's column
+    # 0.2 above BINARY at 9 dB, outside the interval: FAIL, and the point is named
+    claims = claims_with([8.0, 5.5, 4.1, 3.2])
+    (mine,) = [c for c in claims if c.claim.startswith("REAL (MAX TARGET) is no worse")]
+    assert mine.status == "FAIL" and "worse at 9 dB (+0.20 > 0.14)" in mine.ours

@@ -140,3 +140,17 @@ def test_the_opt_in_real_max_target_column_trains_only_when_named(tmp_path, tiny
     folder = tmp_path / "runs" / "awgn_grid_world" / "real_max_target" / "quick-s0" / "row0"
     ddpg = load_run(folder).agent.config.guide_ddpg
     assert (ddpg.candidates, ddpg.max_target, ddpg.critic_widths) == (16, True, (256, 256))
+
+
+def test_a_default_selection_notes_the_opt_in_columns_it_leaves_out():
+    from effcomm.experiments.registry import REGISTRY
+
+    notes = {}
+    for name in ("awgn_grid_world", "bsc_grid_world"):
+        result = rep.ReproduceResult()
+        rep._note_opt_in(REGISTRY[name], result)
+        notes[name] = result.notes
+    assert notes["awgn_grid_world"] == [
+        "awgn_grid_world: opt-in columns not computed (name them in --columns): REAL (MAX TARGET)"
+    ]
+    assert notes["bsc_grid_world"] == []

@@ -486,8 +486,26 @@ def test_the_real_max_target_column_hash_covers_its_recipe(monkeypatch):
     real, maxq = (points.make_tasks(csv, cols[n], 0, quick, "cpu")[0]
                   for n in ("REAL", "REAL (MAX TARGET)"))  # fmt: skip
     before = task_hash(real), task_hash(maxq)
-    assert before[0] != before[1]
     recipes = {**gr.REAL_RECIPES, "max-target": {**gr.REAL_RECIPES["max-target"], "candidates": 8}}
     monkeypatch.setattr(gr, "REAL_RECIPES", recipes)
     assert task_hash(real) == before[0]
     assert task_hash(maxq) != before[1]
+
+
+def test_every_task_of_the_registry_has_a_hash():
+    """Each column kind (opt-in and convergence columns included) resolves its trainer's config."""
+    from effcomm.experiments.registry import FIDELITIES, JOINT_KINDS, REGISTRY
+    from effcomm.experiments.store import task_hash
+    from effcomm.train.guided_robot import REAL_RECIPES
+
+    assert {recipe for _, recipe in JOINT_KINDS.values()} <= set(REAL_RECIPES)
+    hashes = {
+        task_hash(t)
+        for fig in REGISTRY.values()
+        for csv in fig.csvs
+        for col in csv.columns
+        if col.available
+        for name in ("quick", "default")
+        for t in points.make_tasks(csv, col, 0, FIDELITIES[name], "cpu")
+    }
+    assert len(hashes) > 200

@@ -1,5 +1,5 @@
-"""Trained guided-robot columns: joint learning (BINARY, REAL), separate learning (HAMMING (HC),
-HAMMING (RC)) and the training curves of mdp_convergence.
+"""Trained guided-robot columns: joint learning (BINARY, REAL, REAL (MAX TARGET)), separate
+learning (HAMMING (HC), HAMMING (RC)) and the training curves of mdp_convergence.
 
 Every row of a CSV is one member of one ensemble, trained together
 (:func:`effcomm.train.guided_robot.train_joint`), then evaluated greedily on fresh episodes. The

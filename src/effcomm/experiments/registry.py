@@ -122,7 +122,7 @@ class Fidelity:
         eval_episodes: grid-world evaluation episodes per point (the paper: 10K).
         bler_max_errors: BLER Monte Carlo stops at this many block errors...
         bler_max_blocks: ...or at this many blocks.
-        joint_snr_stride: the joint-learning columns (BINARY, REAL) of the grid-world SNR
+        joint_snr_stride: the joint-learning columns (``JOINT_KINDS``) of the grid-world SNR
             sweeps are trained at every this-many-th SNR (the others stay empty in the CSV):
             ``quick`` trains 2 of the 9 (0 and 23 dB), which keeps bn_grid_world within 10
             minutes (3 of 9 took 12.5 minutes on a loaded machine).
@@ -163,8 +163,8 @@ _JOINT_REAL_MAX = "Joint learning and communication (Real, $M=7$): max target, 2
 
 #: column kind -> (guide, ``REAL_RECIPES`` key) of the joint-learning columns.
 JOINT_KINDS: dict[str, tuple[str, str]] = {
-    "BINARY": ("binary", "paper"),
-    "REAL": ("real", "paper"),
+    "BINARY": ("binary", "paper-ddpg"),
+    "REAL": ("real", "paper-ddpg"),
     "REAL_MAX": ("real", "max-target"),
 }
 _SEP = "Separate learning and communication / {}"

@@ -234,11 +234,41 @@ def _real_vs_bpsk(data: _Data, real: str = "REAL") -> list[Claim]:
 
 
 def _real_max_vs_bpsk(data: _Data) -> list[Claim]:
-    """The REAL claims for the opt-in ``REAL (MAX TARGET)`` column, where it was run."""
-    claims = _real_vs_bpsk(data, "REAL (MAX TARGET)")
-    if claims[0].ours == "not run":
+    """The issue's "REAL no worse than BINARY at every SNR" for the opt-in ``REAL (MAX TARGET)``
+    column, within the 95% intervals (it was measured level with BINARY at the full budget, so a
+    strict "below" would be a coin flip), and the paper's low-SNR claim; only where it was run."""
+    real, parts, ok = "REAL (MAX TARGET)", [], []
+    for file, panel in (("awgn_grid_world.csv", "δ=0"), ("awgn_grid_world_noisy.csv", "δ=0.05")):
+        t = data.table(file)
+        if t is None or "BINARY" not in t[1] or real not in t[1]:
+            continue
+        xs, table = t
+        zero = [0.0] * len(xs)
+        ci_r, ci_b = table.get(real + "_CI95", zero), table.get("BINARY_CI95", zero)
+        worse = []
+        for i, x in enumerate(xs):
+            r, b = table[real][i], table["BINARY"][i]
+            if not (math.isfinite(r) and math.isfinite(b)):
+                continue
+            margin = math.hypot(ci_r[i], ci_b[i]) if math.isfinite(ci_r[i] + ci_b[i]) else 0.0
+            ok.append(r - b <= margin)
+            if r - b > margin:
+                worse.append(f"{x:g} dB ({r - b:+.2f} > {margin:.2f})")
+        parts.append(f"{panel}: worse at " + ", ".join(worse) if worse else f"{panel}: no worse")
+    if not ok:
         return []
-    return [replace(c, paper="(beyond the paper)", beyond=True) for c in claims]
+    low = _real_vs_bpsk(data, real)[1]
+    return [
+        Claim(
+            f"{real} is no worse than BPSK at every SNR (joint learning, AWGN)",
+            "awgn_grid_world.csv, awgn_grid_world_noisy.csv",
+            "; ".join(parts) + " (REAL − BINARY within the 95% half-width of the difference)",
+            "(beyond the paper)",
+            _verdict(ok),
+            True,
+        ),
+        replace(low, paper="(beyond the paper)", beyond=True),
+    ]
 
 
 def _bursty_gap(data: _Data) -> Claim:

@@ -300,7 +300,8 @@ def reproduce(
         figure: the paper's figure label without ``fig:`` (see :data:`REGISTRY`).
         out: output folder.
         fidelity: "quick", "default" or "paper" (see :data:`FIDELITIES`).
-        columns: the columns to compute; default: all that are available now.
+        columns: the columns to compute; default: all that are available now, except the
+            opt-in ones (``ColumnSpec.opt_in``), which run only when named.
         seed: base seed; the same seed gives the same CSV on CPU, whatever ``jobs``.
         jobs: worker processes of the local backend.
         device: "cpu" or "cuda".
@@ -326,10 +327,22 @@ def reproduce(
     chosen_names = {c.name for c in chosen}
     result = ReproduceResult()
     result.skipped = [c for c in fig.columns() if c.name not in chosen_names and not c.available]
+    if columns is None:
+        _note_opt_in(fig, result)
     return _reproduce(
         [(fig, chosen)], out, fidelity, seed, seeds, jobs, device, progress, backend, address,
         command, figure, result,
     )  # fmt: skip
+
+
+def _note_opt_in(fig: FigureSpec, result: ReproduceResult) -> None:
+    """Say which opt-in columns a default selection leaves out."""
+    names = [c.name for c in fig.columns() if c.opt_in and c.available]
+    if names:
+        result.notes.append(
+            f"{fig.name}: opt-in columns not computed (name them in --columns): "
+            + ", ".join(dict.fromkeys(names))
+        )
 
 
 def reproduce_all(
@@ -361,6 +374,7 @@ def reproduce_all(
             continue
         cols = [c for c in fig.columns() if c.available and not c.opt_in]
         result.skipped += [c for c in fig.columns() if not c.available]
+        _note_opt_in(fig, result)
         if not cols:
             result.notes.append(f"figure {fig.name} skipped: no column is available yet")
             continue

@@ -95,7 +95,10 @@ def _budget(task: Task) -> Any:
     else:
         # the guide, M and the channel kind choose settings too (the scout's code at M > 7,
         # its input over bursty noise)
-        guide, recipe = JOINT_KINDS[task.column.kind]
+        kind = task.column.kind
+        # the convergence columns (kind = their name, e.g. "REAL AWGN") train the paper's recipe
+        fallback = ("real" if "REAL" in kind else "binary", "paper-ddpg")
+        guide, recipe = JOINT_KINDS.get(kind, fallback)
         real = guide == "real"
         if task.csv.channel == "bn":
             channels = (gr.ChannelSpec("bn", snr_db=0.0, p_b=task.csv.p_b),)

@@ -342,11 +342,12 @@ _FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
 #: ``default`` takes 2 updates per vector step: at 1 the guide is not converged at p_e = 0.2
 #: (4.73 steps against 4.48 at 2). ``quick`` is a smoke-level budget.
 #: The REAL guide's recipes over the fidelity's DDPG (``default_joint_config(real_recipe=...)``):
-#: "paper", its networks and targets; "max-target", a 256-256 critic bootstrapped from the best
-#: of 16 candidate BPSK words (bench/README.md, "REAL guide variants": level with BINARY at the
-#: ``default`` budget where "paper" is 13-42% worse, at 13x BINARY's training time).
+#: "paper-ddpg", the paper's networks and targets; "max-target", a 256-256 critic bootstrapped
+#: from the best of 16 candidate BPSK words (bench/README.md, "REAL guide variants": level with
+#: BINARY at the ``default`` budget in one-member, one-seed runs where "paper-ddpg" is 13-42%
+#: worse in awgn_grid_world, at 13x BINARY's training time).
 REAL_RECIPES: dict[str, dict[str, Any]] = {
-    "paper": {},
+    "paper-ddpg": {},
     "max-target": {"candidates": 16, "max_target": True, "critic_hidden": (256, 256)},
 }
 _JOINT_BUDGETS: dict[str, tuple[int, int, int, float, float, int]] = {
@@ -377,20 +378,25 @@ def default_joint_config(
     guide: str = "binary",
     M: int = 7,
     seed: int = 0,
-    real_recipe: str = "paper",
+    real_recipe: str = "paper-ddpg",
     **overrides: Any,
 ) -> JointConfig:
     """The joint-learning config of a fidelity: "paper" is the paper's algorithm (500K episodes,
     one at a time); "quick" and "default" train in large batches with the settings of
     ``_FAST_DQN`` (see the module and bench/README.md). ``real_recipe`` (a key of
-    :data:`REAL_RECIPES`) sets the REAL guide's DDPG options on top; ``overrides`` come last."""
+    :data:`REAL_RECIPES`) sets the REAL guide's DDPG options on top; ``overrides`` come last,
+    and may not replace ``guide_ddpg`` under another recipe than "paper-ddpg" (it would drop it)."""
     _check_fidelity(fidelity)
     if real_recipe not in REAL_RECIPES:
         raise ValueError(
             f"real_recipe must be one of {', '.join(REAL_RECIPES)}, got {real_recipe!r}"
         )
-    if real_recipe != "paper" and guide != "real":
+    if real_recipe != "paper-ddpg" and guide != "real":
         raise ValueError(f"real_recipe={real_recipe!r} needs guide='real', got {guide!r}")
+    if real_recipe != "paper-ddpg" and "guide_ddpg" in overrides:
+        raise ValueError(
+            f"real_recipe={real_recipe!r} sets guide_ddpg: give its fields instead of guide_ddpg"
+        )
     base = JointConfig(guide=guide, channels=tuple(channels), deltas=tuple(deltas), M=M, seed=seed)
     recipe = REAL_RECIPES[real_recipe]
     if fidelity == "paper":
