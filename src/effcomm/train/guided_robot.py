@@ -345,7 +345,7 @@ _FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
 #: "paper-ddpg", the paper's networks and targets; "max-target", a 256-256 critic bootstrapped
 #: from the best of 16 candidate BPSK words (bench/README.md, "REAL guide variants": level with
 #: BINARY at the ``default`` budget in one-member, one-seed runs where "paper-ddpg" is 13-42%
-#: worse in awgn_grid_world, at 13x BINARY's training time).
+#: worse in awgn_grid_world, at 13-15x BINARY's training time).
 REAL_RECIPES: dict[str, dict[str, Any]] = {
     "paper-ddpg": {},
     "max-target": {"candidates": 16, "max_target": True, "critic_hidden": (256, 256)},
