@@ -160,6 +160,9 @@ def _learned(name: str, label: str, delta: float | None = None) -> ColumnSpec:
 _JOINT_BIN = "Joint learning and communication (BPSK, $M=7$)"
 _JOINT_REAL = "Joint learning and communication (Real, $M=7$)"
 _JOINT_REAL_MAX = "Joint learning and communication (Real, $M=7$): max target, 256-256 critic"
+_SEP = "Separate learning and communication / {}"
+_OPT = "Optimal actions with Hamming code / {}"
+_LB = "Optimal actions without noise"
 
 #: column kind -> (guide, ``REAL_RECIPES`` key) of the joint-learning columns.
 JOINT_KINDS: dict[str, tuple[str, str]] = {
@@ -167,9 +170,6 @@ JOINT_KINDS: dict[str, tuple[str, str]] = {
     "REAL": ("real", "paper-ddpg"),
     "REAL_MAX": ("real", "max-target"),
 }
-_SEP = "Separate learning and communication / {}"
-_OPT = "Optimal actions with Hamming code / {}"
-_LB = "Optimal actions without noise"
 
 
 def _grid_columns(
@@ -178,7 +178,7 @@ def _grid_columns(
     cols = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
     if real:
         cols.append(_learned("REAL", _JOINT_REAL, delta))
-    if real_max:  # beyond the paper, opt-in: about 13x BINARY's training time
+    if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time
         cols.append(ColumnSpec("REAL (MAX TARGET)", "REAL_MAX", _JOINT_REAL_MAX, delta=delta,
                                extra=True, opt_in=True))  # fmt: skip
     for m in ("HC", "RC"):
