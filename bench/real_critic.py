@@ -27,24 +27,22 @@ from effcomm.train import guided_robot as gr
 from real_exploration import VARIANTS
 
 
-class _Captured(ddpg_module.DDPG):
-    """DDPG that remembers its instances: ``train_joint`` returns the actor, not the critic."""
+def _capturing(base: type) -> type:
+    """A subclass of ``base`` whose instances are appended to its ``made`` list."""
 
-    made: ClassVar[list[ddpg_module.DDPG]] = []
+    class Captured(base):
+        made: ClassVar[list] = []
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        _Captured.made.append(self)
+        def __init__(self, *args, **kwargs) -> None:
+            super().__init__(*args, **kwargs)
+            Captured.made.append(self)
+
+    return Captured
 
 
-class _CapturedDQN(dqn_module.DQN):
-    """DQN that remembers its instances (the BINARY guide's and the scout's)."""
-
-    made: ClassVar[list[dqn_module.DQN]] = []
-
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        _CapturedDQN.made.append(self)
+# train_joint returns the actor, not the critic, nor the BINARY guide's DQN: keep the instances
+_Captured = _capturing(ddpg_module.DDPG)
+_CapturedDQN = _capturing(dqn_module.DQN)  # the BINARY guide's and the scout's
 
 
 def main() -> None:

@@ -196,14 +196,18 @@ def _joint_beats_separate(data: _Data, channel: str, name: str) -> Claim:
     )
 
 
+def _awgn_panels(data: _Data, real: str):
+    """``(panel, xs, table)`` of each awgn_grid_world panel that has BINARY and ``real``."""
+    for file, panel in (("awgn_grid_world.csv", "δ=0"), ("awgn_grid_world_noisy.csv", "δ=0.05")):
+        t = data.table(file)
+        if t is not None and "BINARY" in t[1] and real in t[1]:
+            yield panel, *t
+
+
 def _real_vs_bpsk(data: _Data, real: str = "REAL") -> list[Claim]:
     """The paper's two REAL claims for the column ``real`` (REAL, or our opt-in recipe)."""
     parts, ok, low_parts, low_ok = [], [], [], []
-    for file, panel in (("awgn_grid_world.csv", "δ=0"), ("awgn_grid_world_noisy.csv", "δ=0.05")):
-        t = data.table(file)
-        if t is None or "BINARY" not in t[1] or real not in t[1]:
-            continue
-        xs, table = t
+    for panel, xs, table in _awgn_panels(data, real):
         gain = _mean_diff(table["BINARY"], table[real])
         if not math.isfinite(gain):
             continue
@@ -238,11 +242,7 @@ def _real_max_vs_bpsk(data: _Data) -> list[Claim]:
     column, within the 95% intervals (it was measured level with BINARY at the full budget, so a
     strict "below" would be a coin flip), and the paper's low-SNR claim; only where it was run."""
     real, parts, ok = "REAL (MAX TARGET)", [], []
-    for file, panel in (("awgn_grid_world.csv", "δ=0"), ("awgn_grid_world_noisy.csv", "δ=0.05")):
-        t = data.table(file)
-        if t is None or "BINARY" not in t[1] or real not in t[1]:
-            continue
-        xs, table = t
+    for panel, xs, table in _awgn_panels(data, real):
         zero = [0.0] * len(xs)
         ci_r, ci_b = table.get(real + "_CI95", zero), table.get("BINARY_CI95", zero)
         worse = []

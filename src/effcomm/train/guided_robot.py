@@ -333,14 +333,6 @@ _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
 #: p_e > 0 (3.68 / 10.4 steps at p_e = 0.1 / 0.2 against 2.89 / 4.48 with the fixed scout).
 _FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
 
-#: name -> (episodes, env steps per member, num_envs, updates_per_step, lambda in episodes, scout
-#: delay in episodes). The env-step budget binds: at 1 update of 256 per vector step of 256 envs,
-#: a 14-member bsc_grid_world ensemble takes about 2 ms per member-update on one core
-#: (bench/README.md), so ``quick`` (3M env steps, ~11.7K updates; with the SNR sweeps' joint
-#: columns trained at 2 of their 9 SNRs, see ``Fidelity.joint_snr_stride``) keeps every figure
-#: within 10 minutes on 2 cores, and ``default`` (12M, every point) within about an hour.
-#: ``default`` takes 2 updates per vector step: at 1 the guide is not converged at p_e = 0.2
-#: (4.73 steps against 4.48 at 2). ``quick`` is a smoke-level budget.
 #: The REAL guide's recipes over the fidelity's DDPG (``default_joint_config(real_recipe=...)``):
 #: "paper-ddpg", the paper's networks and targets; "max-target", a 256-256 critic bootstrapped
 #: from the best of 16 candidate BPSK words (bench/README.md, "REAL guide variants": level with
@@ -350,6 +342,15 @@ REAL_RECIPES: dict[str, dict[str, Any]] = {
     "paper-ddpg": {},
     "max-target": {"candidates": 16, "max_target": True, "critic_hidden": (256, 256)},
 }
+
+#: name -> (episodes, env steps per member, num_envs, updates_per_step, lambda in episodes, scout
+#: delay in episodes). The env-step budget binds: at 1 update of 256 per vector step of 256 envs,
+#: a 14-member bsc_grid_world ensemble takes about 2 ms per member-update on one core
+#: (bench/README.md), so ``quick`` (3M env steps, ~11.7K updates; with the SNR sweeps' joint
+#: columns trained at 2 of their 9 SNRs, see ``Fidelity.joint_snr_stride``) keeps every figure
+#: within 10 minutes on 2 cores, and ``default`` (12M, every point) within about an hour.
+#: ``default`` takes 2 updates per vector step: at 1 the guide is not converged at p_e = 0.2
+#: (4.73 steps against 4.48 at 2). ``quick`` is a smoke-level budget.
 _JOINT_BUDGETS: dict[str, tuple[int, int, int, float, float, int]] = {
     "quick": (10**9, 3_000_000, 256, 1.0, 2_000.0, 1_000),
     "default": (10**9, 12_000_000, 256, 2.0, 20_000.0, 30_000),
