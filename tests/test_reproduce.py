@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import shutil
 
 import pytest
 
@@ -133,13 +134,23 @@ def test_the_opt_in_real_max_target_column_trains_only_when_named(tmp_path, tiny
     assert [c.kind for c in rep.select_columns(fig, ["REAL (MAX TARGET)"])] == ["REAL_MAX"]
     res = reproduce("awgn_grid_world", tmp_path, columns=["REAL (MAX TARGET)"],
                     csvs=["awgn_grid_world.csv"], progress=False)  # fmt: skip
-    assert res.computed == 1 and not res.failures  # one ensemble: 0 and 23 dB at quick
+    assert res.computed == 2 and not res.failures  # a task per SNR: 0 and 23 dB at quick
     _, _, table = read_table(tmp_path / "Data" / "awgn_grid_world.csv")
     trained = [v for v in table["REAL (MAX TARGET)"] if not math.isnan(v)]
     assert len(trained) == 2 and all(1 <= v <= 200 for v in trained)
-    folder = tmp_path / "runs" / "awgn_grid_world" / "real_max_target" / "quick-s0" / "row0"
-    ddpg = load_run(folder).agent.config.guide_ddpg
+    base = tmp_path / "runs" / "awgn_grid_world" / "real_max_target" / "quick-s0"
+    runs = {row: load_run(base / row) for row in ("row0", "row8")}
+    ddpg = runs["row0"].agent.config.guide_ddpg
     assert (ddpg.candidates, ddpg.max_target, ddpg.critic_widths) == (16, True, (256, 256))
+    # each SNR is a one-member run of its own seed, its point in its own folder
+    assert [r.agent.config.channels[0].snr_db for r in runs.values()] == [0.0, 23.0]
+    assert runs["row0"].agent.config.seed != runs["row8"].agent.config.seed
+    assert not (base / "train_state.pt").exists() and not (base / "task.json").exists()
+    # an interrupted sweep keeps the SNRs it finished: only the lost one trains again
+    shutil.rmtree(base / "row8")
+    again = reproduce("awgn_grid_world", tmp_path, columns=["REAL (MAX TARGET)"],
+                      csvs=["awgn_grid_world.csv"], progress=False)  # fmt: skip
+    assert (again.computed, again.cached) == (1, 1)
 
 
 def test_a_default_selection_notes_the_opt_in_columns_it_leaves_out():

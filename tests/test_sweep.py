@@ -509,3 +509,28 @@ def test_every_task_of_the_registry_has_a_hash():
         for t in points.make_tasks(csv, col, 0, FIDELITIES[name], "cpu")
     }
     assert len(hashes) > 200
+
+
+def test_a_split_column_is_a_task_per_row_in_its_own_folder():
+    """``split_rows``: one task per (strided) row, each with its row's folder; refused for a
+    column that is not joint learning."""
+    from dataclasses import replace
+
+    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+    from effcomm.experiments.store import task_folder, task_hash
+
+    csv = REGISTRY["awgn_grid_world"].csvs[0]
+    cols = {c.name: c for c in csv.columns}
+    for name, rows in (("quick", (0, 8)), ("default", tuple(range(len(csv.points))))):
+        tasks = points.make_tasks(csv, cols["REAL (MAX TARGET)"], 0, FIDELITIES[name], "cpu")
+        assert tuple(r for t in tasks for r in t.rows) == rows
+        assert all(len(t.rows) == 1 for t in tasks)
+        assert (
+            len({task_folder(t) for t in tasks}) == len({task_hash(t) for t in tasks}) == len(rows)
+        )
+        assert [task_folder(t).name for t in tasks] == [f"row{r}" for r in rows]
+    (real,) = points.make_tasks(csv, cols["REAL"], 0, FIDELITIES["default"], "cpu")
+    assert real.rows == tuple(range(len(csv.points)))  # the paper's columns: one ensemble
+    with pytest.raises(RuntimeError, match="split_rows needs a joint-learning kind"):
+        points.make_tasks(csv, replace(cols["OPT (HC)"], split_rows=True), 0,
+                          FIDELITIES["quick"], "cpu")  # fmt: skip

@@ -2,7 +2,8 @@
 learning (HAMMING (HC), HAMMING (RC)) and the training curves of mdp_convergence.
 
 Every row of a CSV is one member of one ensemble, trained together
-(:func:`effcomm.train.guided_robot.train_joint`), then evaluated greedily on fresh episodes. The
+(:func:`effcomm.train.guided_robot.train_joint`), then evaluated greedily on fresh episodes; a
+column of ``split_rows`` trains a one-member ensemble per row, each its own task. The
 noiseless DQN of separate learning is trained once per (delta, fidelity, seed) and kept in
 ``OUT/runs/noiseless_dqn/``, so HC, RC and every channel point share it.
 """
@@ -25,6 +26,7 @@ from effcomm.experiments.points import (
     TaskResult,
     make_channel,
     run_dir,
+    task_folder,
 )
 from effcomm.experiments.registry import JOINT_KINDS
 from effcomm.runs import is_finished
@@ -73,7 +75,7 @@ CHECKPOINT_EVERY_S = 120.0
 def train_joint_rows(task: Task, resumable: bool = False):
     """Train the joint teams of ``task.rows`` as one ensemble: the ``TrainedJoint`` members.
 
-    With ``resumable``, the training state is checkpointed in the task's run folder
+    With ``resumable``, the training state is checkpointed in the task's folder
     (``train_state.pt``, removed by the caller once the result is saved) and an interrupted
     training resumes from it; ``metrics.csv`` logs the training curve.
     """
@@ -81,16 +83,18 @@ def train_joint_rows(task: Task, resumable: bool = False):
 
     csv, rows = task.csv, task.rows
     guide, recipe = JOINT_KINDS[task.column.kind]
+    # a split column's rows are separate tasks: each its own seed, not the same one
+    where = (csv.file, task.column.name, *(rows if task.column.split_rows else ()))
     cfg = default_joint_config(
         task.fidelity.name,
         channels=tuple(channel_spec(csv, r) for r in rows),
         deltas=(task.delta,),
         guide=guide,
         M=csv.M,
-        seed=_seed(task, csv.file, task.column.name),
+        seed=_seed(task, *where),
         real_recipe=recipe,
     )
-    trained = _train(train_joint, cfg, run_dir(task) if resumable else None)
+    trained = _train(train_joint, cfg, task_folder(task) if resumable else None)
     return [trained[i] for i in range(len(rows))]
 
 
@@ -132,12 +136,12 @@ def _joint(task: Task) -> TaskResult:
     for row, est, info in zip(rows, result.values, result.infos, strict=True):
         member = members[rows.index(row)]
         save_joint(
-            run_dir(task) / f"row{row}",
+            run_dir(task) / f"row{row}",  # = task_folder(task) for a split column
             member,
             {"mean_steps": est.value, "ci95": est.ci95, "episodes": est.n, **info,
              "x": csv.points[row], "wall_seconds": member.wall_seconds},
         )  # fmt: skip
-    (run_dir(task) / TRAIN_STATE).unlink(missing_ok=True)  # the result is saved
+    (task_folder(task) / TRAIN_STATE).unlink(missing_ok=True)  # the result is saved
     return result
 
 

@@ -32,6 +32,7 @@ __all__ = [
     "make_channel",
     "make_tasks",
     "run_dir",
+    "task_folder",
     "x_value",
 ]
 
@@ -154,6 +155,16 @@ def run_dir(task: Task) -> Path:
     slug = re.sub(r"[^A-Za-z0-9]+", "_", task.column.name).strip("_").lower()
     stem = Path(task.csv.file).stem
     return Path(task.workdir) / "runs" / stem / slug / f"{task.fidelity.name}-s{task.seed}"
+
+
+def task_folder(task: Task) -> Path:
+    """The task's point folder: ``run_dir(task)``, or its ``row<i>`` for a one-row task (a row
+    kind, or a column of ``split_rows``), which is also where a split column's member is saved.
+    """
+    base = run_dir(task)
+    if task.column.kind in ROW_KINDS or task.column.split_rows:
+        return base / f"row{task.rows[0]}"
+    return base
 
 
 _CODING_METHODS = {"DDPG": "ddpg", "REINFORCE": "reinforce", "A2C": "a2c", "AE": "ae"}
@@ -290,11 +301,15 @@ def make_tasks(
     """The tasks that compute ``column`` of ``csv``."""
     if not column.available:
         raise RuntimeError(f"column {column.name!r} needs {column.needs}")
+    if column.split_rows and column.kind not in JOINT_KINDS:
+        raise RuntimeError(f"column {column.name!r}: split_rows needs a joint-learning kind")
     rows = tuple(range(len(csv.points)))
     if column.kind in ROW_KINDS:
         return [Task(csv, column, (i,), seed, fidelity, device, workdir) for i in rows]
     if column.kind in JOINT_KINDS and csv.x == "SNR":
         rows = rows[:: fidelity.joint_snr_stride]
+    if column.split_rows:
+        return [Task(csv, column, (i,), seed, fidelity, device, workdir) for i in rows]
     if column.kind in COLUMN_KINDS or column.kind in _grid_kinds():
         return [Task(csv, column, rows or (0,), seed, fidelity, device, workdir)]
     raise RuntimeError(f"no computation for column kind {column.kind!r}")

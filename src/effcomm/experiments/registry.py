@@ -45,6 +45,9 @@ class ColumnSpec:
         extra: True for our columns beyond the paper's (written after them).
         opt_in: True for a column computed only when named (``--columns``), never by default:
             its training costs far more than the fidelity's budget of the figure.
+        split_rows: True (joint-learning kinds only) to train each row as its own task, a
+            one-member ensemble, rather than all rows as one: ``--jobs`` workers and Ray nodes
+            then share the column, and an interrupted run keeps the rows it finished.
         label: the legend text, as in the paper.
     """
 
@@ -56,6 +59,7 @@ class ColumnSpec:
     needs: str | None = None
     extra: bool = False
     opt_in: bool = False
+    split_rows: bool = False
 
     @property
     def available(self) -> bool:
@@ -178,9 +182,9 @@ def _grid_columns(
     cols = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
     if real:
         cols.append(_learned("REAL", _JOINT_REAL, delta))
-    if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time
+    if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time, a task per SNR
         cols.append(ColumnSpec("REAL (MAX TARGET)", "REAL_MAX", _JOINT_REAL_MAX, delta=delta,
-                               extra=True, opt_in=True))  # fmt: skip
+                               extra=True, opt_in=True, split_rows=True))  # fmt: skip
     for m in ("HC", "RC"):
         name = f"HAMMING{suffix} ({m})"
         cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta))

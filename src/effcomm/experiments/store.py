@@ -2,11 +2,13 @@
 
 A task (:class:`~effcomm.experiments.points.Task`) is one row of a column (LB, OPT, HAMMING,
 bounds) or all rows of a column that trains one model or one batched ensemble for the whole
-column (learned codes, guided-robot agents). Its folder is
+column (learned codes, guided-robot agents), or one row of such a column where it trains a
+member per row (``ColumnSpec.split_rows``). Its folder is
 
 - ``OUT/runs/<csv stem>/<column>/<fidelity>-s<seed>/`` for a column task: the folder where the
   trainer also keeps its model(s) (:func:`effcomm.experiments.points.run_dir`);
-- ``OUT/runs/<csv stem>/<column>/<fidelity>-s<seed>/row<i>/`` for a row task.
+- ``OUT/runs/<csv stem>/<column>/<fidelity>-s<seed>/row<i>/`` for a row task (for a split
+  column, the folder of its member too).
 
 Files: ``task.json`` (the config and its hash), ``running.json`` (pid, host and start time while
 it runs), ``error.txt`` (the traceback of a crash) and ``task_result.json``, written atomically
@@ -30,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import effcomm
-from effcomm.experiments.points import ROW_KINDS, Task, TaskResult, run_dir
+from effcomm.experiments.points import ROW_KINDS, Task, TaskResult, task_folder
 from effcomm.experiments.registry import JOINT_KINDS
 from effcomm.io import atomic_write
 from effcomm.runs import config_hash
@@ -142,14 +144,6 @@ def task_config(task: Task) -> dict[str, Any]:
 def task_hash(task: Task) -> str:
     """:func:`effcomm.runs.config_hash` of :func:`task_config`."""
     return config_hash(task_config(task))
-
-
-def task_folder(task: Task) -> Path:
-    """The task's point folder (see the module docstring)."""
-    base = run_dir(task)
-    if task.column.kind in ROW_KINDS:
-        return base / f"row{task.rows[0]}"
-    return base
 
 
 def task_label(task: Task) -> str:
