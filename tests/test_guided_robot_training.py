@@ -1,5 +1,6 @@
 """Guided-robot trainers: they learn small grids, are reproducible, and round-trip checkpoints."""
 
+import csv
 import json
 import math
 from dataclasses import replace
@@ -272,6 +273,9 @@ def _interrupted_then_resumed(train, cfg, folder):
     resumed = train(cfg, checkpoint=ck, metrics=MetricsLog(folder))
     assert whole.history.episodes == resumed.history.episodes
     assert (folder / "metrics.csv").read_text().count("\n") == points + 1
+    with (folder / "metrics.csv").open() as f:  # what `effcomm status` reads
+        used = [float(row["budget_used"]) for row in csv.DictReader(f)]
+    assert used == sorted(used) and used[0] > 0 and used[-1] <= 1
     return whole, resumed
 
 

@@ -534,3 +534,34 @@ def test_a_split_column_is_a_task_per_row_in_its_own_folder():
     with pytest.raises(RuntimeError, match="split_rows needs a joint-learning kind"):
         points.make_tasks(csv, replace(cols["OPT (HC)"], split_rows=True), 0,
                           FIDELITIES["quick"], "cpu")  # fmt: skip
+
+
+def test_status_shows_how_far_a_trained_point_has_trained(tmp_path):
+    """A running or interrupted point's detail gives the last ``budget_used`` of its
+    ``metrics.csv`` and, when interrupted, whether it will resume from a checkpoint."""
+    from effcomm.experiments.store import point_state
+    from effcomm.runs import MetricsLog
+
+    folder = tmp_path / "point"
+    folder.mkdir()
+    log = MetricsLog(folder, tensorboard=False)
+    log.log(100, train_seconds=10.0, budget_used=0.05)
+    log.log(200, train_seconds=1234.4, budget_used=0.372)
+    (folder / RUNNING_FILE).write_text(json.dumps({"pid": os.getpid(), "host": os.uname()[1]}))
+    state = point_state(folder, "hash")
+    assert state.state == "running"
+    assert state.detail.endswith(", 37% of its training budget (1,234 s)")
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    ).stdout
+    (folder / RUNNING_FILE).write_text(json.dumps({"pid": int(dead), "host": os.uname()[1]}))
+    (folder / "train_state.pt").write_bytes(b"")
+    state = point_state(folder, "hash")
+    assert state.state == "interrupted"
+    assert state.detail == (
+        "started but did not finish, 37% of its training budget (1,234 s); "
+        "resumes from train_state.pt"
+    )
+    (folder / "metrics.csv").write_text("step,train_seconds\n200,5.0\n")  # no budget_used
+    detail = point_state(folder, "hash").detail
+    assert detail == "started but did not finish; resumes from train_state.pt"

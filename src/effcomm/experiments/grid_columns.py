@@ -22,6 +22,7 @@ from effcomm.evaluation import episode_lengths
 from effcomm.experiments.points import (
     GRID_L,
     GRID_T_MAX,
+    TRAIN_STATE,
     Task,
     TaskResult,
     make_channel,
@@ -96,9 +97,6 @@ def train_joint_rows(task: Task, resumable: bool = False):
     )
     trained = _train(train_joint, cfg, task_folder(task) if resumable else None)
     return [trained[i] for i in range(len(rows))]
-
-
-TRAIN_STATE = "train_state.pt"
 
 
 def _train(trainer, cfg, folder: Path | None):

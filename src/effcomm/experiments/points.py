@@ -26,6 +26,7 @@ __all__ = [
     "GRID_L",
     "GRID_T_MAX",
     "ROW_KINDS",
+    "TRAIN_STATE",
     "Task",
     "TaskResult",
     "compute_task",

@@ -20,9 +20,11 @@ detected on the next run and the point recomputed.
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import socket
 import time
@@ -32,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 import effcomm
-from effcomm.experiments.points import ROW_KINDS, Task, TaskResult, task_folder
+from effcomm.experiments.points import ROW_KINDS, TRAIN_STATE, Task, TaskResult, task_folder
 from effcomm.experiments.registry import JOINT_KINDS
 from effcomm.io import atomic_write
 from effcomm.runs import config_hash
@@ -310,13 +312,30 @@ def point_state(folder: Path, expected_hash: str) -> PointState:
         except (OSError, ValueError, KeyError, TypeError):
             alive = False
         if alive:
-            return PointState("running", f"pid {info.get('pid')} on {info.get('host')}")
+            where = f"pid {info.get('pid')} on {info.get('host')}"
+            return PointState("running", where + _training_progress(folder))
     if (folder / ERROR_FILE).exists():
         lines = (folder / ERROR_FILE).read_text(errors="replace").strip().splitlines()
         return PointState("failed", lines[-1] if lines else "")
     if running.exists():
-        return PointState("interrupted", "started but did not finish")
+        resumes = "; resumes from train_state.pt" if (folder / TRAIN_STATE).exists() else ""
+        detail = "started but did not finish" + _training_progress(folder) + resumes
+        return PointState("interrupted", detail)
     return PointState("missing")
+
+
+def _training_progress(folder: Path) -> str:
+    """``", 37% of its training budget (1,234 s)"`` from the last row of the folder's
+    ``metrics.csv`` (a trainer that logs ``budget_used``), else ``""``."""
+    try:
+        with (folder / "metrics.csv").open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        used, seconds = float(rows[-1]["budget_used"]), float(rows[-1]["train_seconds"])
+    except (OSError, IndexError, KeyError, TypeError, ValueError):
+        return ""
+    if not (math.isfinite(used) and math.isfinite(seconds)):
+        return ""
+    return f", {used:.0%} of its training budget ({seconds:,.0f} s)"
 
 
 def mark_running(folder: Path, pid: int | None = None) -> None:

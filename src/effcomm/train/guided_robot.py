@@ -969,7 +969,9 @@ def train_joint(
         elapsed = time.perf_counter() - start
         if len(rec.history.episodes) > before:
             # callback time is not training time
-            start += _report(rec, mean_total, eps, updates, elapsed, metrics, progress, snapshot)
+            used = _progress(c, mean_total, elapsed, steps * N)
+            start += _report(rec, mean_total, eps, updates, elapsed, used, metrics, progress,
+                             snapshot)  # fmt: skip
         if checkpoint is not None:
             checkpoint.maybe_save(steps, train_state)
         if _budget_spent(c, rec, steps * N, elapsed):
@@ -1070,7 +1072,9 @@ def train_noiseless_dqn(
         elapsed = time.perf_counter() - start
         if len(rec.history.episodes) > before:
             # callback time is not training time
-            start += _report(rec, mean_total, eps, updates, elapsed, metrics, progress, snapshot)
+            used = _progress(c, mean_total, elapsed, steps * N)
+            start += _report(rec, mean_total, eps, updates, elapsed, used, metrics, progress,
+                             snapshot)  # fmt: skip
         if checkpoint is not None:
             checkpoint.maybe_save(steps, train_state)
         if _budget_spent(c, rec, steps * N, elapsed):
@@ -1084,12 +1088,14 @@ def _report(
     eps: Tensor,
     updates: int,
     elapsed: float,
+    used: float,
     metrics: MetricsLog | None,
     progress: Any,
     snapshot: Any,
 ) -> float:
-    """At a new history point: log it to ``metrics`` and call ``progress``. Returns the seconds
-    the callback took."""
+    """At a new history point: log it to ``metrics`` (``budget_used`` is ``used``, the fraction
+    of the training budget spent, read by ``effcomm status``) and call ``progress``. Returns the
+    seconds the callback took."""
     if metrics is not None:
         metrics.log(
             round(mean_total),
@@ -1097,6 +1103,7 @@ def _report(
             epsilon=float(eps.mean()),
             updates=updates,
             train_seconds=elapsed,
+            budget_used=used,
         )
     if progress is None:
         return 0.0
