@@ -37,6 +37,10 @@ def test_list_names_every_figure_and_availability():
         assert name in r.stdout
     assert "OPT (HC)" in r.stdout and "available" in r.stdout
     assert "bsc_vis" in r.stdout and "figure only" in r.stdout
+    # one line per panel of awgn_grid_world, both alike
+    (line,) = {ln for ln in r.stdout.splitlines() if ln.strip().startswith("REAL (MAX TARGET)")}
+    assert "(opt-in: only when named in --columns)" in line and "(a task per row" in line
+    assert all("(a task per row" not in ln for ln in r.stdout.splitlines() if "BINARY" in ln)
 
 
 @pytest.mark.parametrize(

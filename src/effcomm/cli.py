@@ -110,6 +110,8 @@ def _cmd_list() -> int:
                 tag = " [extra]" if col.extra else ""
                 if col.opt_in:
                     state += " (opt-in: only when named in --columns)"
+                if col.split_rows:
+                    state += " (a task per row: --jobs N trains N at once)"
                 print(f"    {col.name:<22}{tag:<8} {state}")
     return 0
 
