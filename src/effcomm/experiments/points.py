@@ -305,11 +305,9 @@ def make_tasks(
     if column.split_rows and column.kind not in JOINT_KINDS:
         raise RuntimeError(f"column {column.name!r}: split_rows needs a joint-learning kind")
     rows = tuple(range(len(csv.points)))
-    if column.kind in ROW_KINDS:
-        return [Task(csv, column, (i,), seed, fidelity, device, workdir) for i in rows]
     if column.kind in JOINT_KINDS and csv.x == "SNR":
         rows = rows[:: fidelity.joint_snr_stride]
-    if column.split_rows:
+    if column.kind in ROW_KINDS or column.split_rows:
         return [Task(csv, column, (i,), seed, fidelity, device, workdir) for i in rows]
     if column.kind in COLUMN_KINDS or column.kind in _grid_kinds():
         return [Task(csv, column, rows or (0,), seed, fidelity, device, workdir)]

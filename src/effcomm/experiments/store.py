@@ -37,7 +37,7 @@ import effcomm
 from effcomm.experiments.points import ROW_KINDS, TRAIN_STATE, Task, TaskResult, task_folder
 from effcomm.experiments.registry import JOINT_KINDS
 from effcomm.io import atomic_write
-from effcomm.runs import config_hash
+from effcomm.runs import MetricsLog, config_hash
 from effcomm.stats import Estimate
 
 __all__ = [
@@ -328,7 +328,7 @@ def _training_progress(folder: Path) -> str:
     """``", 37% of its training budget (1,234 s)"`` from the last row of the folder's
     ``metrics.csv`` (a trainer that logs ``budget_used``), else ``""``."""
     try:
-        with (folder / "metrics.csv").open(newline="") as f:
+        with (folder / MetricsLog.FILE).open(newline="") as f:
             rows = list(csv.DictReader(f))
         used, seconds = float(rows[-1]["budget_used"]), float(rows[-1]["train_seconds"])
     except (OSError, IndexError, KeyError, TypeError, ValueError):
