@@ -165,3 +165,33 @@ def test_a_default_selection_notes_the_opt_in_columns_it_leaves_out():
         "awgn_grid_world: opt-in columns not computed (name them in --columns): REAL (MAX TARGET)"
     ]
     assert notes["bsc_grid_world"] == []
+
+
+def test_rows_computes_only_the_chosen_rows_and_keeps_the_finished_ones(tmp_path):
+    """``rows`` runs the tasks of the chosen x values; the CSV's other rows hold the points
+    already finished in OUT, and the points are the same as in a full run."""
+    kw = dict(columns=["OPT (HC)"], csvs=["awgn_grid_world.csv"], progress=False)
+    first = rep.reproduce("awgn_grid_world", tmp_path, rows=[6, 9], **kw)
+    assert (first.computed, first.cached) == (2, 0)
+    _, xs, table = read_table(tmp_path / "Data" / "awgn_grid_world.csv")
+    filled = [x for x, v in zip(xs, table["OPT (HC)"], strict=True) if not math.isnan(v)]
+    assert filled == [6, 9]
+    second = rep.reproduce("awgn_grid_world", tmp_path, rows=[0], **kw)
+    assert (second.computed, second.cached) == (1, 2)  # 6 and 9 dB read back, not rerun
+    _, _, again = read_table(tmp_path / "Data" / "awgn_grid_world.csv")
+    assert [x for x, v in zip(xs, again["OPT (HC)"], strict=True) if not math.isnan(v)] == [0, 6, 9]
+    assert again["OPT (HC)"][2:4] == table["OPT (HC)"][2:4]
+    whole = rep.reproduce("awgn_grid_world", tmp_path, **kw)
+    assert (whole.computed, whole.cached) == (6, 3)
+
+
+def test_rows_names_the_valid_x_values():
+    from effcomm.experiments.registry import REGISTRY
+
+    fig = rep.select_csvs(REGISTRY["awgn_grid_world"], ["awgn_grid_world.csv"])
+    assert rep.select_rows(fig, None) is None
+    assert rep.select_rows(fig, [0, 23]) == {"awgn_grid_world.csv": {0, 8}}
+    with pytest.raises(rep.UsageError, match=r"--rows: 7 is not an x value .* 0, 3, 6, 9,"):
+        rep.select_rows(fig, [0, 7])
+    with pytest.raises(rep.UsageError, match="training curves"):
+        rep.select_rows(REGISTRY["mdp_convergence"], [1])

@@ -37,6 +37,11 @@ def _build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--csv", help="comma-separated CSV files (panels) of the figure, e.g. awgn_grid_world.csv"
     )
+    rep.add_argument(
+        "--rows",
+        help="comma-separated x values (p_e, or SNR in dB) of the rows to compute, e.g. 6,9; "
+        "the other rows keep the points already finished in --out",
+    )
     rep.add_argument("--fidelity", default="quick", help=f"one of {', '.join(FIDELITIES)}")
     rep.add_argument("--out", default="results", help="output folder (default: results)")
     rep.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
@@ -131,6 +136,19 @@ def _check_device(device: str) -> str:
     return device
 
 
+def _parse_rows(text: str) -> list[float]:
+    """``--rows 6,9`` -> ``[6.0, 9.0]``, or :class:`UsageError` naming the bad value."""
+    from effcomm.experiments.reproduce import UsageError
+
+    values = []
+    for part in (p.strip() for p in text.split(",")):
+        try:
+            values.append(float(part))
+        except ValueError:
+            raise UsageError(f"--rows must be comma-separated numbers, got {part!r}") from None
+    return values
+
+
 def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
     from effcomm.experiments.reproduce import (
         UsageError,
@@ -141,6 +159,7 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         reproduce_all,
         select_columns,
         select_csvs,
+        select_rows,
     )
 
     columns = csvs = None
@@ -148,14 +167,17 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         columns = [c.strip() for c in args.columns.split(",") if c.strip()]
     if args.csv is not None:
         csvs = [c.strip() for c in args.csv.split(",") if c.strip()]
+    rows = None if args.rows is None else _parse_rows(args.rows)
     _check_device(args.device)
     # Validate everything before touching --out.
     if args.figure == "all" or figure_spec(args.figure).drawer is not None:
-        for flag, value in (("--columns", columns), ("--csv", csvs)):
+        for flag, value in (("--columns", columns), ("--csv", csvs), ("--rows", rows)):
             if value is not None:
                 raise UsageError(f"{flag} cannot be used with `reproduce {args.figure}`")
     else:
-        select_columns(select_csvs(figure_spec(args.figure), csvs), columns)
+        fig = select_csvs(figure_spec(args.figure), csvs)
+        select_columns(fig, columns)
+        select_rows(fig, rows)
     check_options(args.fidelity, args.jobs, args.seeds, args.backend, args.address)
     if args.threads is not None:
         if args.threads < 1:
@@ -179,7 +201,7 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         if args.figure == "all":
             result = reproduce_all(out, **options)
         else:
-            result = reproduce(args.figure, out, columns=columns, csvs=csvs, **options)
+            result = reproduce(args.figure, out, columns=columns, csvs=csvs, rows=rows, **options)
     except KeyboardInterrupt:
         print(
             f"effcomm: interrupted; finished points are kept in {out / 'runs'}: run the same "

@@ -26,6 +26,7 @@ from effcomm.experiments.registry import (
     Fidelity,
     FigureSpec,
 )
+from effcomm.experiments.store import CorruptPointError, read_result, task_label
 from effcomm.experiments.sweep import Failure, SweepRun, record_sweep, run_sweep
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "reproduce_all",
     "select_columns",
     "select_csvs",
+    "select_rows",
 ]
 
 #: the most seeds per point ``--seeds`` accepts.
@@ -117,6 +119,57 @@ def select_columns(fig: FigureSpec, requested: list[str] | None) -> list[ColumnS
             )
         chosen.append(col)
     return chosen
+
+
+def select_rows(fig: FigureSpec, xs: list[float] | None) -> dict[str, set[int]] | None:
+    """The rows of each CSV of ``fig`` whose x value (p_e or SNR, as in the CSV) is in ``xs``
+    (None: every row, returned as None), else :class:`UsageError` naming the valid values.
+
+    Every value must be an x of at least one CSV; a CSV of training curves has no fixed rows.
+    """
+    if xs is None:
+        return None
+    if not xs:
+        raise UsageError("--rows needs at least one x value")
+    curves = [c.file for c in fig.csvs if not c.points]
+    if curves:
+        raise UsageError(f"--rows: {', '.join(curves)} has no fixed x values (training curves)")
+    grid = {c.file: [x_value(c, i) for i in range(len(c.points))] for c in fig.csvs}
+    chosen: dict[str, set[int]] = {file: set() for file in grid}
+    for x in xs:
+        hits = [
+            (file, i)
+            for file, values in grid.items()
+            for i, v in enumerate(values)
+            if math.isclose(v, x, rel_tol=1e-9, abs_tol=1e-6)
+        ]
+        if not hits:
+            valid = "; ".join(
+                f"{file}: " + ", ".join(f"{v:g}" for v in values) for file, values in grid.items()
+            )
+            raise UsageError(f"--rows: {x:g} is not an x value of {fig.name}; valid: {valid}")
+        for file, i in hits:
+            chosen[file].add(i)
+    return chosen
+
+
+def _covers(task: Task, rows: dict[str, set[int]] | None) -> bool:
+    """Whether ``task`` computes one of the chosen rows (a task covering several rows, such as
+    a column trained once, runs whole: its point is the same as in a full run)."""
+    return rows is None or bool(rows.get(task.csv.file, set()) & set(task.rows))
+
+
+def _add_finished(sweep: SweepRun, tasks: list[Task]) -> None:
+    """Put the stored results of ``tasks`` (not run now) into ``sweep``, where they exist."""
+    for t in tasks:
+        try:
+            res = read_result(t)
+        except CorruptPointError as e:
+            sweep.notes.append(f"{e}: {task_label(t)} left out (it is not in --rows)")
+            continue
+        if res is not None:
+            sweep.results[task_key(t)] = res
+            sweep.cached += 1
 
 
 def _file_column_order(file: str) -> list[str]:
@@ -257,6 +310,7 @@ def _reproduce(
     command: list[str] | None,
     desc: str,
     result: ReproduceResult,
+    rows: dict[str, set[int]] | None = None,
 ) -> ReproduceResult:
     check_options(fidelity, jobs, seeds, backend, address)
     fid = FIDELITIES[fidelity]
@@ -264,10 +318,15 @@ def _reproduce(
     seed_list = list(range(seed, seed + seeds))
     per_figure = [(fig, plan_tasks(fig, cols, seed_list, fid, device, out)) for fig, cols in plan]
     tasks = _dedupe([t for _, ts in per_figure for t in ts])
-    record_sweep(out, tasks, command)
+    now = [t for t in tasks if _covers(t, rows)]
+    if rows is not None and not now:
+        result.notes.append("no task of the chosen columns computes a row of --rows")
+    record_sweep(out, now, command)
     sweep = run_sweep(
-        tasks, backend=backend, jobs=jobs, address=address, progress=progress, desc=desc
+        now, backend=backend, jobs=jobs, address=address, progress=progress, desc=desc
     )
+    if rows is not None:  # the other rows: the points already finished in OUT
+        _add_finished(sweep, [t for t in tasks if not _covers(t, rows)])
     result.notes += sweep.notes
     result.failures = sweep.failures
     result.cached, result.computed = sweep.cached, sweep.computed
@@ -290,6 +349,7 @@ def reproduce(
     address: str | None = None,
     command: list[str] | None = None,
     csvs: list[str] | None = None,
+    rows: list[float] | None = None,
 ) -> ReproduceResult:
     """Reproduce one figure of the registry into ``out/Data`` and ``out/figures``.
 
@@ -312,6 +372,10 @@ def reproduce(
         command: the command line, recorded in ``out/sweep.json``.
         csvs: only these CSV files (panels) of the figure, e.g. ``["awgn_grid_world.csv"]``;
             default: all. Their points are the same as in a full run, which reuses them.
+        rows: compute only the rows with these x values (p_e or SNR in dB, as in the CSV),
+            e.g. ``[6, 9]``; the CSV's other rows hold the points already finished in ``out``
+            (NaN where there are none). A task covering several rows (a column trained once
+            for all of them) runs whole. Default: every row.
 
     Returns:
         A :class:`ReproduceResult`; ``failures`` lists the tasks that failed (their CSV cells
@@ -321,6 +385,8 @@ def reproduce(
         UsageError: unknown figure, column, fidelity or backend, or a column not available yet.
     """
     fig = select_csvs(figure_spec(figure), csvs)
+    if fig.drawer is not None and rows is not None:
+        raise UsageError(f"--rows cannot be used with `reproduce {figure}` (it has no CSV)")
     if fig.drawer is not None:
         return _draw(fig, out, fidelity, seed, device, columns, ReproduceResult())
     chosen = select_columns(fig, columns)
@@ -329,9 +395,10 @@ def reproduce(
     result.skipped = [c for c in fig.columns() if c.name not in chosen_names and not c.available]
     if columns is None:
         _note_opt_in(fig, result)
+    picked = select_rows(fig, rows)
     return _reproduce(
         [(fig, chosen)], out, fidelity, seed, seeds, jobs, device, progress, backend, address,
-        command, figure, result,
+        command, figure, result, picked,
     )  # fmt: skip
 
 
