@@ -338,3 +338,24 @@ def test_ddpg_candidate_options_name_themselves():
     ]:
         with pytest.raises(ValueError, match=name):
             DDPGConfig(**kwargs)
+
+
+def test_ensemble_tail_in_place_gives_the_same_values_and_gradients():
+    """``tail(inplace=True)`` reuses its input's memory and changes nothing else: the same
+    values bit for bit, the same gradients; without it the input is left as it was."""
+    gen = torch.Generator().manual_seed(0)
+    net = EnsembleMLP(2, 5, 1, (16, 8, 4), None, gen)
+    z = torch.randn(2, 3, 7, 16, generator=gen)
+    kept = z.clone()
+    out = net.tail(z, 1)
+    assert torch.equal(z, kept)
+    got = net.tail(z.clone(), 1, inplace=True)
+    assert torch.equal(got, out) and got.shape == (2, 3, 7, 1)
+    grads = []
+    for inplace in (False, True):
+        net.zero_grad()
+        x = kept.clone().requires_grad_(True)
+        net.tail(x * 1.0, 1, inplace=inplace).sum().backward()
+        grads.append([x.grad, *(p.grad for p in net.parameters() if p.grad is not None)])
+    assert len(grads[0]) == 1 + 2 * 3  # the input and the three layers of the tail
+    assert all(torch.equal(a, b) for a, b in zip(*grads, strict=True))

@@ -186,8 +186,8 @@ class DDPG(nn.Module):
         shared = torch.baddbmm(b0, feat, w0[:, :d])  # [K, B, H]
         K, B, n, M = words.shape
         z = torch.bmm(words.reshape(K, B * n, M), w0[:, d:]).view(K, B, n, -1)
-        z = z + shared.unsqueeze(2)  # [K, B, n, H]
-        return self.critic.tail(z, 1).squeeze(-1)
+        z += shared.unsqueeze(2)  # [K, B, n, H]; in place, as below: z is ours
+        return self.critic.tail(z, 1, inplace=True).squeeze(-1)
 
     @torch.no_grad()
     def best_words(

@@ -85,13 +85,20 @@ class EnsembleMLP(nn.Module):
                 x = torch.relu(x)
         return x
 
-    def tail(self, z: Tensor, start: int) -> Tensor:
+    def tail(self, z: Tensor, start: int, inplace: bool = False) -> Tensor:
         """The layers from ``start`` on: ``z: [K, ..., hidden[start - 1]]``, the output of layer
-        ``start - 1`` before its ReLU -> ``[K, ..., out_dim]`` (``start`` >= 1)."""
+        ``start - 1`` before its ReLU -> ``[K, ..., out_dim]`` (``start`` >= 1).
+
+        ``inplace``: ``z`` may be overwritten. The ReLUs then reuse their inputs' memory (the
+        same values): with many rows, as when valuing candidate words, fresh buffers of
+        ``[K, rows, hidden]`` cost as much as a ReLU.
+        """
         shape = z.shape
         z = z.reshape(shape[0], -1, shape[-1])
         for i in range(start, len(self.weights)):
-            z = torch.baddbmm(self.biases[i], torch.relu(z), self.weights[i])
+            # every z after the first is this loop's own
+            act = torch.relu_(z) if inplace or i > start else torch.relu(z)
+            z = torch.baddbmm(self.biases[i], act, self.weights[i])
         return z.view(*shape[:-1], z.shape[-1])
 
     def forward_at(self, x: Tensor, index: Tensor) -> Tensor:
