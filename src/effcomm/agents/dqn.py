@@ -89,9 +89,9 @@ class EnsembleMLP(nn.Module):
         """The layers from ``start`` on: ``z: [K, ..., hidden[start - 1]]``, the output of layer
         ``start - 1`` before its ReLU -> ``[K, ..., out_dim]`` (``start`` >= 1).
 
-        ``inplace``: ``z`` may be overwritten. The ReLUs then reuse their inputs' memory (the
-        same values): with many rows, as when valuing candidate words, fresh buffers of
-        ``[K, rows, hidden]`` cost as much as a ReLU.
+        ``inplace``: ``z`` may be overwritten. The ReLUs then reuse their inputs' memory, with
+        the same values: with many rows (valuing candidate words), a fresh ``[K, rows, hidden]``
+        buffer per ReLU is a sixth of the time (bench/README.md, "In-place ReLUs").
         """
         shape = z.shape
         z = z.reshape(shape[0], -1, shape[-1])
