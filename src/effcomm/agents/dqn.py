@@ -91,7 +91,7 @@ class EnsembleMLP(nn.Module):
 
         ``inplace``: ``z`` may be overwritten. The ReLUs then reuse their inputs' memory, with
         the same values: with many rows (valuing candidate words), a fresh ``[K, rows, hidden]``
-        buffer per ReLU is a sixth of the time (bench/README.md, "In-place ReLUs").
+        buffer per ReLU costs time (bench/README.md, "In-place ReLUs").
         """
         shape = z.shape
         z = z.reshape(shape[0], -1, shape[-1])

@@ -26,7 +26,6 @@ from effcomm.experiments.registry import (
     Fidelity,
     FigureSpec,
 )
-from effcomm.experiments.store import CorruptPointError, read_result, task_label
 from effcomm.experiments.sweep import Failure, SweepRun, record_sweep, run_sweep
 
 __all__ = [
@@ -157,19 +156,6 @@ def _covers(task: Task, rows: dict[str, set[int]] | None) -> bool:
     """Whether ``task`` computes one of the chosen rows (a task covering several rows, such as
     a column trained once, runs whole: its point is the same as in a full run)."""
     return rows is None or bool(rows.get(task.csv.file, set()) & set(task.rows))
-
-
-def _add_finished(sweep: SweepRun, tasks: list[Task]) -> None:
-    """Put the stored results of ``tasks`` (not run now) into ``sweep``, where they exist."""
-    for t in tasks:
-        try:
-            res = read_result(t)
-        except CorruptPointError as e:
-            sweep.notes.append(f"{e}: {task_label(t)} left out (it is not in --rows)")
-            continue
-        if res is not None:
-            sweep.results[task_key(t)] = res
-            sweep.cached += 1
 
 
 def _file_column_order(file: str) -> list[str]:
@@ -323,10 +309,9 @@ def _reproduce(
         result.notes.append("no task of the chosen columns computes a row of --rows")
     record_sweep(out, now, command)
     sweep = run_sweep(
-        now, backend=backend, jobs=jobs, address=address, progress=progress, desc=desc
-    )
-    if rows is not None:  # the other rows: the points already finished in OUT
-        _add_finished(sweep, [t for t in tasks if not _covers(t, rows)])
+        tasks, backend=backend, jobs=jobs, address=address, progress=progress, desc=desc,
+        compute=None if rows is None else lambda t: _covers(t, rows),
+    )  # fmt: skip
     result.notes += sweep.notes
     result.failures = sweep.failures
     result.cached, result.computed = sweep.cached, sweep.computed

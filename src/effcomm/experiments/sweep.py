@@ -126,6 +126,7 @@ def run_sweep(
     progress: bool = True,
     desc: str = "sweep",
     on_note: Callable[[str], None] | None = None,
+    compute: Callable[[Task], bool] | None = None,
 ) -> SweepRun:
     """Run the tasks that have no valid result yet; return every task's result.
 
@@ -137,6 +138,8 @@ def run_sweep(
         progress: show the progress bar.
         on_note: where notes and failures are printed as they happen (default: stderr, above
             the bar).
+        compute: which tasks may run (default: all); the others are only read back where
+            they have a valid result (``reproduce --rows``).
 
     Raises:
         ValueError: unknown backend.
@@ -156,12 +159,13 @@ def run_sweep(
             if res is None and (task_folder(t) / RESULT_FILE).exists():
                 run.notes.append(f"{task_label(t)}: the config changed, recomputing")
         if res is None:
-            todo.append(t)
+            if compute is None or compute(t):
+                todo.append(t)
         else:
             run.results[key] = res
             run.cached += 1
-    total = sum(len(t.rows) for t in tasks)
-    bar = _Progress(total, total - sum(len(t.rows) for t in todo), progress, desc)
+    done = sum(len(t.rows) for t in tasks if task_key(t) in run.results)
+    bar = _Progress(done + sum(len(t.rows) for t in todo), done, progress, desc)
     say = on_note or bar.write
     for note in run.notes:
         say(f"note: {note}")
