@@ -185,6 +185,22 @@ def test_rows_computes_only_the_chosen_rows_and_keeps_the_finished_ones(tmp_path
     assert (whole.computed, whole.cached) == (6, 3)
 
 
+def test_rows_leaves_out_a_corrupt_point_of_another_row(tmp_path):
+    """A corrupt result outside ``rows`` is reported and left out (NaN), not recomputed."""
+    from effcomm.experiments.store import RESULT_FILE
+
+    kw = dict(columns=["OPT (HC)"], csvs=["awgn_grid_world.csv"], progress=False)
+    rep.reproduce("awgn_grid_world", tmp_path, rows=[0, 6], **kw)
+    bad = next(p for p in (tmp_path / "runs").rglob(RESULT_FILE) if p.parent.name == "row2")
+    bad.write_text(bad.read_text()[:-40])  # truncated result of 6 dB
+    again = rep.reproduce("awgn_grid_world", tmp_path, rows=[0], **kw)
+    assert (again.computed, again.cached) == (0, 1)
+    notes = "\n".join(again.notes)
+    assert "left out" in notes and "recomputing" not in notes
+    _, xs, table = read_table(tmp_path / "Data" / "awgn_grid_world.csv")
+    assert [x for x, v in zip(xs, table["OPT (HC)"], strict=True) if not math.isnan(v)] == [0]
+
+
 def test_rows_names_the_valid_x_values():
     from effcomm.experiments.registry import REGISTRY
 

@@ -150,20 +150,21 @@ def run_sweep(
     todo: list[Task] = []
     for t in tasks:
         key = task_key(t)
+        runs = compute is None or compute(t)
+        then = "recomputing" if runs else "left out (not computed in this run)"
         try:
             res = read_result(t)
         except CorruptPointError as e:
-            run.notes.append(f"{e}: recomputing {task_label(t)}")
+            run.notes.append(f"{e}: {then} {task_label(t)}")
             res = None
         else:
             if res is None and (task_folder(t) / RESULT_FILE).exists():
-                run.notes.append(f"{task_label(t)}: the config changed, recomputing")
-        if res is None:
-            if compute is None or compute(t):
-                todo.append(t)
-        else:
+                run.notes.append(f"{task_label(t)}: the config changed, {then}")
+        if res is not None:
             run.results[key] = res
             run.cached += 1
+        elif runs:
+            todo.append(t)
     done = sum(len(t.rows) for t in tasks if task_key(t) in run.results)
     bar = _Progress(done + sum(len(t.rows) for t in todo), done, progress, desc)
     say = on_note or bar.write
