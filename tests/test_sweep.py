@@ -565,3 +565,53 @@ def test_status_shows_how_far_a_trained_point_has_trained(tmp_path):
     (folder / "metrics.csv").write_text("step,train_seconds\n200,5.0\n")  # no budget_used
     detail = point_state(folder, "hash").detail
     assert detail == "started but did not finish; resumes from train_state.pt"
+
+
+def test_the_progress_bar_shows_how_far_running_points_have_trained(tmp_path, monkeypatch):
+    """While tasks run, :class:`_Progress` shows each one's last ``budget_used`` of its
+    ``metrics.csv`` and the time left at its rate so far; a task with no budget row shows
+    nothing, and a finished task drops out. ``poll`` is what the bar's thread calls."""
+    from types import SimpleNamespace
+
+    from effcomm.experiments import sweep
+    from effcomm.runs import MetricsLog
+
+    folders = {name: tmp_path / name for name in ("a", "b", "c")}
+    for f in folders.values():
+        f.mkdir()
+    monkeypatch.setattr(sweep, "task_folder", lambda t: folders[t.name])
+    a, b, c = (SimpleNamespace(name=n, rows=(0,)) for n in "abc")
+    MetricsLog(folders["a"], tensorboard=False).log(1, train_seconds=600.0, budget_used=0.25)
+    MetricsLog(folders["b"], tensorboard=False).log(1, train_seconds=10.0, budget_used=0.01)
+    bar = sweep._Progress(total=3, done=0, enabled=False, desc="t", poll_s=0)
+    for t in (a, b, c):
+        bar.start(t)
+    assert bar.postfix() == "running 3, failed 0"  # nothing read yet
+    bar.poll()
+    # a: 600 s for 25% -> 1800 s left; b: too young for a rate; c: no metrics.csv
+    assert bar.postfix() == "running 3 (25%, ~30 min left; 1%), failed 0"
+    monkeypatch.setattr(sweep, "MAX_SHOWN", 1)
+    assert bar.postfix() == "running 3 (25%, ~30 min left; +1 more), failed 0"
+    bar.finish(a, ok=True)
+    bar.finish(c, ok=False)
+    assert bar.postfix() == "running 1 (1%), failed 1"
+    assert sweep._trained_text(0.5, 20.0) == "50%, ~20 s left"
+    assert sweep._trained_text(1.0, 20.0) == "100%"
+    bar.close()
+
+
+def test_the_progress_bar_thread_polls_and_stops_on_close(tmp_path, monkeypatch):
+    """With the bar enabled the poller runs in a daemon thread and ``close`` joins it."""
+    import threading
+    from types import SimpleNamespace
+
+    from effcomm.experiments import sweep
+
+    polled = threading.Event()
+    monkeypatch.setattr(sweep._Progress, "poll", lambda self: polled.set())
+    monkeypatch.setattr(sweep, "task_folder", lambda t: tmp_path)
+    bar = sweep._Progress(total=1, done=0, enabled=True, desc="t", poll_s=0.01)
+    bar.start(SimpleNamespace(rows=(0,)))
+    assert polled.wait(5.0)
+    bar.close()
+    assert bar._poller is not None and not bar._poller.is_alive()

@@ -61,6 +61,7 @@ __all__ = [
     "task_folder",
     "task_hash",
     "task_label",
+    "training_progress",
     "write_error",
     "write_result",
     "write_task",
@@ -324,17 +325,27 @@ def point_state(folder: Path, expected_hash: str) -> PointState:
     return PointState("missing")
 
 
-def _training_progress(folder: Path) -> str:
-    """``", 37% of its training budget (1,234 s)"`` from the last row of the folder's
-    ``metrics.csv`` (a trainer that logs ``budget_used``), else ``""``."""
+def training_progress(folder: Path) -> tuple[float, float] | None:
+    """``(budget_used, train_seconds)`` from the last row of the folder's ``metrics.csv``: the
+    fraction of its training budget spent (0 to 1) and the seconds trained so far; ``None``
+    where the folder has no such row (not started, or a task that trains nothing)."""
     try:
         with (folder / MetricsLog.FILE).open(newline="") as f:
             rows = list(csv.DictReader(f))
         used, seconds = float(rows[-1]["budget_used"]), float(rows[-1]["train_seconds"])
     except (OSError, IndexError, KeyError, TypeError, ValueError):
-        return ""
+        return None
     if not (math.isfinite(used) and math.isfinite(seconds)):
+        return None
+    return used, seconds
+
+
+def _training_progress(folder: Path) -> str:
+    """``", 37% of its training budget (1,234 s)"`` (:func:`training_progress`), else ``""``."""
+    got = training_progress(folder)
+    if got is None:
         return ""
+    used, seconds = got
     return f", {used:.0%} of its training budget ({seconds:,.0f} s)"
 
 

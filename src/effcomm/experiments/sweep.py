@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import sys
+import threading
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
@@ -30,6 +31,7 @@ from effcomm.experiments.store import (
     task_folder,
     task_hash,
     task_label,
+    training_progress,
 )
 from effcomm.io import atomic_write
 
@@ -41,6 +43,12 @@ except ImportError:  # not POSIX
 __all__ = ["SWEEP_FILE", "Failure", "SweepRun", "load_sweep", "record_sweep", "run_sweep"]
 
 SWEEP_FILE = "sweep.json"
+#: seconds between two reads of the running tasks' training progress by the progress bar.
+POLL_S = 10.0
+#: at most this many running tasks' progress is shown on the bar.
+MAX_SHOWN = 3
+#: below this fraction trained the rate is too young to give a time left.
+MIN_USED_FOR_ETA = 0.02
 
 
 @dataclass(frozen=True)
@@ -74,9 +82,17 @@ class SweepRun:
 
 
 class _Progress:
-    """One tqdm bar over points (rows of tasks): done (cached included), running, failed, ETA."""
+    """One tqdm bar over points (rows of tasks): done (cached included), running, failed, ETA.
 
-    def __init__(self, total: int, done: int, enabled: bool, desc: str) -> None:
+    A point can train for an hour, so while tasks run a daemon thread reads, every ``poll_s``
+    seconds, how far each has trained (the last row of its ``metrics.csv``,
+    :func:`~effcomm.experiments.store.training_progress`) and shows it after ``running``:
+    ``running 1 (37%, ~29 min left)``. Tasks that log no budget (baselines) show nothing.
+    """
+
+    def __init__(
+        self, total: int, done: int, enabled: bool, desc: str, poll_s: float = POLL_S
+    ) -> None:
         self.bar = tqdm(
             total=total,
             initial=done,
@@ -86,24 +102,62 @@ class _Progress:
             mininterval=0.5,
             dynamic_ncols=True,
         )
-        self._running: dict[int, int] = {}  # id(task) -> rows (a retried task counts once)
+        self._running: dict[int, tuple[int, Path]] = {}  # id(task) -> rows, folder
+        self._trained: dict[int, tuple[float, float]] = {}  # id(task) -> used, seconds
+        self._lock = threading.Lock()  # the poller reads what the sweep's thread changes
         self.failed = 0
+        self._stop = threading.Event()
+        self._poller: threading.Thread | None = None
+        if enabled and poll_s > 0:
+            self._poller = threading.Thread(target=self._poll_loop, args=(poll_s,), daemon=True)
+            self._poller.start()
         self._show()
 
     @property
     def running(self) -> int:
-        return sum(self._running.values())
+        with self._lock:
+            return sum(rows for rows, _ in self._running.values())
+
+    def postfix(self) -> str:
+        """``"running 2 (37%, ~29 min left; 81%, ~4 min left), failed 0"``."""
+        with self._lock:
+            # in the order the tasks started, so a task keeps its place on the bar
+            trained = [self._trained[k] for k in self._running if k in self._trained]
+        running = f"running {self.running}"
+        if trained:
+            shown = [_trained_text(used, s) for used, s in trained[:MAX_SHOWN]]
+            more = len(trained) - len(shown)
+            running += f" ({'; '.join(shown)}{f'; +{more} more' if more else ''})"
+        return f"{running}, failed {self.failed}"
 
     def _show(self) -> None:
-        self.bar.set_postfix_str(f"running {self.running}, failed {self.failed}", refresh=True)
+        self.bar.set_postfix_str(self.postfix(), refresh=True)
+
+    def poll(self) -> None:
+        """Read each running task's training progress and show it."""
+        with self._lock:
+            folders = {k: folder for k, (_, folder) in self._running.items()}
+        got = {k: training_progress(folder) for k, folder in folders.items()}
+        with self._lock:
+            for k, value in got.items():
+                if value is not None and k in self._running:
+                    self._trained[k] = value
+        self._show()
+
+    def _poll_loop(self, poll_s: float) -> None:
+        while not self._stop.wait(poll_s):
+            self.poll()
 
     def start(self, task: Task) -> None:
-        self._running[id(task)] = len(task.rows)
+        with self._lock:
+            self._running[id(task)] = (len(task.rows), task_folder(task))
         self._show()
 
     def finish(self, task: Task, ok: bool) -> None:
-        self._running.pop(id(task), None)
-        self.failed += 0 if ok else len(task.rows)
+        with self._lock:
+            self._running.pop(id(task), None)
+            self._trained.pop(id(task), None)
+            self.failed += 0 if ok else len(task.rows)
         self.bar.update(len(task.rows))
         self._show()
 
@@ -114,7 +168,20 @@ class _Progress:
             self.bar.write(line, file=sys.stderr)
 
     def close(self) -> None:
+        self._stop.set()
+        if self._poller is not None:
+            self._poller.join()
         self.bar.close()
+
+
+def _trained_text(used: float, seconds: float) -> str:
+    """``"37%, ~29 min left"``: the fraction trained and, once it says something, the time left
+    at the rate so far (training only: the evaluation that follows is not counted)."""
+    text = f"{used:.0%}"
+    if MIN_USED_FOR_ETA <= used < 1:
+        left = seconds * (1 - used) / used
+        text += f", ~{left / 60:.0f} min left" if left >= 60 else f", ~{left:.0f} s left"
+    return text
 
 
 def run_sweep(
