@@ -102,7 +102,8 @@ class _Progress:
             mininterval=0.5,
             dynamic_ncols=True,
         )
-        self._running: dict[int, tuple[int, Path]] = {}  # id(task) -> rows, folder
+        # id(task) -> rows, folder (a retried task counts once)
+        self._running: dict[int, tuple[int, Path]] = {}
         self._trained: dict[int, tuple[float, float]] = {}  # id(task) -> used, seconds
         self._lock = threading.Lock()  # the poller reads what the sweep's thread changes
         self.failed = 0
