@@ -8,7 +8,7 @@ output, or its scaled per-use LLR (``scout_input="llr"``, the default over burst
 as the output over AWGN). 100K uniform messages per channel, the HC mapping; one ensemble of the
 listed channels per scout kind.
 
-    OMP_NUM_THREADS=1 .venv/bin/python bench/scout_decoders.py      # about 2 minutes
+    OMP_NUM_THREADS=1 .venv/bin/python studies/scout_decoders.py      # about 2 minutes
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 (AWGN, one member) and count, over the 4,032 states, how often the actor's greedy message and
 the critic's best BPSK word are decoded by the fixed scout to an optimal move (delta = 0).
 
-    OMP_NUM_THREADS=1 .venv/bin/python bench/real_critic.py --variant candidates+layer2   # ~5 min
+    OMP_NUM_THREADS=1 .venv/bin/python studies/real_critic.py --variant candidates+layer2   # ~5 min
 
 ``--variant binary`` counts the BINARY guide's greedy word instead (its message and its
 critic's best word are the same).

@@ -8,8 +8,8 @@ BINARY guide for reference. One ensemble of the ``default`` recipe per variant (
 ``--snrs`` entry, AWGN 23 and 3 dB by default), the same seeds, then 10K greedy evaluation
 episodes each.
 
-    OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py --env-steps 3000000   # ~30 min
-    OMP_NUM_THREADS=1 .venv/bin/python bench/real_exploration.py \
+    OMP_NUM_THREADS=1 .venv/bin/python studies/real_exploration.py --env-steps 3000000   # ~30 min
+    OMP_NUM_THREADS=1 .venv/bin/python studies/real_exploration.py \
         --variants candidates+layer2 --env-steps 12000000   # the default budget
 """
 

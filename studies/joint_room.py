@@ -9,7 +9,7 @@ Per p_e it prints the expected steps of
     WORD (SEARCHED)      the same after a local search over the move-to-message mapping
                          (pairwise swaps from HC until none helps, or --search-seconds)
 
-    .venv/bin/python bench/joint_room.py
+    .venv/bin/python studies/joint_room.py
 """
 
 from __future__ import annotations

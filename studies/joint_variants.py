@@ -17,8 +17,8 @@ The variants are `+`-joined parts applied to the `quick` config (with lambda = 2
     ups2      2 gradient steps per vector step instead of 1
     real      the DDPG guide (real channel inputs; use with --snr)
 
-    .venv/bin/python bench/bench_joint_variants.py hamming+slow --seconds 300
-    .venv/bin/python bench/bench_joint_variants.py hamming+frozen+decay --budget default \
+    .venv/bin/python studies/joint_variants.py hamming+slow --seconds 300
+    .venv/bin/python studies/joint_variants.py hamming+frozen+decay --budget default \
         --p-e 0.1,0.2      # the `default` env-step budget (12M per member) instead of seconds
 """
 
