@@ -81,7 +81,7 @@ def test_noiseless_dqn_near_lb(noiseless):
 def test_joint_binary_noiseless_channel_near_lb(joint):
     # L = 3, BSC(0): LB = 1.222; a scout that ignores the guide needs about 10x that. The joint
     # DQNs reach about 1.8 after 8K updates (measured 1.79 +- 0.02 on 4000 episodes): the
-    # guide is limited to the moves of the scout's initial code (bench/README.md).
+    # guide is limited to the moves of the scout's initial code (studies/README.md).
     # The bound below is that measurement plus margin, not "near LB".
     lb = lower_bound(3, 0.0)
     m = joint[0]
@@ -338,7 +338,7 @@ def test_ml_fitted_scout_decodes_awgn_outputs_about_as_well_as_ml():
     """Fitted on AWGN outputs labelled by ML decoding, the scout's message error rate on fresh
     outputs is within 5 standard errors (of a difference of two 20K-sample rates) of ML's plus a
     1-point fitting allowance; fitted at the words only, it is worse (measured: 0.250 against
-    0.228 with 1000 steps, bench/scout_decoders.py)."""
+    0.228 with 1000 steps, studies/scout_decoders.py)."""
     from effcomm.channels import AWGN
     from effcomm.codes import Hamming74, hc_mapping
 
@@ -435,7 +435,7 @@ def test_bad_scout_input_raises_naming_it(kw):
 def test_llr_scout_decodes_bursty_outputs_better_than_hard_decisions():
     """Over BN (p_b = 0.1, expected SNR 20 dB) the fixed Hamming scout on raw outputs is fooled
     by bursts (measured 0.067 message errors against 0.018 for hard decisions,
-    bench/scout_decoders.py); on the scaled LLR it beats hard decisions. 20K messages; the
+    studies/scout_decoders.py); on the scaled LLR it beats hard decisions. 20K messages; the
     margin is 4 standard errors of the difference of two 20K-sample rates."""
     from effcomm.channels import BurstNoise
     from effcomm.codes import Hamming74, hc_mapping
