@@ -14,6 +14,7 @@ nav:
   - API reference: api.md
   - Framework results: framework_results.md
   - Design decisions: design.md
+  - Architecture: architecture.md
   - Scale-out backends: scale.md
   - Results: results.md
 theme:

@@ -29,9 +29,9 @@ import time
 
 import numpy as np
 import torch
+from effcomm.experiments.points import make_tasks
 
 from effcomm.baselines import lower_bound
-from effcomm.experiments.points import make_tasks
 from effcomm.experiments.registry import FIDELITIES, REGISTRY
 from effcomm.train.channel_coding import train_channel_code
 from effcomm.train.guided_robot import (

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from effcomm.experiments.points import GRID_T_MAX, task_folder
-from effcomm.experiments.registry import FIDELITIES, REGISTRY
+from effcomm.experiments.registry import REGISTRY
 from effcomm.experiments.reproduce import plan_tasks
 from effcomm.experiments.store import RESULT_FILE, read_result
+from effcomm.experiments.tasks import GRID_T_MAX, task_folder
+from effcomm.fidelity import FIDELITIES
 
 ARCHIVE = Path(__file__).resolve().parents[1] / "archive"
 SWEEPS = sorted(p for p in ARCHIVE.glob("*_*") if (p / "runs").is_dir())
@@ -25,7 +26,7 @@ def test_the_archive_holds_sweeps():
 def test_every_archived_point_is_reused_by_todays_code(sweep):
     figure, fidelity = sweep.name.rsplit("_", 1)
     fig = REGISTRY[figure]
-    columns = [c for c in fig.columns() if c.available]
+    columns = fig.columns()
     tasks = plan_tasks(fig, columns, [0, 1, 2], FIDELITIES[fidelity], "cpu", sweep)
     planned = {task_folder(t).resolve(): t for t in tasks}
     stored = sorted(p.parent.resolve() for p in (sweep / "runs").rglob(RESULT_FILE))
@@ -36,3 +37,27 @@ def test_every_archived_point_is_reused_by_todays_code(sweep):
         assert result is not None, f"{folder}: another config hash (stale): rerun or remove it"
         if planned[folder].csv.problem == "grid":  # mean steps to the treasure
             assert all(1.0 <= est.value <= GRID_T_MAX for est in result.values)
+
+
+@pytest.mark.parametrize("sweep", SWEEPS, ids=[p.name for p in SWEEPS])
+def test_archived_grid_points_re_evaluate_to_their_stored_values(sweep):
+    """Loading an archived member and evaluating it as the sweep did (same episodes, same
+    seed) gives its stored mean bit for bit: the trained agents and the evaluation path are
+    today's code, not only the hash."""
+    from effcomm.evaluation import episode_lengths
+    from effcomm.train.guided_robot import load_trained
+
+    figure, fidelity = sweep.name.rsplit("_", 1)
+    fig = REGISTRY[figure]
+    tasks = plan_tasks(fig, fig.columns(), [0, 1, 2], FIDELITIES[fidelity], "cpu", sweep)
+    checked = 0
+    for task in tasks:
+        result = read_result(task) if (task_folder(task) / RESULT_FILE).exists() else None
+        if result is None or task.csv.problem != "grid" or not task.column.split_rows:
+            continue
+        (row,) = task.rows
+        run = load_trained(task_folder(task))
+        env = run.make_env(task.fidelity.eval_episodes, seed=task.rng_seed(row))
+        assert episode_lengths(env, run.act).mean.value == result.values[0].value
+        checked += 1
+    assert checked > 0

@@ -4,6 +4,7 @@ import torch
 
 from effcomm.baselines import optimal_separation
 from effcomm.baselines.grid_optimal import shortest_path_steps
+from effcomm.channels import ChannelSpec
 from effcomm.codes import hc_mapping, rc_mapping
 from effcomm.experiments.bsc_vis import (
     VIS_P_E,
@@ -13,10 +14,15 @@ from effcomm.experiments.bsc_vis import (
     plot_bsc_vis,
     reproduce_bsc_vis,
 )
-from effcomm.experiments.points import Task, run_dir
-from effcomm.experiments.registry import FIDELITIES, REGISTRY
-from effcomm.train.checkpoint import save_joint, save_separation
-from effcomm.train.guided_robot import ChannelSpec, default_joint_config, train_joint
+from effcomm.experiments.registry import REGISTRY
+from effcomm.experiments.tasks import Task, run_dir
+from effcomm.fidelity import FIDELITIES
+from effcomm.train.guided_robot import (
+    default_joint_config,
+    save_joint,
+    save_separation,
+    train_joint,
+)
 
 
 def test_pick_episode_follows_the_rule_and_shares_the_start():

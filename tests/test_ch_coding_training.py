@@ -23,8 +23,8 @@ from effcomm.agents.coding import (
 from effcomm.baselines import hamming_bler, simulate_bler
 from effcomm.channels import AWGN
 from effcomm.codes import Hamming74
+from effcomm.fidelity import FIDELITIES
 from effcomm.train import (
-    FIDELITY_BUDGETS,
     TrainedCode,
     codebook_summary,
     default_config,
@@ -172,8 +172,9 @@ def test_codebook_summary_of_hamming():
 
 
 def test_fidelity_budgets_present():
-    assert set(FIDELITY_BUDGETS) == {"quick", "default", "paper"}
-    assert FIDELITY_BUDGETS["paper"].episodes == 500_000
+    assert set(FIDELITIES) == {"quick", "default", "paper"}
+    assert FIDELITIES["paper"].coding.episodes == 500_000  # the paper's
+    assert FIDELITIES["paper"].coding.batch_size == 1  # one episode at a time
 
 
 @pytest.mark.parametrize(

@@ -12,11 +12,10 @@ from torch import Tensor
 from effcomm.agents.ddpg import DDPGConfig
 from effcomm.agents.exploration import EpsilonSchedule
 from effcomm.baselines import lower_bound
+from effcomm.channels import ChannelSpec
 from effcomm.envs.guided_robot import GuidedRobotVecEnv
 from effcomm.evaluation import episode_lengths
-from effcomm.train.checkpoint import evaluate_run, load_run, save_joint, save_separation
 from effcomm.train.guided_robot import (
-    ChannelSpec,
     JointConfig,
     NoiselessConfig,
     TrainedJoint,
@@ -24,6 +23,10 @@ from effcomm.train.guided_robot import (
     config_to_dict,
     default_joint_config,
     default_noiseless_config,
+    evaluate_run,
+    load_trained,
+    save_joint,
+    save_separation,
     train_joint,
     train_noiseless_dqn,
 )
@@ -150,7 +153,7 @@ def test_save_load_round_trip(tmp_path, joint, noiseless):
     assert (run / "result.json").is_file()
     state = torch.load(run / "checkpoint.pt", weights_only=True)
     assert set(state) == {"guide", "scout"}
-    loaded = load_run(run)
+    loaded = load_trained(run)
     for a, b in zip(loaded.agent.guide.parameters(), m.guide.parameters(), strict=True):
         assert torch.equal(a, b)
     direct = episode_lengths(m.make_env(500, seed=11), m.act)
@@ -160,7 +163,7 @@ def test_save_load_round_trip(tmp_path, joint, noiseless):
         tmp_path / "sep", noiseless.table(0), "HC", ChannelSpec("bsc", p_e=0.1), 0.0, {}, L=L,
         t_max=50,
     )  # fmt: skip
-    assert torch.equal(load_run(sep).agent.policy, noiseless.table(0))
+    assert torch.equal(load_trained(sep).agent.policy, noiseless.table(0))
     assert evaluate_run(sep, episodes=200, seed=0).lengths.shape == (200,)
 
 
@@ -204,8 +207,8 @@ def test_env_step_budget_stops_every_member_at_the_same_count():
 
 def test_hamming_initial_code_is_syndrome_decoding_then_a_permutation():
     from effcomm.codes import Hamming74
+    from effcomm.codes.initial_codes import initial_code as _initial_code
     from effcomm.envs.guided_robot import message_index_to_symbols
-    from effcomm.train.guided_robot import _initial_code
 
     words = message_index_to_symbols(torch.arange(128), 7)
     gen = torch.Generator().manual_seed(0)
@@ -302,8 +305,8 @@ def test_interrupted_noiseless_training_resumes_bit_for_bit(tmp_path):
 
 def test_hamming_initial_code_at_m10_decodes_the_extended_code():
     from effcomm.codes import extended_hamming_codebook, hc_mapping
+    from effcomm.codes.initial_codes import initial_code as _initial_code
     from effcomm.envs.guided_robot import message_index_to_symbols
-    from effcomm.train.guided_robot import _initial_code
 
     words = message_index_to_symbols(torch.arange(1024), 10)  # [1024, 10]
     code = _initial_code(
@@ -321,8 +324,9 @@ def test_hamming_initial_code_at_m10_decodes_the_extended_code():
 
 
 def test_extended_hamming_equals_hamming_at_m7_and_is_the_default_above():
+    from effcomm.codes.initial_codes import initial_code as _initial_code
     from effcomm.envs.guided_robot import message_index_to_symbols
-    from effcomm.train.guided_robot import _initial_code, default_joint_config
+    from effcomm.train.guided_robot import default_joint_config
 
     words = message_index_to_symbols(torch.arange(128), 7)
     gen = torch.Generator()

@@ -4,12 +4,11 @@ import pytest
 import torch
 
 from effcomm.baselines import optimal_separation
-from effcomm.channels import BSC
+from effcomm.channels import BSC, ChannelSpec
 from effcomm.codes import hc_mapping
 from effcomm.envs.guided_robot import GuidedRobotVecEnv
 from effcomm.play import play_episodes, trace_episode
-from effcomm.train.checkpoint import play_run, save_separation
-from effcomm.train.guided_robot import ChannelSpec, guide_observation_table
+from effcomm.train.guided_robot import guide_observation_table, play_run, save_separation
 
 
 def test_play_separation_shows_grid_and_codewords():

@@ -4,9 +4,10 @@ import math
 
 import matplotlib.pyplot as plt
 
+from effcomm.experiments.columns import make_tasks
 from effcomm.experiments.plots import plot_figure
-from effcomm.experiments.points import make_tasks
-from effcomm.experiments.registry import FIDELITIES, REGISTRY
+from effcomm.experiments.registry import REGISTRY
+from effcomm.fidelity import FIDELITIES
 
 
 def test_grid_plot_joins_computed_rows_and_marks_stuck_teams(tmp_path, monkeypatch):

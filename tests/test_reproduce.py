@@ -12,13 +12,12 @@ from effcomm.experiments.codebook import codebook_report
 from effcomm.experiments.csvio import read_table
 from effcomm.experiments.reproduce import reproduce
 from effcomm.runs import RunError, load_run
-from effcomm.train import channel_coding as cc
 
 
 @pytest.fixture
-def tiny_budget(monkeypatch):
-    tiny = cc.Budget(episodes=100_000, batch_size=2_000, eval_every=50_000, eval_blocks=2_000)
-    monkeypatch.setitem(cc.FIDELITY_BUDGETS, "quick", tiny)
+def tiny_budget(set_budget):
+    tiny = {"episodes": 100_000, "batch_size": 2_000, "eval_every": 50_000, "eval_blocks": 2_000}
+    set_budget("quick", coding=tiny)
 
 
 def test_learned_coding_columns_train_once_and_are_evaluated_at_every_snr(tmp_path, tiny_budget):
@@ -72,12 +71,11 @@ def test_corrupt_checkpoint_is_reported(tmp_path, tiny_budget):
 
 
 @pytest.fixture
-def tiny_grid_budget(monkeypatch):
-    from effcomm.train import guided_robot as gr
-
-    # (episodes, env steps per member, num_envs, updates per step, epsilon decay[, scout delay])
-    monkeypatch.setitem(gr._JOINT_BUDGETS, "quick", (10**9, 20_000, 64, 1.0, 500.0, 500))
-    monkeypatch.setitem(gr._NOISELESS_BUDGETS, "quick", (10**9, 20_000, 64, 1.0, 500.0))
+def tiny_grid_budget(set_budget):
+    small = {"episodes": 10**9, "env_steps": 20_000, "num_envs": 64, "updates_per_step": 1.0,
+             "epsilon_decay_episodes": 500.0}  # fmt: skip
+    set_budget("quick", joint={**small, "scout_delay_episodes": 500},
+               noiseless=small)  # fmt: skip
 
 
 def test_trained_grid_columns_run_save_and_reload(tmp_path, tiny_grid_budget, capsys):
@@ -127,7 +125,7 @@ def test_the_opt_in_real_max_target_column_trains_only_when_named(tmp_path, tiny
     """``REAL (MAX TARGET)`` is left out of a default run and trains its own recipe when named:
     the 256-256 critic bootstrapped from the best candidate word, in its own run folder."""
     from effcomm.experiments.registry import REGISTRY
-    from effcomm.train.checkpoint import load_run
+    from effcomm.train.guided_robot import load_trained
 
     fig = REGISTRY["awgn_grid_world"]
     assert "REAL (MAX TARGET)" not in [c.name for c in rep.select_columns(fig, None)]
@@ -139,7 +137,7 @@ def test_the_opt_in_real_max_target_column_trains_only_when_named(tmp_path, tiny
     trained = [v for v in table["REAL (MAX TARGET)"] if not math.isnan(v)]
     assert len(trained) == 2 and all(1 <= v <= 200 for v in trained)
     base = tmp_path / "runs" / "awgn_grid_world" / "real_max_target" / "quick-s0"
-    runs = {row: load_run(base / row) for row in ("row0", "row8")}
+    runs = {row: load_trained(base / row) for row in ("row0", "row8")}
     ddpg = runs["row0"].agent.config.guide_ddpg
     assert (ddpg.candidates, ddpg.max_target, ddpg.critic_widths) == (16, True, (256, 256))
     # each SNR is a one-member run of its own seed, its point in its own folder

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from effcomm.experiments import points
+from effcomm.experiments import columns
 from effcomm.experiments import reproduce as rep
 from effcomm.experiments.aggregate import seed_mean_ci, t95
 from effcomm.experiments.csvio import read_table
@@ -21,6 +21,7 @@ from effcomm.experiments.registry import ColumnSpec, CsvSpec, FigureSpec
 from effcomm.experiments.status import format_status, sweep_status
 from effcomm.experiments.store import RESULT_FILE, RUNNING_FILE
 from effcomm.experiments.sweep import SWEEP_FILE
+from effcomm.experiments.tasks import Task, TaskResult
 
 # Cheap columns (no training): 7 rows each, one task per row.
 GRID_COLS = ["OPT (HC)", "OPT (RC)", "LB"]
@@ -109,11 +110,10 @@ def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path):
 
 
 @pytest.fixture
-def tiny_budget(monkeypatch):
-    from effcomm.train import channel_coding as cc
+def tiny_budget(set_budget):
 
-    tiny = cc.Budget(episodes=40_000, batch_size=2_000, eval_every=20_000, eval_blocks=2_000)
-    monkeypatch.setitem(cc.FIDELITY_BUDGETS, "quick", tiny)
+    tiny = {"episodes": 40_000, "batch_size": 2_000, "eval_every": 20_000, "eval_blocks": 2_000}
+    set_budget("quick", coding=tiny)
 
 
 def test_corrupt_result_and_truncated_checkpoint_are_reported_and_rerun(tmp_path, tiny_budget):
@@ -160,14 +160,14 @@ def test_seeds_give_the_mean_and_a_t_interval_across_seeds(tmp_path):
 def test_a_failing_point_is_reported_and_the_sweep_goes_on(tmp_path, monkeypatch, capsys):
     from effcomm.cli import main
 
-    real = points.ROW_KINDS["LB"]
+    real = columns.ROW_FUNCTIONS["LB"]
 
     def lb_failing_on_row_2(task, row):
         if row == 2:
             raise RuntimeError("boom on row 2")
         return real(task, row)
 
-    monkeypatch.setitem(points.ROW_KINDS, "LB", lb_failing_on_row_2)
+    monkeypatch.setitem(columns.ROW_FUNCTIONS, "LB", lb_failing_on_row_2)
     code = main(
         [
             "reproduce",
@@ -209,7 +209,7 @@ def test_a_failing_point_is_reported_and_the_sweep_goes_on(tmp_path, monkeypatch
     assert sweep_status(tmp_path).count("missing") == 2
 
     # The fixed rerun computes only the unfinished points.
-    monkeypatch.setitem(points.ROW_KINDS, "LB", real)
+    monkeypatch.setitem(columns.ROW_FUNCTIONS, "LB", real)
     assert (
         main(
             [
@@ -228,19 +228,17 @@ def test_a_failing_point_is_reported_and_the_sweep_goes_on(tmp_path, monkeypatch
     assert sweep_status(tmp_path).count("done") == 14
 
 
-def test_reproduce_all_skips_figures_with_needs_and_shares_points(tmp_path, monkeypatch):
+def test_reproduce_all_shares_the_points_of_figures_with_one_csv(tmp_path, monkeypatch):
     lb = ColumnSpec("LB", "LB", "LB")
     csv_a = CsvSpec("a.csv", "PE", "grid", "bsc", (0.0, 0.1), (lb,))
     csv_b = CsvSpec("a.csv", "PE", "grid", "bsc", (0.0, 0.1), (lb,), panel="again")
     figs = {
         "one": FigureSpec("one", "one", (csv_a,)),
         "two": FigureSpec("two", "two", (csv_b,)),
-        "vis": FigureSpec("vis", "vis", needs="a drawing"),
     }
     monkeypatch.setattr(rep, "REGISTRY", figs)
     res = rep.reproduce_all(tmp_path, progress=False)
     assert res.computed == 2  # the two figures share a.csv's points
-    assert "figure vis skipped: it needs a drawing" in res.notes
     assert sorted(p.name for p in res.png_paths) == ["one.png", "two.png"]
     assert len(json.loads((tmp_path / SWEEP_FILE).read_text())["tasks"]) == 2
 
@@ -277,13 +275,14 @@ def test_all_rejects_columns_and_status_needs_a_sweep(tmp_path, capsys):
 def test_a_corrupt_shared_noiseless_dqn_is_set_to_train_again(tmp_path):
     import torch
 
-    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+    from effcomm.experiments.registry import REGISTRY
     from effcomm.experiments.store import check_shared_runs, shared_run_folders
+    from effcomm.fidelity import FIDELITIES
     from effcomm.runs import is_finished, save_run
 
     csv = REGISTRY["bsc_grid_world"].csvs[0]
     col = next(c for c in csv.columns if c.name == "HAMMING (HC)")
-    (task,) = points.make_tasks(csv, col, 0, FIDELITIES["quick"], "cpu", str(tmp_path))
+    (task,) = columns.make_tasks(csv, col, 0, FIDELITIES["quick"], "cpu", str(tmp_path))
     (folder,) = shared_run_folders(task)
     assert folder == tmp_path / "runs" / "noiseless_dqn" / "quick-s0-delta0"
     save_run(folder, {"kind": "separation"}, {"p": torch.zeros(3)}, {"ok": True})
@@ -307,11 +306,12 @@ def _kill_worker_on_row_2(task):
 
 def test_a_dying_worker_fails_only_its_own_task(tmp_path):
     from effcomm.experiments.backends import run_local
-    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+    from effcomm.experiments.registry import REGISTRY
+    from effcomm.fidelity import FIDELITIES
 
     csv = REGISTRY["bsc_grid_world"].csvs[0]
     col = next(c for c in csv.columns if c.name == "LB")
-    tasks = points.make_tasks(csv, col, 0, FIDELITIES["quick"], "cpu", str(tmp_path))[1:4]
+    tasks = columns.make_tasks(csv, col, 0, FIDELITIES["quick"], "cpu", str(tmp_path))[1:4]
     outcomes = {}
     run_local(
         tasks,
@@ -370,16 +370,16 @@ def test_a_full_disk_mid_run_is_a_clear_error_and_finished_points_are_kept(
 
 
 def test_column_values_average_seeds_by_x_and_skip_failed_tasks():
-    from effcomm.experiments.registry import FIDELITIES
+    from effcomm.fidelity import FIDELITIES
     from effcomm.stats import Estimate
 
     col = ColumnSpec("A2C", "A2C", "A2C")
     csv = CsvSpec("conv.csv", "Step", "coding", "awgn", (), (col,))
     fid = FIDELITIES["quick"]
-    tasks = [points.Task(csv, col, (0,), s, fid) for s in range(3)]
+    tasks = [Task(csv, col, (0,), s, fid) for s in range(3)]
 
     def res(xs, vs):
-        return points.TaskResult([Estimate(v, math.nan, 0) for v in vs], [{}] * len(vs), xs)
+        return TaskResult([Estimate(v, math.nan, 0) for v in vs], [{}] * len(vs), xs)
 
     seeded = [
         (tasks[0], res([0, 10], [0.9, 0.5])),
@@ -400,102 +400,11 @@ def column_values_of(seeded, xs):
     return column_values(seeded, xs, {x: i for i, x in enumerate(xs)})
 
 
-def test_a_trained_column_hash_covers_its_agents_settings(monkeypatch):
-    """A point reruns when any setting of its trainer changes, not only its budget table."""
-    import dataclasses
-
-    from effcomm.experiments.registry import FIDELITIES, REGISTRY
-    from effcomm.experiments.store import task_hash
-    from effcomm.train import guided_robot as gr
-
-    csv = REGISTRY["bsc_grid_world"].csvs[0]
-    quick = FIDELITIES["quick"]
-    cols = {c.name: c for c in csv.columns}
-    joint, sep = (points.make_tasks(csv, cols[n], 0, quick, "cpu")[0]
-                  for n in ("BINARY", "HAMMING (HC)"))  # fmt: skip
-    before = task_hash(joint), task_hash(sep)
-    monkeypatch.setattr(gr, "_FAST_SCOUT", dataclasses.replace(gr._FAST_SCOUT, lr=3e-4))
-    assert task_hash(joint) != before[0]
-    assert task_hash(sep) == before[1]  # the noiseless DQN has no scout
-    monkeypatch.setattr(gr, "_FAST_DQN", dataclasses.replace(gr._FAST_DQN, lr=3e-4))
-    assert task_hash(sep) != before[1]
-
-
-def test_a_joint_column_hash_covers_the_settings_its_m_chooses(monkeypatch):
-    """At M = 10 the scout decodes an extended code: changing that code's name reruns the M = 10
-    points and leaves the M = 7 ones."""
-    import dataclasses
-
-    from effcomm.experiments.registry import FIDELITIES, REGISTRY
-    from effcomm.experiments.store import task_hash
-    from effcomm.train import guided_robot as gr
-
-    m7, m10 = REGISTRY["bw_affec"].csvs
-    assert (m7.M, m10.M) == (7, 10)
-    quick = FIDELITIES["quick"]
-    tasks = [points.make_tasks(c, c.columns[0], 0, quick, "cpu")[0] for c in (m7, m10)]
-    before = [task_hash(t) for t in tasks]
-    real = next(c for c in m10.columns if c.kind == "REAL")
-    before_real = task_hash(points.make_tasks(m10, real, 0, quick, "cpu")[0])
-    original = gr.default_joint_config
-
-    def renamed(fidelity, *a, M=7, **kw):
-        cfg = original(fidelity, *a, M=M, **kw)
-        return dataclasses.replace(cfg, scout_init_code="extended-hamming") if M > 7 else cfg
-
-    monkeypatch.setattr(gr, "default_joint_config", renamed)
-    assert task_hash(tasks[0]) == before[0]
-    assert task_hash(tasks[1]) != before[1]
-    assert task_hash(points.make_tasks(m10, real, 0, quick, "cpu")[0]) != before_real
-
-
-def test_a_bursty_joint_column_hash_covers_its_scout_input(monkeypatch):
-    """Over bursty noise the default scout observes the scaled LLR: going back to the raw
-    output reruns the BN joint points and leaves the BSC ones."""
-    import dataclasses
-
-    from effcomm.experiments.registry import FIDELITIES, REGISTRY
-    from effcomm.experiments.store import task_hash
-    from effcomm.train import guided_robot as gr
-
-    quick = FIDELITIES["quick"]
-    bn, bsc = REGISTRY["bn_grid_world"].csvs[0], REGISTRY["bsc_grid_world"].csvs[0]
-    tasks = [points.make_tasks(c, c.columns[0], 0, quick, "cpu")[0] for c in (bn, bsc)]
-    assert [t.column.kind for t in tasks] == ["BINARY", "BINARY"]
-    before = [task_hash(t) for t in tasks]
-    original = gr.default_joint_config
-
-    def raw(*a, **kw):
-        return dataclasses.replace(original(*a, **kw), scout_input="output")
-
-    monkeypatch.setattr(gr, "default_joint_config", raw)
-    assert task_hash(tasks[0]) != before[0]
-    assert task_hash(tasks[1]) == before[1]
-
-
-def test_the_real_max_target_column_hash_covers_its_recipe(monkeypatch):
-    """``REAL (MAX TARGET)`` hashes its own DDPG options: changing the recipe reruns its points
-    and leaves REAL's."""
-    from effcomm.experiments.registry import FIDELITIES, REGISTRY
-    from effcomm.experiments.store import task_hash
-    from effcomm.train import guided_robot as gr
-
-    csv = REGISTRY["awgn_grid_world"].csvs[0]
-    cols = {c.name: c for c in csv.columns}
-    quick = FIDELITIES["quick"]
-    real, maxq = (points.make_tasks(csv, cols[n], 0, quick, "cpu")[0]
-                  for n in ("REAL", "REAL (MAX TARGET)"))  # fmt: skip
-    before = task_hash(real), task_hash(maxq)
-    recipes = {**gr.REAL_RECIPES, "max-target": {**gr.REAL_RECIPES["max-target"], "candidates": 8}}
-    monkeypatch.setattr(gr, "REAL_RECIPES", recipes)
-    assert task_hash(real) == before[0]
-    assert task_hash(maxq) != before[1]
-
-
 def test_every_task_of_the_registry_has_a_hash():
-    """Each column kind (opt-in and convergence columns included) resolves its trainer's config."""
-    from effcomm.experiments.registry import FIDELITIES, JOINT_KINDS, REGISTRY
+    """Each column kind (opt-in and convergence columns included) resolves its trainer."""
+    from effcomm.experiments.registry import JOINT_KINDS, REGISTRY
     from effcomm.experiments.store import task_hash
+    from effcomm.fidelity import FIDELITIES
     from effcomm.train.guided_robot import REAL_RECIPES
 
     assert {recipe for _, recipe in JOINT_KINDS.values()} <= set(REAL_RECIPES)
@@ -504,9 +413,8 @@ def test_every_task_of_the_registry_has_a_hash():
         for fig in REGISTRY.values()
         for csv in fig.csvs
         for col in csv.columns
-        if col.available
         for name in ("quick", "default")
-        for t in points.make_tasks(csv, col, 0, FIDELITIES[name], "cpu")
+        for t in columns.make_tasks(csv, col, 0, FIDELITIES[name], "cpu")
     }
     assert len(hashes) > 200
 
@@ -516,23 +424,24 @@ def test_a_split_column_is_a_task_per_row_in_its_own_folder():
     column that is not joint learning."""
     from dataclasses import replace
 
-    from effcomm.experiments.registry import FIDELITIES, REGISTRY
+    from effcomm.experiments.registry import REGISTRY
     from effcomm.experiments.store import task_folder, task_hash
+    from effcomm.fidelity import FIDELITIES
 
     csv = REGISTRY["awgn_grid_world"].csvs[0]
     cols = {c.name: c for c in csv.columns}
     for name, rows in (("quick", (0, 8)), ("default", tuple(range(len(csv.points))))):
-        tasks = points.make_tasks(csv, cols["REAL (MAX TARGET)"], 0, FIDELITIES[name], "cpu")
+        tasks = columns.make_tasks(csv, cols["REAL (MAX TARGET)"], 0, FIDELITIES[name], "cpu")
         assert tuple(r for t in tasks for r in t.rows) == rows
         assert all(len(t.rows) == 1 for t in tasks)
         assert (
             len({task_folder(t) for t in tasks}) == len({task_hash(t) for t in tasks}) == len(rows)
         )
         assert [task_folder(t).name for t in tasks] == [f"row{r}" for r in rows]
-    (real,) = points.make_tasks(csv, cols["REAL"], 0, FIDELITIES["default"], "cpu")
+    (real,) = columns.make_tasks(csv, cols["REAL"], 0, FIDELITIES["default"], "cpu")
     assert real.rows == tuple(range(len(csv.points)))  # the paper's columns: one ensemble
     with pytest.raises(RuntimeError, match="split_rows needs a joint-learning kind"):
-        points.make_tasks(csv, replace(cols["OPT (HC)"], split_rows=True), 0,
+        columns.make_tasks(csv, replace(cols["OPT (HC)"], split_rows=True), 0,
                           FIDELITIES["quick"], "cpu")  # fmt: skip
 
 

@@ -22,7 +22,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    from effcomm.experiments.registry import FIDELITIES
+    from effcomm.fidelity import FIDELITIES
 
     parser = _Parser(prog="effcomm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -104,14 +104,12 @@ def _cmd_list() -> int:
 
     for fig in REGISTRY.values():
         print(f"{fig.name}: {fig.caption}")
-        if fig.needs:
-            print(f"  needs {fig.needs}")
         if fig.draws_from:
             print(f"  (figure only, no CSV) drawn from the {fig.draws_from} agents of the same OUT")
         for csv in fig.csvs:
             print(f"  Data/{csv.file}  x = {csv.x}")
             for col in csv.columns:
-                state = "available" if col.available else f"needs {col.needs}"
+                state = "available"
                 tag = " [extra]" if col.extra else ""
                 if col.opt_in:
                     state += " (opt-in: only when named in --columns)"
@@ -122,7 +120,7 @@ def _cmd_list() -> int:
 
 
 def _check_device(device: str) -> str:
-    from effcomm.experiments.reproduce import UsageError
+    from effcomm.errors import UsageError
 
     if device not in ("cpu", "cuda") and not device.startswith("cuda:"):
         raise UsageError(f"--device must be cpu or cuda, got {device!r}")
@@ -138,7 +136,7 @@ def _check_device(device: str) -> str:
 
 def _parse_rows(text: str) -> list[float]:
     """``--rows 6,9`` -> ``[6.0, 9.0]``, or :class:`UsageError` naming the bad value."""
-    from effcomm.experiments.reproduce import UsageError
+    from effcomm.errors import UsageError
 
     values = []
     for part in (p.strip() for p in text.split(",")):
@@ -150,8 +148,8 @@ def _parse_rows(text: str) -> list[float]:
 
 
 def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
+    from effcomm.errors import UsageError
     from effcomm.experiments.reproduce import (
-        UsageError,
         check_options,
         check_writable,
         figure_spec,
@@ -211,9 +209,6 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         return 130
     for note in result.notes:
         print(f"note: {note}")
-    if result.skipped:
-        names = ", ".join(dict.fromkeys(c.name for c in result.skipped))
-        print(f"skipped (not implemented yet): {names}")
     if result.gains:
         print("average SNR gains (dB): over HAMMING | gap to SP59 | gap to AE (KNOWN CHANNEL)")
         for file, col, g, sp, ae in result.gains:
@@ -266,14 +261,14 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from effcomm.experiments.reproduce import UsageError
+    from effcomm.errors import UsageError
     from effcomm.runs import RunError, is_finished
 
     if args.episodes < 1:
         raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
     if not is_finished(args.run_dir):
         raise RunError(f"{args.run_dir} is not a finished run folder (no readable result.json)")
-    from effcomm.train.checkpoint import evaluate_run, play_run
+    from effcomm.train.guided_robot import evaluate_run, play_run
 
     try:
         if args.command == "play":
@@ -301,7 +296,7 @@ def _cmd_codebook(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``effcomm`` console script."""
-    from effcomm.experiments.reproduce import UsageError
+    from effcomm.errors import UsageError
     from effcomm.runs import RunError
 
     argv = list(sys.argv[1:] if argv is None else argv)

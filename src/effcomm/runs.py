@@ -53,16 +53,51 @@ def _write_json(path: Path, obj: dict[str, Any]) -> None:
     atomic_write(path, lambda tmp: tmp.write_text(json.dumps(obj, indent=2, default=str) + "\n"))
 
 
+def _jsonable(obj: Any) -> Any:
+    """``obj`` with arrays and tensors turned into lists (as JSON will hold it)."""
+
+    def default(o: Any) -> Any:
+        if hasattr(o, "tolist"):
+            return o.tolist()
+        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+    return json.loads(json.dumps(obj, default=default))
+
+
+def _to_cpu(state: Any) -> Any:
+    """``state`` with every tensor detached and on the CPU (nested dicts and lists)."""
+    if isinstance(state, torch.Tensor):
+        return state.detach().cpu()
+    if isinstance(state, dict):
+        return {k: _to_cpu(v) for k, v in state.items()}
+    if isinstance(state, list | tuple):
+        return type(state)(_to_cpu(v) for v in state)
+    return state
+
+
 def save_run(
     run_dir: str | Path, config: dict[str, Any], state: dict[str, Any], result: dict[str, Any]
 ) -> Path:
-    """Write a finished run: config (with its hash), checkpoint, then the result."""
+    """Write a finished run: config (with its hash), checkpoint, then the result.
+
+    Args:
+        run_dir: created if missing.
+        config: what was trained (tensors and arrays are written as lists).
+        state: name -> state dict (or other ``torch.save``-able data); tensors are saved on
+            the CPU, loadable with ``torch.load(..., weights_only=True)``.
+        result: metrics (as ``config``).
+
+    Returns:
+        ``run_dir`` as a :class:`~pathlib.Path`.
+    """
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / RESULT).unlink(missing_ok=True)  # a run being rewritten is not finished
+    config = _jsonable(config)
     _write_json(run_dir / CONFIG, {**config, "config_hash": config_hash(config)})
-    atomic_write(run_dir / CHECKPOINT, lambda tmp: torch.save(state, tmp))
-    _write_json(run_dir / RESULT, result)
+    cpu = _to_cpu(state)
+    atomic_write(run_dir / CHECKPOINT, lambda tmp: torch.save(cpu, tmp))
+    _write_json(run_dir / RESULT, _jsonable(result))
     return run_dir
 
 

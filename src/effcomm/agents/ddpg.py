@@ -7,7 +7,7 @@ the identity. The critic ``Q_theta(o, m)`` sees the normalised message, and the 
 flows through the normalisation. Exploration adds Ornstein-Uhlenbeck noise to the actor output
 *before* normalising, as Algorithm "robot_awgn" does.
 
-Options that go beyond the paper (all off by default; bench/README.md has their measurements):
+Options that go beyond the paper (all off by default; studies/README.md has their measurements):
 ``candidates`` lets the BPSK words, the BINARY guide's alphabet, take part in exploration and in
 the actor step; ``max_target`` bootstraps the critic from the best of those words, not only from
 the actor's message; ``critic_hidden`` sizes the critic apart from the actor; and
@@ -38,7 +38,7 @@ class DDPGConfig:
     #: hidden widths of actor and critic.
     hidden: tuple[int, ...] = PAPER_HIDDEN
     #: hidden widths of the critic alone (None: ``hidden``). The critic must rank the messages
-    #: of every state: ``bench/real_critic.py`` measures how often its best word is right.
+    #: of every state: ``studies/real_critic.py`` measures how often its best word is right.
     critic_hidden: tuple[int, ...] | None = None
     #: weights ~ N(0, init_std^2); None = PyTorch's default initialisation.
     init_std: float | None = PAPER_INIT_STD
@@ -60,7 +60,7 @@ class DDPGConfig:
     ou_sigma: float = 0.2
     #: where the exploration noise goes. ``"actor"``: on the actor output, before normalising
     #: (Algorithm "robot_awgn"), so its effect shrinks as the output grows (a trained guide's
-    #: output norms differ widely between states, bench/README.md). ``"message"``: on the
+    #: output norms differ widely between states, studies/README.md). ``"message"``: on the
     #: normalised message, which is then normalised again, so the noise is ``ou_sigma`` per
     #: channel use whatever the scale.
     noise_on: str = "actor"

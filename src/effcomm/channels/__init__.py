@@ -14,12 +14,15 @@ from effcomm.channels.burst import BurstNoise
 from effcomm.channels.erasure import Erasure
 from effcomm.channels.mac import MultipleAccessAWGN
 from effcomm.channels.noiseless import Noiseless
+from effcomm.channels.spec import SIGMA_B, ChannelSpec
 
 __all__ = [
     "AWGN",
     "BSC",
+    "SIGMA_B",
     "BurstNoise",
     "Channel",
+    "ChannelSpec",
     "Erasure",
     "MultipleAccessAWGN",
     "Noiseless",

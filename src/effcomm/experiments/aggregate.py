@@ -10,7 +10,8 @@ import numpy as np
 from scipy import stats as sps
 
 from effcomm.experiments.csvio import CI_SUFFIX
-from effcomm.experiments.points import EXACT_KINDS, Task, TaskResult
+from effcomm.experiments.registry import EXACT_KINDS
+from effcomm.experiments.tasks import Task, TaskResult
 
 __all__ = ["column_values", "seed_mean_ci", "t95"]
 

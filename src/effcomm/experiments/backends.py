@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
 
-from effcomm.experiments.points import Task, TaskResult, compute_task
+from effcomm.experiments.columns import compute_task
 from effcomm.experiments.store import (
     RESULT_FILE,
     RUNNING_FILE,
@@ -38,6 +38,7 @@ from effcomm.experiments.store import (
     write_result,
     write_task,
 )
+from effcomm.experiments.tasks import Task, TaskResult
 from effcomm.io import atomic_write
 
 __all__ = [

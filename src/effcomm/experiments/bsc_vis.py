@@ -30,9 +30,14 @@ from effcomm.channels import BSC
 from effcomm.codes import hc_mapping
 from effcomm.envs import GuidedRobotVecEnv
 from effcomm.envs.guided_robot import MOVES
-from effcomm.experiments.points import GRID_L, GRID_T_MAX, Task, run_dir
+from effcomm.experiments.grid_columns import noiseless_tables, train_joint_rows
+from effcomm.experiments.registry import REGISTRY
+from effcomm.experiments.tasks import GRID_L, GRID_T_MAX, Task, run_dir
+from effcomm.fidelity import get_fidelity
 from effcomm.io import atomic_write
 from effcomm.play import EpisodeTrace, render_episode, trace_episode
+from effcomm.runs import is_finished
+from effcomm.train.guided_robot import load_trained
 
 __all__ = ["VIS_P_E", "VisResult", "pick_episode", "plot_bsc_vis", "reproduce_bsc_vis"]
 
@@ -162,20 +167,15 @@ def plot_bsc_vis(separate: EpisodeTrace, joint: EpisodeTrace, path: str | Path) 
 
 def _agents(out: Path, fidelity_name: str, seed: int, device: str):
     """The bsc_grid_world BINARY member at p_e = 0.2 and the noiseless DQN (loaded or trained)."""
-    from effcomm.experiments.grid_columns import noiseless_tables, train_joint_rows
-    from effcomm.experiments.registry import FIDELITIES, REGISTRY
-    from effcomm.runs import is_finished
-    from effcomm.train.checkpoint import load_run
-
     grid = REGISTRY["bsc_grid_world"]
     csv = next(c for c in grid.csvs if c.delta == 0.0)
     col = next(c for c in csv.columns if c.kind == "BINARY")
     row = list(csv.points).index(VIS_P_E)
-    task = Task(csv, col, (row,), seed, FIDELITIES[fidelity_name], device, str(out))
+    task = Task(csv, col, (row,), seed, get_fidelity(fidelity_name), device, str(out))
     folder = run_dir(task) / f"row{row}"
     notes = []
     if is_finished(folder):
-        joint = load_run(folder).agent
+        joint = load_trained(folder).agent
         notes.append(f"joint agent loaded from {folder}")
     else:
         joint = train_joint_rows(task)[0]

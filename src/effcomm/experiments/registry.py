@@ -1,4 +1,4 @@
-"""The figure registry: the reproduction contract of DESIGN.md as data.
+"""The figure registry: the reproduction contract of docs/design.md as data.
 
 Each figure of the paper writes one or more CSV files under ``OUT/Data`` with the paper's file and
 column names (the x column first, extra columns of our own after the paper's, 95% half-widths as
@@ -12,23 +12,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 __all__ = [
-    "FIDELITIES",
+    "EXACT_KINDS",
     "JOINT_KINDS",
     "REGISTRY",
+    "ROW_KINDS",
     "ColumnSpec",
     "CsvSpec",
-    "Fidelity",
     "FigureSpec",
-    "Needs",
 ]
-
-
-class Needs:
-    """Capabilities a column may need that a later issue provides (None = available now)."""
-
-    JOINT = "joint learning of acting and communicating (guided-robot agents, issue #3)"
-    SEPARATE = "a DQN trained on the noiseless MDP (separate learning, issue #3)"
-    CH_CODING = "learned transmitters and receivers (channel-coding agents, issue #4)"
 
 
 @dataclass(frozen=True)
@@ -41,7 +32,6 @@ class ColumnSpec:
         mapping: "HC" or "RC" for the Hamming-based grid-world schemes.
         delta: transition noise of this column, where it differs from the CSV's (the *_NOISY
             columns of bsc_grid_world.csv).
-        needs: None when the column can be computed now, else the capability it waits for.
         extra: True for our columns beyond the paper's (written after them).
         opt_in: True for a column computed only when named (``--columns``), never by default:
             its training costs far more than the fidelity's budget of the figure.
@@ -56,14 +46,9 @@ class ColumnSpec:
     label: str
     mapping: str | None = None
     delta: float | None = None
-    needs: str | None = None
     extra: bool = False
     opt_in: bool = False
     split_rows: bool = False
-
-    @property
-    def available(self) -> bool:
-        return self.needs is None
 
 
 @dataclass(frozen=True)
@@ -102,7 +87,6 @@ class FigureSpec:
     name: str
     caption: str
     csvs: tuple[CsvSpec, ...] = field(default_factory=tuple)
-    needs: str | None = None  # what a figure that cannot be computed yet is missing
     #: a figure with no CSV of its own, drawn after ``draws_from``'s sweep from its runs in the
     #: same OUT by ``drawer`` ("module:function", called as ``f(out, fidelity, seed, device)``
     #: and returning an object with ``png_path`` and ``notes``).
@@ -117,39 +101,6 @@ class FigureSpec:
                 seen.setdefault(col.name, col)
         return list(seen.values())
 
-
-@dataclass(frozen=True)
-class Fidelity:
-    """Budgets of one fidelity level.
-
-    Attributes:
-        eval_episodes: grid-world evaluation episodes per point (the paper: 10K).
-        bler_max_errors: BLER Monte Carlo stops at this many block errors...
-        bler_max_blocks: ...or at this many blocks.
-        joint_snr_stride: the joint-learning columns (``JOINT_KINDS``) of the grid-world SNR
-            sweeps are trained at every this-many-th SNR (the others stay empty in the CSV):
-            ``quick`` trains 2 of the 9 (0 and 23 dB), which keeps bn_grid_world within 10
-            minutes (3 of 9 took 12.5 minutes on a loaded machine).
-    """
-
-    name: str
-    eval_episodes: int
-    bler_max_errors: int
-    bler_max_blocks: int
-    joint_snr_stride: int = 1
-
-
-FIDELITIES: dict[str, Fidelity] = {
-    "quick": Fidelity(
-        "quick",
-        eval_episodes=2_000,
-        bler_max_errors=200,
-        bler_max_blocks=100_000,
-        joint_snr_stride=8,
-    ),
-    "default": Fidelity("default", 10_000, 200, 10_000_000),
-    "paper": Fidelity("paper", 10_000, 200, 10_000_000),
-}
 
 _PE = tuple(np.round(np.arange(0.0, 0.301, 0.05), 2).tolist())
 _SNR_GRID = (0.0, 3.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0, 23.0)
@@ -168,6 +119,10 @@ _SEP = "Separate learning and communication / {}"
 _OPT = "Optimal actions with Hamming code / {}"
 _LB = "Optimal actions without noise"
 
+#: Column kinds computed row by row (each row an independent task).
+ROW_KINDS = frozenset({"LB", "OPT", "HAMMING", "HAMMING_SOFT", "SP59", "NORMAL_APPROX"})
+#: Kinds that are computed exactly (no Monte Carlo, so no ``_CI95`` column).
+EXACT_KINDS = frozenset({"LB", "SP59", "NORMAL_APPROX"})
 #: column kind -> (guide, ``REAL_RECIPES`` key) of the joint-learning columns.
 JOINT_KINDS: dict[str, tuple[str, str]] = {
     "BINARY": ("binary", "paper-ddpg"),

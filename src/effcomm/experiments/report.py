@@ -573,7 +573,7 @@ def write_report(out: str | Path) -> tuple[Path, list[Claim]]:
     Raises:
         UsageError: ``out`` is not a folder.
     """
-    from effcomm.experiments.reproduce import UsageError
+    from effcomm.errors import UsageError
 
     out = Path(out)
     if not out.is_dir():

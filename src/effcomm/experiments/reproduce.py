@@ -13,25 +13,20 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from effcomm.errors import UsageError
 from effcomm.experiments.aggregate import column_values
 from effcomm.experiments.backends import BACKENDS, task_key
+from effcomm.experiments.columns import make_tasks
 from effcomm.experiments.csvio import CI_SUFFIX, read_table, write_table
 from effcomm.experiments.gains import gain_rows, write_gains
-from effcomm.experiments.points import EXACT_KINDS, Task, make_tasks, x_value
-from effcomm.experiments.registry import (
-    FIDELITIES,
-    REGISTRY,
-    ColumnSpec,
-    CsvSpec,
-    Fidelity,
-    FigureSpec,
-)
+from effcomm.experiments.registry import EXACT_KINDS, REGISTRY, ColumnSpec, CsvSpec, FigureSpec
 from effcomm.experiments.sweep import Failure, SweepRun, record_sweep, run_sweep
+from effcomm.experiments.tasks import Task, x_value
+from effcomm.fidelity import FIDELITIES, Fidelity
 
 __all__ = [
     "MAX_SEEDS",
     "ReproduceResult",
-    "UsageError",
     "check_options",
     "check_writable",
     "figure_spec",
@@ -47,17 +42,12 @@ __all__ = [
 MAX_SEEDS = 1000
 
 
-class UsageError(ValueError):
-    """Bad input to ``reproduce``: the CLI prints it as one line and exits with status 2."""
-
-
 @dataclass
 class ReproduceResult:
     """Where the outputs went, and what was left out."""
 
     csv_paths: list[Path] = field(default_factory=list)
     png_path: Path | None = None
-    skipped: list[ColumnSpec] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     gains_path: Path | None = None
     gains: list[list] = field(default_factory=list)
@@ -89,20 +79,10 @@ def select_csvs(fig: FigureSpec, requested: list[str] | None) -> FigureSpec:
 
 
 def select_columns(fig: FigureSpec, requested: list[str] | None) -> list[ColumnSpec]:
-    """The columns to compute: ``requested`` (validated) or every column available now that is
-    not opt-in."""
-    if fig.needs is not None:
-        raise UsageError(f"figure {fig.name!r} needs {fig.needs}, which is not implemented yet")
+    """The columns to compute: ``requested`` (validated) or every column that is not opt-in."""
     known = {c.name: c for c in fig.columns()}
-    available = [c.name for c in known.values() if c.available]
     if requested is None:
-        available = [n for n in available if not known[n].opt_in]
-        if not available:
-            needs = sorted({c.needs for c in known.values()})
-            raise UsageError(
-                f"figure {fig.name!r} has no column available yet: it needs " + "; ".join(needs)
-            )
-        return [known[n] for n in available]
+        return [c for c in known.values() if not c.opt_in]
     chosen = []
     for name in requested:
         if name not in known:
@@ -110,13 +90,7 @@ def select_columns(fig: FigureSpec, requested: list[str] | None) -> list[ColumnS
                 f"unknown column {name!r} for figure {fig.name!r}; valid columns: "
                 + ", ".join(known)
             )
-        col = known[name]
-        if not col.available:
-            raise UsageError(
-                f"column {name!r} needs {col.needs}, not implemented yet; available now: "
-                + (", ".join(available) or "none")
-            )
-        chosen.append(col)
+        chosen.append(known[name])
     return chosen
 
 
@@ -345,8 +319,8 @@ def reproduce(
         figure: the paper's figure label without ``fig:`` (see :data:`REGISTRY`).
         out: output folder.
         fidelity: "quick", "default" or "paper" (see :data:`FIDELITIES`).
-        columns: the columns to compute; default: all that are available now, except the
-            opt-in ones (``ColumnSpec.opt_in``), which run only when named.
+        columns: the columns to compute; default: all except the opt-in ones
+            (``ColumnSpec.opt_in``), which run only when named.
         seed: base seed; the same seed gives the same CSV on CPU, whatever ``jobs``.
         jobs: worker processes of the local backend.
         device: "cpu" or "cuda".
@@ -367,7 +341,7 @@ def reproduce(
         are NaN), the other points are written.
 
     Raises:
-        UsageError: unknown figure, column, fidelity or backend, or a column not available yet.
+        UsageError: unknown figure, column, fidelity or backend.
     """
     fig = select_csvs(figure_spec(figure), csvs)
     if fig.drawer is not None and rows is not None:
@@ -375,9 +349,7 @@ def reproduce(
     if fig.drawer is not None:
         return _draw(fig, out, fidelity, seed, device, columns, ReproduceResult())
     chosen = select_columns(fig, columns)
-    chosen_names = {c.name for c in chosen}
     result = ReproduceResult()
-    result.skipped = [c for c in fig.columns() if c.name not in chosen_names and not c.available]
     if columns is None:
         _note_opt_in(fig, result)
     picked = select_rows(fig, rows)
@@ -389,7 +361,7 @@ def reproduce(
 
 def _note_opt_in(fig: FigureSpec, result: ReproduceResult) -> None:
     """Say which opt-in columns a default selection leaves out."""
-    names = [c.name for c in fig.columns() if c.opt_in and c.available]
+    names = [c.name for c in fig.columns() if c.opt_in]
     if names:
         result.notes.append(
             f"{fig.name}: opt-in columns not computed (name them in --columns): "
@@ -409,11 +381,9 @@ def reproduce_all(
     address: str | None = None,
     command: list[str] | None = None,
 ) -> ReproduceResult:
-    """Every figure of the registry with every column available now (not the opt-in ones), as
-    one sweep.
+    """Every figure of the registry with every column but the opt-in ones, as one sweep.
 
-    Figures that need what is not implemented (``FigureSpec.needs``) are skipped with a note;
-    points shared by figures (``awgn_grid_world.csv`` of ``awgn_grid_world`` and ``bw_affec``)
+    Points shared by figures (``awgn_grid_world.csv`` of ``awgn_grid_world`` and ``bw_affec``)
     are computed once. Arguments as :func:`reproduce`.
     """
     plan = []
@@ -421,16 +391,8 @@ def reproduce_all(
     for fig in REGISTRY.values():
         if fig.drawer is not None:
             continue  # drawn after the sweep, from the runs of the figure it draws from
-        if fig.needs is not None:
-            result.notes.append(f"figure {fig.name} skipped: it needs {fig.needs}")
-            continue
-        cols = [c for c in fig.columns() if c.available and not c.opt_in]
-        result.skipped += [c for c in fig.columns() if not c.available]
         _note_opt_in(fig, result)
-        if not cols:
-            result.notes.append(f"figure {fig.name} skipped: no column is available yet")
-            continue
-        plan.append((fig, cols))
+        plan.append((fig, [c for c in fig.columns() if not c.opt_in]))
     result = _reproduce(
         plan, out, fidelity, seed, seeds, jobs, device, progress, backend, address, command,
         "all", result,

@@ -44,7 +44,7 @@ def sweep_status(out: str | Path) -> SweepStatus:
     Raises:
         UsageError: ``out`` holds no sweep record.
     """
-    from effcomm.experiments.reproduce import UsageError
+    from effcomm.errors import UsageError
 
     out = Path(out)
     data = load_sweep(out)

@@ -1,12 +1,12 @@
 """Point folders of a sweep: one per task, holding its config (with a hash) and its result.
 
-A task (:class:`~effcomm.experiments.points.Task`) is one row of a column (LB, OPT, HAMMING,
+A task (:class:`~effcomm.experiments.tasks.Task`) is one row of a column (LB, OPT, HAMMING,
 bounds) or all rows of a column that trains one model or one batched ensemble for the whole
 column (learned codes, guided-robot agents), or one row of such a column where it trains a
 member per row (``ColumnSpec.split_rows``). Its folder is
 
 - ``OUT/runs/<csv stem>/<column>/<fidelity>-s<seed>/`` for a column task: the folder where the
-  trainer also keeps its model(s) (:func:`effcomm.experiments.points.run_dir`);
+  trainer also keeps its model(s) (:func:`effcomm.experiments.tasks.run_dir`);
 - ``OUT/runs/<csv stem>/<column>/<fidelity>-s<seed>/row<i>/`` for a row task (for a split
   column, the folder of its member too).
 
@@ -21,7 +21,6 @@ detected on the next run and the point recomputed.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import hashlib
 import json
 import math
@@ -33,11 +32,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import effcomm
-from effcomm.experiments.points import ROW_KINDS, TRAIN_STATE, Task, TaskResult, task_folder
-from effcomm.experiments.registry import JOINT_KINDS
+from effcomm.experiments.columns import trainer_key
+from effcomm.experiments.grid_columns import noiseless_folder
+from effcomm.experiments.tasks import TRAIN_STATE, Task, TaskResult, task_folder
 from effcomm.io import atomic_write
-from effcomm.runs import MetricsLog, config_hash
+from effcomm.runs import RESULT, MetricsLog, RunError, config_hash, is_finished, load_run
 from effcomm.stats import Estimate
 
 __all__ = [
@@ -79,49 +78,15 @@ class CorruptPointError(ValueError):
     """A result file (or a file it vouches for) that cannot be trusted."""
 
 
-def _budget(task: Task) -> Any:
-    """The training settings behind a trained column (part of its hash: new settings rerun)."""
-    from effcomm.experiments.points import COLUMN_KINDS
-
-    name = task.fidelity.name
-    if task.column.kind in COLUMN_KINDS:
-        from effcomm.train.channel_coding import FIDELITY_BUDGETS
-
-        budget = FIDELITY_BUDGETS.get(name)
-        return dataclasses.asdict(budget) if budget is not None else None
-    if task.column.kind in ROW_KINDS:
-        return None
-    from effcomm.train import guided_robot as gr
-
-    # The whole config of the fidelity (agents, schedules, budgets), not only its budget
-    # table: a changed learning rate or scout setting must rerun the point too.
-    if task.column.kind == "HAMMING_DQN":
-        cfg = gr.default_noiseless_config(name)
-    else:
-        # the guide, M and the channel kind choose settings too (the scout's code at M > 7,
-        # its input over bursty noise)
-        kind = task.column.kind
-        # the convergence columns (kind = their name, e.g. "REAL AWGN") train the paper's recipe
-        fallback = ("real" if "REAL" in kind else "binary", "paper-ddpg")
-        guide, recipe = JOINT_KINDS.get(kind, fallback)
-        real = guide == "real"
-        if task.csv.channel == "bn":
-            channels = (gr.ChannelSpec("bn", snr_db=0.0, p_b=task.csv.p_b),)
-        elif real:
-            channels = (gr.ChannelSpec("awgn", snr_db=0.0),)
-        else:
-            channels = (gr.ChannelSpec("bsc"),)
-        cfg = gr.default_joint_config(name, channels, guide=guide, M=task.csv.M, real_recipe=recipe)
-    d = gr.config_to_dict(cfg)
-    for per_point in ("channels", "deltas", "seed", "guide", "M"):
-        d.pop(per_point, None)
-    return d
-
-
 def task_config(task: Task) -> dict[str, Any]:
-    """What determines a task's result (JSON-ready): the CSV's setting, the column, rows, seed,
-    fidelity, training budget, device and library version. Not the figure or the output folder,
-    so figures sharing a CSV (awgn_grid_world, bw_affec) share its points."""
+    """What determines a task's result (JSON-ready), its cache key: the CSV's setting, the
+    column, rows, seed, the fidelity's evaluation budget, the trainer and its revision
+    (:func:`effcomm.experiments.columns.trainer_key`) and the device.
+
+    Not the trainer's config, nor the library version: a trainer's revision is raised by the
+    change that alters what it computes (tests/train/test_revisions.py guards it), so points
+    stay valid across unrelated changes. Not the figure or the output folder either, so
+    figures sharing a CSV (awgn_grid_world, bw_affec) share its points."""
     csv, col = task.csv, task.column
     return {
         "csv": {
@@ -137,10 +102,9 @@ def task_config(task: Task) -> dict[str, Any]:
         "column": {"name": col.name, "kind": col.kind, "mapping": col.mapping, "delta": col.delta},
         "rows": list(task.rows),
         "seed": task.seed,
-        "fidelity": dataclasses.asdict(task.fidelity),
-        "budget": _budget(task),
+        "fidelity": task.fidelity.evaluation(),
+        "trainer": trainer_key(task),
         "device": task.device,
-        "version": effcomm.__version__,
     }
 
 
@@ -370,18 +334,13 @@ def write_error(folder: Path, exc: BaseException) -> str:
 
 def shared_run_folders(task: Task) -> list[Path]:
     """Run folders outside the task's own that it reuses: the noiseless DQN of HAMMING (HC/RC)
-    (the path of :func:`effcomm.experiments.grid_columns.noiseless_tables`)."""
-    if task.column.kind != "HAMMING_DQN":
-        return []
-    name = f"{task.fidelity.name}-s{task.seed}-delta{task.delta:g}"
-    return [Path(task.workdir) / "runs" / "noiseless_dqn" / name]
+    (:func:`effcomm.experiments.grid_columns.noiseless_folder`)."""
+    return [noiseless_folder(task)] if task.column.kind == "HAMMING_DQN" else []
 
 
 def check_shared_runs(task: Task) -> list[str]:
     """Make a corrupt shared run folder train again: a finished one whose files do not load has
     its ``result.json`` moved aside. Returns one note per folder repaired."""
-    from effcomm.runs import RESULT, RunError, is_finished, load_run
-
     notes = []
     for folder in shared_run_folders(task):
         if not is_finished(folder):

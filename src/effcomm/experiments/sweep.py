@@ -23,7 +23,6 @@ from typing import Any
 from tqdm import tqdm
 
 from effcomm.experiments.backends import BACKENDS, Outcome, run_local, run_ray, task_key
-from effcomm.experiments.points import Task, TaskResult
 from effcomm.experiments.store import (
     RESULT_FILE,
     CorruptPointError,
@@ -33,6 +32,7 @@ from effcomm.experiments.store import (
     task_label,
     training_progress,
 )
+from effcomm.experiments.tasks import Task, TaskResult
 from effcomm.io import atomic_write
 
 try:

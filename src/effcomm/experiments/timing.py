@@ -47,7 +47,7 @@ def time_encode_decode(out: str | Path, repeats: int = 20, inner: int = 2000) ->
         UsageError: OUT has no finished A2C run of ``ch_coding_bler``, or a bad count.
     """
     from effcomm.codes import Hamming74
-    from effcomm.experiments.reproduce import UsageError
+    from effcomm.errors import UsageError
     from effcomm.runs import RunError, is_finished, load_run
     from effcomm.train.channel_coding import TrainedCode
 

@@ -3,9 +3,8 @@
 from effcomm.train.channel_coding import (
     COLUMNS,
     DEFAULT_TRAIN_SNR_DB,
-    FIDELITY_BUDGETS,
     METHODS,
-    Budget,
+    REVISION,
     TrainedCode,
     codebook_summary,
     default_config,
@@ -16,9 +15,8 @@ from effcomm.train.channel_coding import (
 __all__ = [
     "COLUMNS",
     "DEFAULT_TRAIN_SNR_DB",
-    "FIDELITY_BUDGETS",
     "METHODS",
-    "Budget",
+    "REVISION",
     "TrainedCode",
     "codebook_summary",
     "default_config",

@@ -1,4 +1,4 @@
-"""Training the channel-coding learners: budgets per fidelity, the training loop and the
+"""Training the channel-coding learners: recipes per fidelity, the training loop and the
 trained code (paper, Section "Joint Channel Coding and Modulation", Algorithm "channel_coding").
 
 The paper plays one episode at a time; here every step plays ``batch_size`` one-step episodes
@@ -19,7 +19,7 @@ import math
 import time
 import zlib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import torch
 from torch import Tensor
@@ -42,14 +42,14 @@ from effcomm.baselines.bler import simulate_bler
 from effcomm.channels import AWGN, Channel
 from effcomm.codes import Hamming74
 from effcomm.envs.channel_coding import ChannelCodingVecEnv
+from effcomm.fidelity import Fidelity, get_fidelity
 from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
 
 __all__ = [
     "COLUMNS",
     "DEFAULT_TRAIN_SNR_DB",
-    "FIDELITY_BUDGETS",
     "METHODS",
-    "Budget",
+    "REVISION",
     "TrainedCode",
     "codebook_summary",
     "default_config",
@@ -74,52 +74,32 @@ COLUMNS: dict[str, str] = {
 }
 
 #: The training SNRs of one model per column: the figures' whole 0..5 dB grid, cycled step by
-#: step, so one model serves every evaluation SNR (see README_ch_coding.md for why).
+#: step, so one model serves every evaluation SNR (studies/README.md, "Choices of the
+#: channel-coding trainer").
 DEFAULT_TRAIN_SNR_DB: tuple[float, ...] = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)
 
 
-@dataclass(frozen=True)
-class Budget:
-    """Training budget of one model."""
-
-    #: one-step episodes played in all (the paper: 500K).
-    episodes: int
-    #: episodes played per step (per gradient update).
-    batch_size: int
-    #: episodes between points of the convergence history (BLER at ``eval_snr_db``).
-    eval_every: int
-    #: blocks per convergence point (a fixed count, common random numbers across points).
-    eval_blocks: int
+#: Raise it in the change that alters what this trainer computes (see
+#: ``effcomm.train.guided_robot.JOINT_REVISION``).
+REVISION = 1
 
 
-#: Budgets keyed by fidelity. "quick": one model per column in seconds (DDPG about 15 s);
-#: "default": about 40 s per model on one core (DDPG about 3 min); "paper": the paper's 500K
-#: episodes, one per step.
-FIDELITY_BUDGETS: dict[str, Budget] = {
-    "quick": Budget(episodes=1_000_000, batch_size=2_000, eval_every=50_000, eval_blocks=20_000),
-    "default": Budget(
-        episodes=20_000_000, batch_size=4_000, eval_every=500_000, eval_blocks=50_000
-    ),
-    "paper": Budget(episodes=500_000, batch_size=1, eval_every=5_000, eval_blocks=50_000),
-}
-
-
-def default_config(method: str, fidelity: str = "default") -> CodingConfig:
-    """The hyperparameters of ``method`` at ``fidelity``.
+def default_config(method: str, fidelity: str | Fidelity = "default") -> CodingConfig:
+    """The hyperparameters of ``method`` at ``fidelity`` (its
+    :attr:`~effcomm.fidelity.Fidelity.coding` budget).
 
     ``paper`` keeps the paper's N(0, 0.01^2) initialisation, constant learning rate and 100K
     replays with minibatches of 128. ``quick`` and ``default`` use what trains in large batches
-    (README_ch_coding.md): PyTorch's default initialisation (the paper's leaves the codewords
-    collapsed for a long time), cosine decay of the learning rate to a tenth, the receiver on the
-    episodes just played, and for DDPG a 200K critic replay with 4 critic updates per step and an
-    exploration std that decays over a twentieth of the budget.
+    (studies/README.md, "Choices of the channel-coding trainer"): PyTorch's default
+    initialisation (the paper's leaves the codewords collapsed for a long time), cosine decay of
+    the learning rate to a tenth, the receiver on the episodes just played, and for DDPG a 200K
+    critic replay with 4 critic updates per step and an exploration std that decays over a
+    twentieth of the budget.
     """
     cfg_cls, _ = _method(method)
-    budget = FIDELITY_BUDGETS.get(fidelity)
-    if budget is None:
-        raise ValueError(f"fidelity must be one of {sorted(FIDELITY_BUDGETS)}, got {fidelity!r}")
+    budget = get_fidelity(fidelity).coding
     cfg = cfg_cls()
-    if fidelity == "paper":
+    if not budget.large_batch:
         cfg = replace(cfg, receiver_replay=100_000, replay_batch=128)
         if isinstance(cfg, DDPGConfig):
             cfg = replace(cfg, critic_replay=100_000, exploration_decay=1_000.0)
@@ -324,7 +304,7 @@ def train_channel_code(
     train_snr_db: float | Sequence[float] = DEFAULT_TRAIN_SNR_DB,
     *,
     channel_factory: Callable[[float], Channel] | None = None,
-    fidelity: str = "default",
+    fidelity: str | Fidelity = "default",
     episodes: int | None = None,
     batch_size: int | None = None,
     config: CodingConfig | None = None,
@@ -347,9 +327,9 @@ def train_channel_code(
         train_snr_db: one SNR, or several cycled step by step (one channel each).
         channel_factory: ``snr_db -> Channel``; default :class:`~effcomm.channels.AWGN`. For the
             BN figure: ``lambda s: BurstNoise.from_expected_snr(s, p_b, 2.0)``.
-        fidelity: a key of :data:`FIDELITY_BUDGETS`; ``episodes``, ``batch_size``,
-            ``eval_every``, ``eval_blocks`` override its fields, ``config`` replaces
-            :func:`default_config`.
+        fidelity: its :attr:`~effcomm.fidelity.Fidelity.coding` budget; ``episodes``,
+            ``batch_size``, ``eval_every``, ``eval_blocks`` override its fields, ``config``
+            replaces :func:`default_config`.
         seed: seeds the networks' initialisation, the envs (messages, channel noise) and the
             learner (exploration); the same seed gives the same code on CPU.
         device: where training runs.
@@ -370,9 +350,7 @@ def train_channel_code(
         The :class:`TrainedCode`, with its history ``[(episodes, BLER)]``.
     """
     cfg_cls, learner_cls = _method(method)
-    budget = FIDELITY_BUDGETS.get(fidelity)
-    if budget is None:
-        raise ValueError(f"fidelity must be one of {sorted(FIDELITY_BUDGETS)}, got {fidelity!r}")
+    budget = get_fidelity(fidelity).coding
     episodes = _check_int("episodes", budget.episodes if episodes is None else episodes, 1)
     batch_size = _check_int(
         "batch_size", budget.batch_size if batch_size is None else batch_size, 1

@@ -1,0 +1,124 @@
+"""Learned channel-coding columns (DDPG, REINFORCE, A2C, AE (KNOWN CHANNEL)): one model per
+column, trained over the figure's SNR grid (0..5 dB cycled step by step), then its BLER measured
+at every row's SNR; the convergence CSV trains at 5 dB and records the BLER over training."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import torch
+
+from effcomm.agents.coding import CodingConfig
+from effcomm.baselines.bler import simulate_bler
+from effcomm.channels import AWGN, Channel, ChannelSpec
+from effcomm.experiments.registry import CsvSpec
+from effcomm.experiments.tasks import (
+    CHECKPOINT_EVERY_S,
+    TRAIN_STATE,
+    Task,
+    TaskResult,
+    make_channel,
+    note,
+    run_dir,
+)
+from effcomm.runs import Checkpointer, MetricsLog, config_hash, save_run
+from effcomm.seeding import joined_seed
+from effcomm.stats import binomial_estimate
+from effcomm.train import channel_coding as cc
+
+__all__ = ["CODING_KINDS", "CONVERGENCE_SNR_DB", "coding_config", "learned_code", "trainer_key"]
+
+#: column kind -> the trainer's method.
+CODING_KINDS = {"DDPG": "ddpg", "REINFORCE": "reinforce", "A2C": "a2c", "AE": "ae"}
+#: SNR of the convergence figure (paper: BLER at 5 dB over training).
+CONVERGENCE_SNR_DB = 5.0
+
+
+def _channel_factory(csv: CsvSpec) -> Callable[[float], Channel]:
+    if csv.channel == "bn":
+        return lambda s: ChannelSpec.bn_from_expected_snr(s, csv.p_b).build()
+    return AWGN
+
+
+def coding_config(task: Task) -> CodingConfig:
+    """The hyperparameters the column trains with (its fidelity's recipe)."""
+    return cc.default_config(CODING_KINDS[task.column.kind], task.fidelity)
+
+
+def trainer_key(task: Task) -> dict[str, Any]:
+    """What the cache key says of the trainer: its name and revision."""
+    return {"trainer": "channel_coding", "revision": cc.REVISION}
+
+
+def learned_code(task: Task) -> TaskResult:
+    """Train the column's model (checkpointed in its run folder), then evaluate it."""
+    method = CODING_KINDS[task.column.kind]
+    csv, device = task.csv, torch.device(task.device)
+    factory = _channel_factory(csv)
+    budget = task.fidelity.coding
+    seed = joined_seed(task.seed, csv.file, task.column.name, bits=32)
+    convergence = not csv.points
+    # History points on multiples of two steps' episodes, so that every method (REINFORCE and
+    # A2C play two batches per step) records at the same episode counts: one shared x column.
+    step = 2 * budget.batch_size
+    eval_every = max(step, round(budget.eval_every / step) * step)
+    folder = run_dir(task)
+    # The checkpoint of another training config (budget, seed, device) is not resumed from.
+    setting = {"method": method, "csv": csv.file, "channel": csv.channel, "p_b": csv.p_b}
+    budget_of = {"seed": seed, "budget": list(budget.__dict__.values()), "device": task.device}
+    tag = config_hash({**setting, **budget_of, "fidelity": task.fidelity.name})
+    checkpoint = Checkpointer(folder / TRAIN_STATE, every_s=CHECKPOINT_EVERY_S, tag=tag,
+                              on_note=note)  # fmt: skip
+    metrics = MetricsLog(folder)
+    code = cc.train_channel_code(
+        method,
+        CONVERGENCE_SNR_DB if convergence else cc.DEFAULT_TRAIN_SNR_DB,
+        channel_factory=factory,
+        fidelity=task.fidelity,
+        config=coding_config(task),
+        seed=seed,
+        device=device,
+        eval_snr_db=CONVERGENCE_SNR_DB if convergence else None,
+        eval_every=eval_every,
+        checkpoint=checkpoint,
+        metrics=metrics,
+    )
+    metrics.close()
+    if convergence:
+        blocks = budget.eval_blocks
+        values = [binomial_estimate(round(b * blocks), blocks) for _, b in code.history]
+        xs = [float(e) for e, _ in code.history]
+        result = TaskResult(values, [{} for _ in values], xs)
+    else:
+        values = []
+        for row in task.rows:
+            gen = torch.Generator(device=device).manual_seed(task.rng_seed(row))
+            values.append(
+                simulate_bler(
+                    code.modulate,
+                    code.decode,
+                    make_channel(csv, row),
+                    16,
+                    task.fidelity.bler_max_errors,
+                    task.fidelity.bler_max_blocks,
+                    generator=gen,
+                    device=device,
+                )
+            )
+        result = TaskResult(values, [{"blocks": v.n} for v in values])
+    config = {
+        "problem": "channel_coding",
+        "csv": csv.file,
+        "column": task.column.name,
+        "method": method,
+        "fidelity": task.fidelity.name,
+        "seed": task.seed,
+        "train_snr_db": list(code.train_snr_db),
+        "p_b": csv.p_b,
+        "channel": csv.channel,
+    }
+    summary = {"episodes": code.episodes, "train_wall_time_s": code.wall_time_s, **code.summary()}
+    save_run(folder, config, code.state_dict(), {"bler": [v.value for v in values], **summary})
+    checkpoint.clear()
+    return result

@@ -1,0 +1,249 @@
+"""The training loop that the joint and the noiseless trainers share.
+
+How the paper's algorithm maps onto parallel episodes
+-----------------------------------------------------
+The paper plays one episode at a time and, after each, makes one gradient step per agent on a
+minibatch of 128 from a 100K replay. Here every member of an ensemble of ``K`` models (e.g. the
+points of a channel sweep) plays ``num_envs`` episodes at once in its own
+:class:`~effcomm.envs.guided_robot.GuidedRobotVecEnv`; all ``K`` models step together with one
+batched matmul per layer, and there is no Python loop over episodes.
+
+- **Epsilon** follows the paper's schedule in *finished episodes*: after each vector step a
+  member's counter grows by the number of its episodes that ended, and
+  ``epsilon = eps_end + (eps_0 - eps_end) exp(-episodes / lambda)`` is per member.
+- **Updates**: a credit grows by ``updates_per_episode`` per finished episode (the mean over the
+  members) plus ``updates_per_step`` per vector step; whenever it reaches 1 every agent of every
+  member takes one gradient step on its own minibatch and soft-updates its target. With
+  ``num_envs = 1, updates_per_episode = 1, updates_per_step = 0`` this is exactly the paper's
+  schedule. Large-batch settings use ``updates_per_step`` (a fixed update-to-data ratio).
+- **Learning rates** follow a cosine from their configured value to ``lr_final_ratio`` times it
+  over the budget (1: constant, the paper).
+- **Budget**: training stops once every member has finished ``episodes`` episodes, or has made
+  ``env_steps`` env steps (all members step together, so they all make the same number), or
+  after ``max_seconds``.
+- **Checkpoints**: the whole state (the learners', the envs', the generator, the loop's
+  counters) is saved periodically and resumed bit for bit on CPU.
+
+A trainer supplies its agents as a :class:`Learners`; :func:`run_training` is the loop.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from effcomm.envs.guided_robot import GuidedRobotVecEnv
+from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
+from effcomm.train.guided_robot.config import TrainingSchedule
+
+__all__ = ["History", "Learners", "Recorder", "budget_fraction", "run_training"]
+
+
+@dataclass
+class History:
+    """Training curve: ``episodes[p]`` finished episodes and ``steps[p, k]`` the mean length of
+    member ``k``'s training episodes that ended since the previous point (the convergence
+    figure's Step and steps columns)."""
+
+    episodes: list[int] = field(default_factory=list)
+    steps: list[list[float]] = field(default_factory=list)
+
+    def member(self, k: int) -> History:
+        return History(list(self.episodes), [[s[k]] for s in self.steps])
+
+    def as_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """``([P], [P, K])`` arrays."""
+        return np.asarray(self.episodes, dtype=np.int64), np.asarray(self.steps, dtype=np.float64)
+
+
+class Recorder:
+    """Accumulates finished-episode lengths per member on device; syncs only at record points."""
+
+    def __init__(self, K: int, every: int) -> None:
+        self.every = every
+        self.history = History()
+        self.total = torch.zeros(K, dtype=torch.long)
+        self._len_sum = torch.zeros(K, dtype=torch.float64)
+        self._count = torch.zeros(K, dtype=torch.long)
+        self._next = every
+
+    def add(self, episode_length: Tensor) -> Tensor:
+        """``episode_length: [K, N]`` (0 where not done) -> ``[K]`` episodes finished now."""
+        done = episode_length > 0
+        finished = done.sum(dim=1)
+        self.total += finished
+        self._count += finished
+        self._len_sum += episode_length.sum(dim=1).double()
+        return finished
+
+    def maybe_record(self, mean_total: float) -> bool:
+        """Append a history point if ``mean_total`` reached the next one; True if it did."""
+        if mean_total < self._next:
+            return False
+        steps = (self._len_sum / self._count.clamp_min(1)).tolist()
+        self.history.episodes.append(round(mean_total))
+        self.history.steps.append(steps)
+        self._len_sum.zero_()
+        self._count.zero_()
+        self._next = (math.floor(mean_total / self.every) + 1) * self.every
+        return True
+
+
+class Learners(Protocol):
+    """The agents of one trainer, as :func:`run_training` drives them."""
+
+    envs: list[GuidedRobotVecEnv]
+
+    def optimizers(self) -> list[tuple[torch.optim.Optimizer, float]]:
+        """Each optimiser with its base learning rate (for the cosine schedule)."""
+
+    def step(self, epsilon: Tensor, episodes: Tensor) -> Tensor:
+        """Act in every env (``epsilon: [K]``; ``episodes: [K]`` finished so far), store the
+        transitions; returns ``[K, N]`` the lengths of the episodes that ended (0 elsewhere)."""
+
+    def ready(self) -> bool:
+        """Whether the replays hold enough to update."""
+
+    def update(self, episodes: Tensor) -> None:
+        """One gradient step of every agent of every member."""
+
+    def state(self) -> dict[str, Any]:
+        """The learners' training state (networks, optimisers, replays, noise)."""
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        """Inverse of :meth:`state`."""
+
+    def snapshot(self, history: History, seconds: float, env_steps: int, updates: int) -> Any:
+        """A copy of the trained agents (the trainer's ``Trained*`` result)."""
+
+
+def budget_fraction(
+    cfg: TrainingSchedule, mean_total: float, elapsed: float, env_steps: int = 0
+) -> float:
+    """Fraction of the budget used: episodes, env steps or wall time, whichever is furthest."""
+    frac = mean_total / cfg.episodes
+    if cfg.env_steps is not None:
+        frac = max(frac, env_steps / cfg.env_steps)
+    if cfg.max_seconds is not None:
+        frac = max(frac, elapsed / cfg.max_seconds)
+    return min(frac, 1.0)
+
+
+def _set_lr(optimizers: list[tuple[torch.optim.Optimizer, float]], ratio: float, frac: float):
+    """Cosine decay from each optimiser's base lr to ``ratio`` times it."""
+    if ratio == 1.0:
+        return
+    scale = ratio + (1.0 - ratio) * 0.5 * (1.0 + math.cos(math.pi * frac))
+    for opt, base in optimizers:
+        for g in opt.param_groups:
+            g["lr"] = base * scale
+
+
+def _budget_spent(c: TrainingSchedule, rec: Recorder, env_steps: int, elapsed: float) -> bool:
+    """Whether every member has its episodes, or the env steps or seconds are spent."""
+    if int(rec.total.min()) >= c.episodes:
+        return True
+    if c.env_steps is not None and env_steps >= c.env_steps:
+        return True
+    return c.max_seconds is not None and elapsed >= c.max_seconds
+
+
+def run_training(
+    c: TrainingSchedule,
+    learners: Learners,
+    gen: torch.Generator,
+    progress: Callable[[int, float, Callable[[], Any]], None] | None = None,
+    checkpoint: Checkpointer | None = None,
+    metrics: MetricsLog | None = None,
+) -> Any:
+    """Train ``learners`` under schedule ``c`` (see the module docstring) and return their
+    :meth:`~Learners.snapshot`.
+
+    Args:
+        c: the schedule and budget.
+        learners: the agents, their envs already reset.
+        gen: the generator of every draw of the learners (part of the checkpoint).
+        progress: optional ``progress(episodes_done, seconds, snapshot)`` called at each history
+            point; ``snapshot()`` returns a copy of the agents trained so far (time spent in the
+            callback is not counted as training time).
+        checkpoint: saves the whole training state periodically and resumes from it: an
+            interrupted run continues bit for bit on CPU (give it a tag that identifies ``c``).
+        metrics: logs, at each history point, the members' mean training-episode length,
+            epsilon, updates, training seconds and ``budget_used`` (read by ``effcomm status``).
+    """
+    K, N = len(learners.envs), c.num_envs
+    rec = Recorder(K, c.history_every)
+    credit, updates, steps = 0.0, 0, 0
+    start = time.perf_counter()
+
+    def snapshot(seconds: float) -> Any:
+        return learners.snapshot(copy.deepcopy(rec.history), seconds, steps * N, updates)
+
+    def train_state() -> dict[str, Any]:
+        return {
+            "learners": learners.state(), "rec": capture_state(rec),
+            "envs": [capture_state(e) for e in learners.envs], "gen": gen.get_state(),
+            "credit": credit, "updates": updates, "steps": steps,
+            "seconds": time.perf_counter() - start,
+            "metrics": None if metrics is None else metrics.state(),
+        }  # fmt: skip
+
+    saved = None if checkpoint is None else checkpoint.load()
+    if saved is not None:
+        learners.load_state(saved["learners"])
+        restore_state(rec, saved["rec"])
+        for env, st in zip(learners.envs, saved["envs"], strict=True):
+            restore_state(env, st)
+        gen.set_state(saved["gen"])
+        if metrics is not None and saved["metrics"] is not None:
+            metrics.load_state(saved["metrics"])
+        credit, updates, steps = saved["credit"], saved["updates"], saved["steps"]
+        start -= saved["seconds"]
+    opts = learners.optimizers()
+    while True:
+        eps = c.epsilon(rec.total)  # [K]
+        ep_len = learners.step(eps, rec.total)  # [K, N]
+        steps += 1
+        finished = rec.add(ep_len)
+        credit += c.updates_per_step + c.updates_per_episode * float(finished.double().mean())
+        n_up = int(credit)
+        credit -= n_up
+        frac = budget_fraction(
+            c, float(rec.total.double().mean()), time.perf_counter() - start, steps * N
+        )
+        _set_lr(opts, c.lr_final_ratio, frac)
+        if learners.ready():
+            for _ in range(n_up):
+                learners.update(rec.total)
+                updates += 1
+        mean_total = float(rec.total.double().mean())
+        recorded = rec.maybe_record(mean_total)
+        elapsed = time.perf_counter() - start
+        if recorded:
+            used = budget_fraction(c, mean_total, elapsed, steps * N)
+            if metrics is not None:
+                metrics.log(
+                    round(mean_total),
+                    mean_steps=float(np.mean(rec.history.steps[-1])),
+                    epsilon=float(eps.mean()),
+                    updates=updates,
+                    train_seconds=elapsed,
+                    budget_used=used,
+                )
+            if progress is not None:  # callback time is not training time
+                t_cb = time.perf_counter()
+                progress(round(mean_total), elapsed, lambda t=elapsed: snapshot(t))
+                start += time.perf_counter() - t_cb
+        if checkpoint is not None:
+            checkpoint.maybe_save(steps, train_state)
+        if _budget_spent(c, rec, steps * N, elapsed):
+            break
+    return snapshot(time.perf_counter() - start)

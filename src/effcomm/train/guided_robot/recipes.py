@@ -1,0 +1,142 @@
+"""The guided robot's training recipes: a fidelity's budget made into a trainer config.
+
+A budget (:class:`effcomm.fidelity.JointBudget`, :class:`~effcomm.fidelity.NoiselessBudget`)
+says how long to train and in what batches; ``large_batch`` budgets also take the network and
+optimiser settings that train fast in large batches (``_FAST_DQN``, measured in
+studies/README.md). The paper's N(0, 0.01^2) initialisation and 64-64 layers stay the `paper`
+default.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+from effcomm.agents.ddpg import DDPGConfig
+from effcomm.agents.dqn import DQNConfig
+from effcomm.agents.exploration import EpsilonSchedule
+from effcomm.channels.spec import ChannelSpec
+from effcomm.fidelity import Fidelity, get_fidelity
+from effcomm.train.guided_robot.config import JointConfig, NoiselessConfig
+
+__all__ = ["REAL_RECIPES", "default_joint_config", "default_noiseless_config"]
+
+_FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
+#: With M >= 7 the scout of large-batch budgets is a Hamming(7,4) decoder with the HC mapping
+#: that stays fixed while the guide learns (``train_scout=False``), and the learning rates decay
+#: to 0.1x. Measured at the ``default`` budget (studies/README.md, "Joint-learning variants"): a
+#: learning scout, even at this 10x lower rate (used when M < 7), degrades the code at
+#: p_e > 0 (3.68 / 10.4 steps at p_e = 0.1 / 0.2 against 2.89 / 4.48 with the fixed scout).
+_FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
+
+#: The REAL guide's recipes over the fidelity's DDPG (``default_joint_config(real_recipe=...)``):
+#: "paper-ddpg", the paper's networks and targets; "max-target", a 256-256 critic bootstrapped
+#: from the best of 16 candidate BPSK words (studies/README.md, "REAL guide variants": level with
+#: BINARY at the ``default`` budget in one-member, one-seed runs where "paper-ddpg" is 13-42%
+#: worse in awgn_grid_world, at 13-15x BINARY's training time).
+REAL_RECIPES: dict[str, dict[str, Any]] = {
+    "paper-ddpg": {},
+    "max-target": {"candidates": 16, "max_target": True, "critic_hidden": (256, 256)},
+}
+
+
+def _bursty_with_finite_llr(channels: tuple[ChannelSpec, ...]) -> bool:
+    """Some channel is bursty, and every bursty one has a finite LLR (a noisy low state)."""
+    bursty = [ch for ch in channels if ch.kind == "bn"]
+    return bool(bursty) and all(math.isfinite(ch.snr_db) for ch in bursty)
+
+
+def default_joint_config(
+    fidelity: str | Fidelity,
+    channels: tuple[ChannelSpec, ...] = (ChannelSpec("bsc", p_e=0.0),),
+    deltas: tuple[float, ...] = (0.0,),
+    guide: str = "binary",
+    M: int = 7,
+    seed: int = 0,
+    real_recipe: str = "paper-ddpg",
+    **overrides: Any,
+) -> JointConfig:
+    """The joint-learning config of a fidelity (its :attr:`~effcomm.fidelity.Fidelity.joint`
+    budget): "paper" is the paper's algorithm (500K episodes, one at a time); "quick" and
+    "default" train in large batches. ``real_recipe`` (a key of :data:`REAL_RECIPES`) sets the
+    REAL guide's DDPG options on top; ``overrides`` come last, and may not replace
+    ``guide_ddpg`` under another recipe than "paper-ddpg" (it would drop it)."""
+    budget = get_fidelity(fidelity).joint
+    if real_recipe not in REAL_RECIPES:
+        raise ValueError(
+            f"real_recipe must be one of {', '.join(REAL_RECIPES)}, got {real_recipe!r}"
+        )
+    if real_recipe != "paper-ddpg" and guide != "real":
+        raise ValueError(f"real_recipe={real_recipe!r} needs guide='real', got {guide!r}")
+    if real_recipe != "paper-ddpg" and "guide_ddpg" in overrides:
+        raise ValueError(
+            f"real_recipe={real_recipe!r} sets guide_ddpg: give its fields instead of guide_ddpg"
+        )
+    base = JointConfig(
+        guide=guide,
+        channels=tuple(channels),
+        deltas=tuple(deltas),
+        M=M,
+        seed=seed,
+        episodes=budget.episodes,
+        env_steps=budget.env_steps,
+        num_envs=budget.num_envs,
+        updates_per_episode=budget.updates_per_episode,
+        updates_per_step=budget.updates_per_step,
+        epsilon=EpsilonSchedule(decay_episodes=budget.epsilon_decay_episodes),
+        scout_delay_episodes=budget.scout_delay_episodes,
+    )
+    recipe = REAL_RECIPES[real_recipe]
+    if not budget.large_batch:
+        base = replace(base, guide_ddpg=replace(base.guide_ddpg, **recipe))
+        return replace(base, **overrides)
+    hamming = M >= 7
+    cfg = replace(
+        base,
+        guide_dqn=_FAST_DQN,
+        scout=_FAST_SCOUT,
+        scout_init_code=("extended-hamming-hc" if M > 7 else "hamming-hc")
+        if hamming
+        else "balanced",
+        train_scout=not hamming,
+        # over AWGN the scaled LLR is y itself; over bursts it keeps the fixed scout's soft
+        # decoding at least as good as hard decisions (studies/scout_decoders.py). The LLR is
+        # that of BPSK inputs: a REAL guide's other amplitudes would be squashed as bursts.
+        scout_input="llr" if guide == "binary" and _bursty_with_finite_llr(channels) else "output",
+        lr_final_ratio=0.1,
+        scout_init_steps=1000,
+        guide_ddpg=DDPGConfig(init_std=None, batch_size=256, **recipe),
+        learning_starts=1024,
+        # in episodes: about 2,000 / (mean episode length) curve points over the budget
+        history_every=max(budget.env_steps // 2_000, 1),
+    )
+    return replace(cfg, **overrides)
+
+
+def default_noiseless_config(
+    fidelity: str | Fidelity, deltas: tuple[float, ...] = (0.0,), seed: int = 0, **overrides: Any
+) -> NoiselessConfig:
+    """The noiseless-DQN config of a fidelity (its
+    :attr:`~effcomm.fidelity.Fidelity.noiseless` budget, as :func:`default_joint_config`)."""
+    budget = get_fidelity(fidelity).noiseless
+    base = NoiselessConfig(
+        deltas=tuple(deltas),
+        seed=seed,
+        episodes=budget.episodes,
+        env_steps=budget.env_steps,
+        num_envs=budget.num_envs,
+        updates_per_episode=budget.updates_per_episode,
+        updates_per_step=budget.updates_per_step,
+        epsilon=EpsilonSchedule(decay_episodes=budget.epsilon_decay_episodes),
+    )
+    if not budget.large_batch:
+        return replace(base, **overrides)
+    cfg = replace(
+        base,
+        dqn=_FAST_DQN,
+        lr_final_ratio=0.1,
+        learning_starts=1024,
+        history_every=max(budget.episodes // 100, 1),
+    )
+    return replace(cfg, **overrides)
