@@ -62,7 +62,7 @@ def test_run_folder(tmp_path):
     result = json.loads((tmp_path / "result.json").read_text())
     assert result["eval_episodes"] == 8
     lines = (tmp_path / "metrics.csv").read_text().splitlines()
-    assert lines[0] == "episode,return" and len(lines) == 33
+    assert lines[0] == "step,return" and len(lines) == 33  # step: the episode, from 1
     config = json.loads((tmp_path / "config.json").read_text())
     assert config["algo"] == "ddpg" and config["topology"] == [list(LINK[0])]
 

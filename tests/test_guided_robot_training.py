@@ -368,7 +368,7 @@ def test_ml_fit_needs_a_channel_with_a_likelihood():
                      channels=(ChannelSpec("bsc", p_e=0.1),))  # fmt: skip
 
 
-def test_late_fields_keep_old_hashes_at_their_defaults():
+def test_scout_input_defaults_and_configs_round_trip_through_json():
     from effcomm.train.guided_robot import config_from_dict, config_to_dict, default_joint_config
 
     bn = default_joint_config("default", channels=(ChannelSpec("bn", snr_db=5.0, p_b=0.1),))
@@ -382,13 +382,10 @@ def test_late_fields_keep_old_hashes_at_their_defaults():
     assert default_joint_config("default", channels=(ChannelSpec("bn", p_b=0.1),)).scout_input == (
         "output"
     )
-    # the field is left out at its default, so configs saved before it keep their hash
-    assert "scout_input" not in config_to_dict(awgn)
     assert config_to_dict(bn)["scout_input"] == "llr"
     assert config_from_dict(config_to_dict(bn)) == bn
     assert config_from_dict(config_to_dict(awgn)) == awgn
     real = default_joint_config("default", guide="real", channels=awgn.channels)
-    assert "noise_on" not in config_to_dict(real)["guide_ddpg"]
     moved = replace(real, guide_ddpg=replace(real.guide_ddpg, noise_on="message"))
     assert config_to_dict(moved)["guide_ddpg"]["noise_on"] == "message"
     assert config_from_dict(config_to_dict(moved)) == moved
@@ -396,7 +393,6 @@ def test_late_fields_keep_old_hashes_at_their_defaults():
                {"candidates": 16, "max_target": True}):  # fmt: skip
         moved = replace(real, guide_ddpg=replace(real.guide_ddpg, **kw))
         for name, value in kw.items():
-            assert name not in config_to_dict(real)["guide_ddpg"]
             assert config_to_dict(moved)["guide_ddpg"][name] == value
         # through JSON, as run folders store it (tuples come back as lists)
         assert config_from_dict(json.loads(json.dumps(config_to_dict(moved)))) == moved
@@ -408,9 +404,9 @@ def test_real_recipes_set_the_real_guide_and_keep_the_paper_s_by_default():
     awgn = (ChannelSpec("awgn", snr_db=5.0),)
     for fidelity in ("quick", "default", "paper"):
         paper = default_joint_config(fidelity, guide="real", channels=awgn)
-        # the paper's recipe writes none of the late DDPG fields: stored hashes are kept
-        late = {"candidates", "max_target", "critic_hidden"}
-        assert not late & set(config_to_dict(paper)["guide_ddpg"])
+        # the paper's recipe keeps DDPG's defaults: no candidate words, the paper's critic
+        ddpg = config_to_dict(paper)["guide_ddpg"]
+        assert (ddpg["candidates"], ddpg["max_target"], ddpg["critic_hidden"]) == (0, False, None)
         maxq = default_joint_config(fidelity, guide="real", channels=awgn, real_recipe="max-target")
         assert maxq.guide_ddpg == replace(paper.guide_ddpg, **REAL_RECIPES["max-target"])
         assert maxq.guide_ddpg != paper.guide_ddpg

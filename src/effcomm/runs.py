@@ -16,7 +16,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -259,8 +259,14 @@ class MetricsLog:
 
     def log(self, step: int, **values: float) -> None:
         """Append one row ``{"step": step, **values}`` and rewrite the CSV."""
-        row = {"step": float(step), **{k: float(v) for k, v in values.items()}}
-        self.rows.append(row)
+        self.log_rows([(step, values)])
+
+    def log_rows(self, rows: Iterable[tuple[int, dict[str, float]]]) -> None:
+        """Append the rows ``(step, values)`` of :meth:`log` at once (one rewrite)."""
+        rows = list(rows)
+        for step, values in rows:
+            row = {"step": float(step), **{k: float(v) for k, v in values.items()}}
+            self.rows.append(row)
         names: list[str] = []
         for r in self.rows:
             names += [k for k in r if k not in names]
@@ -275,8 +281,9 @@ class MetricsLog:
         atomic_write(self.run_dir / self.FILE, write)
         tb = self._writer()
         if tb is not None:
-            for k, v in values.items():
-                tb.add_scalar(k, float(v), step)
+            for step, values in rows:
+                for k, v in values.items():
+                    tb.add_scalar(k, float(v), step)
             tb.flush()
 
     def state(self) -> list[dict[str, float]]:

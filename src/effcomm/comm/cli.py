@@ -14,7 +14,8 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from effcomm.channels import AWGN, BSC, Channel, Erasure, MultipleAccessAWGN, Noiseless
+from effcomm.channels import Channel, ChannelSpec
+from effcomm.channels.spec import PARSE_HELP
 
 __all__ = [
     "add_train_parser",
@@ -24,37 +25,17 @@ __all__ = [
     "run_train",
 ]
 
-CHANNEL_HELP = (
-    "none (no communication), noiseless, bsc:P_E, awgn:SNR_DB, erasure:P, "
-    "erasure:P:SNR_DB (AWGN, then erasures), mac:SNR_DB (multiple access)"
-)
+CHANNEL_HELP = "none (no communication), " + PARSE_HELP
 
 
 def parse_channel(spec: str) -> Channel | None:
-    """``"bsc:0.1"`` -> ``BSC(0.1)`` etc. (see ``CHANNEL_HELP``); ``"none"`` -> ``None``."""
-    parts = str(spec).strip().lower().split(":")
-    kind, args = parts[0], parts[1:]
+    """``"bsc:0.1"`` -> ``BSC(0.1)`` etc. (:meth:`ChannelSpec.parse`); ``"none"`` -> ``None``."""
+    if str(spec).strip().lower() == "none":
+        return None
     try:
-        values = [float(a) for a in args]
-    except ValueError:
-        raise ValueError(f"--channel: bad number in {spec!r}; expected {CHANNEL_HELP}") from None
-    try:
-        if kind == "none" and not values:
-            return None
-        if kind == "noiseless" and not values:
-            return Noiseless()
-        if kind == "bsc" and len(values) == 1:
-            return BSC(values[0])
-        if kind == "awgn" and len(values) == 1:
-            return AWGN(values[0])
-        if kind == "erasure" and len(values) in (1, 2):
-            inner = AWGN(values[1]) if len(values) == 2 else None
-            return Erasure(values[0], inner=inner)
-        if kind == "mac" and len(values) == 1:
-            return MultipleAccessAWGN(values[0])
+        return ChannelSpec.parse(spec).build()
     except ValueError as e:
         raise ValueError(f"--channel {spec!r}: {e}") from None
-    raise ValueError(f"--channel must be one of {CHANNEL_HELP}; got {spec!r}")
 
 
 def parse_topology(spec: str) -> str | list[tuple[str, str]]:

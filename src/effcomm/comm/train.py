@@ -10,7 +10,6 @@ channel" reference, where agents cannot talk at all.
 from __future__ import annotations
 
 import copy
-import csv
 import dataclasses
 import time
 from collections.abc import Callable, Mapping
@@ -27,8 +26,7 @@ from effcomm.channels.base import Channel
 from effcomm.comm.learner import IndependentLearner, Learner, LearnerConfig, flatten_obs
 from effcomm.comm.topology import TopologySpec
 from effcomm.comm.wrapper import with_noisy_comm
-from effcomm.io import atomic_write
-from effcomm.runs import save_run
+from effcomm.runs import MetricsLog, save_run
 from effcomm.stats import Estimate, mean_estimate
 
 __all__ = ["TrainConfig", "TrainResult", "evaluate", "train_independent"]
@@ -268,14 +266,9 @@ def train_independent(
 
 def _save(out: Path, result: TrainResult) -> None:
     out.mkdir(parents=True, exist_ok=True)
-
-    def write_metrics(tmp: Path) -> None:
-        with tmp.open("w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(["episode", "return"])
-            w.writerows((k + 1, f"{r:.6g}") for k, r in enumerate(result.returns))
-
-    atomic_write(out / "metrics.csv", write_metrics)
+    metrics = MetricsLog(out)
+    metrics.log_rows((k + 1, {"return": r}) for k, r in enumerate(result.returns))
+    metrics.close()
     state = {a: learner.state_dict() for a, learner in result.learners.items()}
     summary = {
         "eval_return": result.eval_return.value,
