@@ -47,7 +47,7 @@ def test_lower_bound_equals_bfs(L):
 
 
 def test_lower_bound_paper_grid():
-    assert lower_bound(8, 0.0) == 2.375  # DESIGN.md: the value behind the inferred L = 8
+    assert lower_bound(8, 0.0) == 2.375  # docs/design.md: the value behind the inferred L = 8
     steps = shortest_path_steps(8)
     assert steps.dtype == np.int64 and steps.max() == 4 and (np.diag(steps) == 0).all()
 

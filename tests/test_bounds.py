@@ -67,7 +67,7 @@ def test_normal_approx_about_two_db_more_pessimistic_than_soft_hamming():
     ]
     na = [normal_approx_bler(s) for s in np.arange(0, 10.25, 0.25)]
     gain = snr_gain_db(SNRS, soft, np.arange(0, 10.25, 0.25), na)
-    # Measured: about 2.4 dB; DESIGN.md says "about 2 dB".
+    # Measured: about 2.4 dB; the design notes say "about 2 dB" (docs/design.md).
     assert 1.5 < gain < 3.0, gain
     assert all(normal_approx_bler(s) > v for s, v in zip(SNRS, soft, strict=True))
 

@@ -17,7 +17,7 @@ from effcomm.agents.ddpg import DDPGConfig
 from effcomm.agents.dqn import DQNConfig
 from effcomm.agents.exploration import EpsilonSchedule
 from effcomm.channels.spec import ChannelSpec
-from effcomm.fidelity import Fidelity, get_fidelity
+from effcomm.fidelity import Fidelity, JointBudget, NoiselessBudget, get_fidelity
 from effcomm.train.guided_robot.config import JointConfig, NoiselessConfig
 
 __all__ = ["REAL_RECIPES", "default_joint_config", "default_noiseless_config"]
@@ -39,6 +39,18 @@ REAL_RECIPES: dict[str, dict[str, Any]] = {
     "paper-ddpg": {},
     "max-target": {"candidates": 16, "max_target": True, "critic_hidden": (256, 256)},
 }
+
+
+def _schedule(budget: JointBudget | NoiselessBudget) -> dict[str, Any]:
+    """The :class:`~effcomm.train.guided_robot.config.TrainingSchedule` fields a budget sets."""
+    return {
+        "episodes": budget.episodes,
+        "env_steps": budget.env_steps,
+        "num_envs": budget.num_envs,
+        "updates_per_episode": budget.updates_per_episode,
+        "updates_per_step": budget.updates_per_step,
+        "epsilon": EpsilonSchedule(decay_episodes=budget.epsilon_decay_episodes),
+    }
 
 
 def _bursty_with_finite_llr(channels: tuple[ChannelSpec, ...]) -> bool:
@@ -79,13 +91,8 @@ def default_joint_config(
         deltas=tuple(deltas),
         M=M,
         seed=seed,
-        episodes=budget.episodes,
-        env_steps=budget.env_steps,
-        num_envs=budget.num_envs,
-        updates_per_episode=budget.updates_per_episode,
-        updates_per_step=budget.updates_per_step,
-        epsilon=EpsilonSchedule(decay_episodes=budget.epsilon_decay_episodes),
         scout_delay_episodes=budget.scout_delay_episodes,
+        **_schedule(budget),
     )
     recipe = REAL_RECIPES[real_recipe]
     if not budget.large_batch:
@@ -120,16 +127,7 @@ def default_noiseless_config(
     """The noiseless-DQN config of a fidelity (its
     :attr:`~effcomm.fidelity.Fidelity.noiseless` budget, as :func:`default_joint_config`)."""
     budget = get_fidelity(fidelity).noiseless
-    base = NoiselessConfig(
-        deltas=tuple(deltas),
-        seed=seed,
-        episodes=budget.episodes,
-        env_steps=budget.env_steps,
-        num_envs=budget.num_envs,
-        updates_per_episode=budget.updates_per_episode,
-        updates_per_step=budget.updates_per_step,
-        epsilon=EpsilonSchedule(decay_episodes=budget.epsilon_decay_episodes),
-    )
+    base = NoiselessConfig(deltas=tuple(deltas), seed=seed, **_schedule(budget))
     if not budget.large_batch:
         return replace(base, **overrides)
     cfg = replace(
