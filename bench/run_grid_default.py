@@ -22,12 +22,12 @@ from effcomm.baselines import HammingSeparation, lower_bound, optimal_separation
 from effcomm.codes import hc_mapping, rc_mapping
 from effcomm.envs.guided_robot import GuidedRobotVecEnv
 from effcomm.evaluation import episode_lengths
+from effcomm.seeding import sub_seed
 from effcomm.train.checkpoint import save_joint, save_separation
 from effcomm.train.guided_robot import (
     ChannelSpec,
     default_joint_config,
     default_noiseless_config,
-    sub_seed,
     train_joint,
     train_noiseless_dqn,
 )

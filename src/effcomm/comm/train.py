@@ -29,6 +29,7 @@ from effcomm.comm.topology import TopologySpec
 from effcomm.comm.wrapper import with_noisy_comm
 from effcomm.io import atomic_write
 from effcomm.runs import save_run
+from effcomm.seeding import sequence_seed
 from effcomm.stats import Estimate, mean_estimate
 
 __all__ = ["TrainConfig", "TrainResult", "evaluate", "train_independent"]
@@ -87,10 +88,6 @@ class TrainResult:
     learners: dict[str, Learner]
     config: dict[str, Any]
     wall_s: float
-
-
-def _seed(*parts: int) -> int:
-    return int(np.random.SeedSequence(list(parts)).generate_state(1)[0])
 
 
 def _run_episodes(
@@ -175,7 +172,7 @@ def evaluate(
 ) -> np.ndarray:
     """Greedy episode returns ``[episodes]`` of ``learners`` on fresh envs from ``env_fn``."""
     envs = [env_fn() for _ in range(min(num_envs, episodes))]
-    seeds = [_seed(seed, i, 1) for i in range(len(envs))]
+    seeds = [sequence_seed(seed, i, 1) for i in range(len(envs))]
     gen = torch.Generator().manual_seed(seed)
     return np.array(_run_episodes(envs, learners, episodes, seeds, gen))
 
@@ -245,7 +242,7 @@ def train_independent(
         for a in proto.possible_agents
     }
     schedule = EpsilonSchedule(cfg.eps_0, cfg.eps_end, cfg.eps_decay_episodes)
-    seeds = [_seed(cfg.seed, i) for i in range(len(envs))]
+    seeds = [sequence_seed(cfg.seed, i) for i in range(len(envs))]
     returns = _run_episodes(
         envs, agents, cfg.episodes, seeds, gen, lambda k: float(schedule(k)),
         cfg.updates_per_step,

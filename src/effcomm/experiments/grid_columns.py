@@ -11,7 +11,6 @@ noiseless DQN of separate learning is trained once per (delta, fidelity, seed) a
 from __future__ import annotations
 
 import sys
-import zlib
 from pathlib import Path
 
 import torch
@@ -31,6 +30,7 @@ from effcomm.experiments.points import (
 )
 from effcomm.experiments.registry import JOINT_KINDS
 from effcomm.runs import is_finished
+from effcomm.seeding import joined_seed
 from effcomm.stats import Estimate
 
 __all__ = ["GRID_KINDS", "channel_spec", "grid_column", "noiseless_tables", "train_joint_rows"]
@@ -53,10 +53,6 @@ def channel_spec(csv, row: int):
     if csv.channel == "awgn":
         return ChannelSpec("awgn", snr_db=x)
     return ChannelSpec("bn", snr_db=x, p_b=csv.p_b, sigma_b=2.0)
-
-
-def _seed(task: Task, *parts: object) -> int:
-    return zlib.crc32("|".join(map(str, (task.seed, *parts))).encode()) % 2**31
 
 
 def _evaluate(task: Task, act, env_of_row, rows) -> TaskResult:
@@ -92,7 +88,7 @@ def train_joint_rows(task: Task, resumable: bool = False):
         deltas=(task.delta,),
         guide=guide,
         M=csv.M,
-        seed=_seed(task, *where),
+        seed=joined_seed(task.seed, *where),
         real_recipe=recipe,
     )
     trained = _train(train_joint, cfg, task_folder(task) if resumable else None)
@@ -157,7 +153,9 @@ def noiseless_tables(task: Task) -> torch.Tensor:
     if is_finished(folder):
         return load_run(folder).agent.policy
     cfg = default_noiseless_config(
-        task.fidelity.name, deltas=(task.delta,), seed=_seed(task, "noiseless", task.delta)
+        task.fidelity.name,
+        deltas=(task.delta,),
+        seed=joined_seed(task.seed, "noiseless", task.delta),
     )
     trained = _train(train_noiseless_dqn, cfg, folder)
     table = trained.tables[0]
@@ -189,7 +187,7 @@ def _convergence(task: Task) -> TaskResult:
     spec = ChannelSpec(kind, p_e=x) if kind == "bsc" else ChannelSpec(kind, snr_db=x)
     cfg = default_joint_config(
         task.fidelity.name, channels=(spec,), deltas=(0.0,), guide=guide, M=7,
-        seed=_seed(task, task.csv.file, task.column.name),
+        seed=joined_seed(task.seed, task.csv.file, task.column.name),
     )  # fmt: skip
     trained = _train(train_joint, cfg, run_dir(task))
     (run_dir(task) / TRAIN_STATE).unlink(missing_ok=True)  # the curve goes into the result

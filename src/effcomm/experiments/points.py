@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import re
 import sys
-import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +16,7 @@ from effcomm.codes import hc_mapping, rc_mapping
 from effcomm.evaluation import episode_lengths
 from effcomm.experiments.registry import JOINT_KINDS, ColumnSpec, CsvSpec, Fidelity
 from effcomm.runs import Checkpointer, MetricsLog, config_hash, save_run
+from effcomm.seeding import joined_seed
 from effcomm.stats import Estimate, binomial_estimate
 
 __all__ = [
@@ -68,8 +68,7 @@ class Task:
         """A seed shared by the columns of one row and setting, so that their comparisons use
         common random numbers (same starts, same channel noise) and results do not depend on the
         order or the process in which tasks run."""
-        key = f"{self.seed}|{self.csv.file}|{row}|{self.delta}"
-        return zlib.crc32(key.encode())
+        return joined_seed(self.seed, self.csv.file, row, self.delta, bits=32)
 
 
 @dataclass
@@ -196,7 +195,7 @@ def _learned_code(task: Task) -> TaskResult:
     csv, device = task.csv, torch.device(task.device)
     factory = _coding_channel_factory(csv)
     budget = FIDELITY_BUDGETS[task.fidelity.name]
-    seed = zlib.crc32(f"{task.seed}|{csv.file}|{task.column.name}".encode())
+    seed = joined_seed(task.seed, csv.file, task.column.name, bits=32)
     convergence = not csv.points
     # History points on multiples of two steps' episodes, so that every method (REINFORCE and
     # A2C play two batches per step) records at the same episode counts: one shared x column.

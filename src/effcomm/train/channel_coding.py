@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import time
-import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
@@ -43,6 +42,7 @@ from effcomm.channels import AWGN, Channel
 from effcomm.codes import Hamming74
 from effcomm.envs.channel_coding import ChannelCodingVecEnv
 from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
+from effcomm.seeding import sub_seed
 
 __all__ = [
     "COLUMNS",
@@ -136,10 +136,6 @@ def _method(method: str) -> tuple[type[CodingConfig], type[CodingLearner]]:
     if method not in METHODS:
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
     return METHODS[method]
-
-
-def _sub_seed(seed: int, *parts: object) -> int:
-    return zlib.crc32(repr((seed, *parts)).encode())
 
 
 def _pairwise_distances(codebook: Tensor) -> Tensor:
@@ -401,16 +397,16 @@ def train_channel_code(
     envs = [
         _Metered(
             ChannelCodingVecEnv(
-                batch_size, B, M, factory(s), device=device, seed=_sub_seed(seed, "env", i) % 2**31
+                batch_size, B, M, factory(s), device=device, seed=sub_seed(seed, "env", i)
             )
         )
         for i, s in enumerate(snrs)
     ]
     for env in envs:
         env.reset()
-    gen = torch.Generator(device=device).manual_seed(_sub_seed(seed, "learner"))
+    gen = torch.Generator(device=device).manual_seed(sub_seed(seed, "learner", bits=32))
     with torch.random.fork_rng(devices=[]):  # network init without touching the global RNG
-        torch.manual_seed(_sub_seed(seed, "init"))
+        torch.manual_seed(sub_seed(seed, "init", bits=32))
         learner = learner_cls(config, 2**B, M, device, gen)
 
     eval_channel = factory(eval_snr_db) if eval_snr_db is not None else None
@@ -420,7 +416,7 @@ def train_channel_code(
         if eval_channel is None:
             return False
         code = TrainedCode(learner.transmitter, learner.receiver, method, config, snrs, done)
-        eval_gen = torch.Generator(device=device).manual_seed(_sub_seed(seed, "eval"))
+        eval_gen = torch.Generator(device=device).manual_seed(sub_seed(seed, "eval", bits=32))
         est = simulate_bler(
             code.modulate,
             code.decode,

@@ -36,7 +36,6 @@ from __future__ import annotations
 import copy
 import math
 import time
-import zlib
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
@@ -52,6 +51,7 @@ from effcomm.channels import AWGN, BSC, BurstNoise, Channel, Noiseless
 from effcomm.channels.base import bpsk, power_normalize
 from effcomm.envs.guided_robot import GuidedRobotVecEnv, check_int, message_index_to_symbols
 from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
+from effcomm.seeding import sub_seed
 
 __all__ = [
     "FIDELITIES",
@@ -68,18 +68,12 @@ __all__ = [
     "default_joint_config",
     "default_noiseless_config",
     "guide_observation_table",
-    "sub_seed",
     "train_joint",
     "train_noiseless_dqn",
 ]
 
 FIDELITIES = ("quick", "default", "paper")
 _CHANNEL_KINDS = ("noiseless", "bsc", "awgn", "bn")
-
-
-def sub_seed(seed: int, *parts: object) -> int:
-    """A 31-bit seed derived from ``seed`` and ``parts`` (CRC32), independent of call order."""
-    return zlib.crc32(repr((int(seed), *parts)).encode()) & 0x7FFFFFFF
 
 
 @dataclass(frozen=True)
