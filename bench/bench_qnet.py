@@ -13,7 +13,7 @@ from __future__ import annotations
 import torch
 
 from _timing import best_time
-from effcomm.agents.dqn import EnsembleMLP
+from effcomm.agents.nets import EnsembleMLP
 
 
 def main() -> None:

@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import torch
 
-from effcomm.agents.dqn import EnsembleMLP
+from effcomm.agents.nets import EnsembleMLP
 from effcomm.train import guided_robot as gr
 
 

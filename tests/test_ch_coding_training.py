@@ -14,7 +14,7 @@ import torch
 
 from effcomm.agents.coding import (
     A2CConfig,
-    DDPGConfig,
+    CodingDDPGConfig,
     MessageBaseline,
     ReinforceConfig,
     ReinforceLearner,
@@ -63,7 +63,7 @@ BUDGETS = {
     "a2c": dict(episodes=800_000, batch_size=1_000),
     # DDPG's tuned default (200K replay, slow exploration decay) needs millions of episodes;
     # the plain variant (fresh batches, one critic step) moves off the untrained code sooner.
-    "ddpg": dict(episodes=600_000, batch_size=1_000, config=DDPGConfig(init_std=None)),
+    "ddpg": dict(episodes=600_000, batch_size=1_000, config=CodingDDPGConfig(init_std=None)),
 }
 # Upper limits on the BLER at 5 dB after those budgets (untrained: about 0.93).
 LIMITS = {"ae": 0.03, "reinforce": 0.1, "a2c": 0.1, "ddpg": 0.8}
@@ -185,7 +185,7 @@ def test_fidelity_budgets_present():
         (dict(batch_size=-1), "batch_size"),
         (dict(train_snr_db=[]), "train_snr_db"),
         (dict(target_bler=2.0), "target_bler"),
-        (dict(config=DDPGConfig()), "config"),
+        (dict(config=CodingDDPGConfig()), "config"),
         (dict(config=replace(A2CConfig(), lr=-1.0)), "lr"),
         (dict(config=replace(A2CConfig(), perturbation_var=0.0)), "perturbation_var"),
         (dict(config=replace(A2CConfig(), alpha=1.5)), "alpha"),
@@ -202,5 +202,8 @@ def test_bad_parameters_raise(kwargs, name):
 def test_bad_ddpg_exploration_raises():
     with pytest.raises(ValueError, match="exploration"):
         train_channel_code(
-            "ddpg", config=replace(DDPGConfig(), exploration="uniform"), episodes=10, batch_size=10
+            "ddpg",
+            config=replace(CodingDDPGConfig(), exploration="uniform"),
+            episodes=10,
+            batch_size=10,
         )

@@ -8,8 +8,10 @@ import torch
 from torch import Tensor
 
 from effcomm.agents.ddpg import DDPG, DDPGConfig
-from effcomm.agents.dqn import DQN, DQNConfig, EnsembleMLP, soft_update
-from effcomm.agents.exploration import EpsilonSchedule, OUNoise, epsilon_greedy
+from effcomm.agents.dqn import DQN, DQNConfig
+from effcomm.agents.exploration import EpsilonSchedule, epsilon_greedy
+from effcomm.agents.nets import EnsembleMLP, soft_update
+from effcomm.agents.noise import GaussianNoise, OUNoise
 from effcomm.agents.replay import ReplayBuffer
 
 
@@ -119,6 +121,36 @@ def test_ou_noise_reset_and_stationary_std():
     assert abs(x.std().item() - 0.2 / math.sqrt(1 - 0.85**2)) < 0.02
     ou.reset(torch.tensor([[True] * 2000 + [False] * 2000]))
     assert bool((ou.state[0, :2000] == 0).all()) and bool((ou.state[0, 2000:] != 0).any())
+
+
+def test_noises_share_one_contract():
+    gen = torch.Generator().manual_seed(0)
+    g = GaussianNoise((3, 2), 0.5, generator=gen)
+    g.reset()
+    x = g.sample(0.5)
+    assert x.shape == (3, 2)
+    assert torch.equal(x, 0.5 * 0.5 * torch.randn(3, 2, generator=torch.Generator().manual_seed(0)))
+    ou = OUNoise((3, 2), generator=torch.Generator().manual_seed(0))
+    y = ou.sample(2.0)
+    assert torch.equal(y, 2.0 * ou.state) and ou.shape == (3, 2)
+    ou.state = torch.zeros(5, 2)  # a restored state brings its shape
+    assert ou.shape == (5, 2) and ou.sample().shape == (5, 2)
+    with pytest.raises(ValueError, match="sigma"):
+        GaussianNoise((1,), -1.0)
+
+
+def test_replay_of_one_model_draws_as_a_flat_ring():
+    # K = 1 (the channel-coding learners): the same indices as torch.randint(size, (n,))
+    buf = ReplayBuffer(8, {"m": ((), torch.long), "y": ((2,), torch.float32)})
+    buf.add(m=torch.arange(11)[None], y=torch.arange(22.0).view(1, 11, 2))
+    assert len(buf) == 8 and sorted(buf.storage["m"][0].tolist()) == list(range(3, 11))
+    s = buf.sample(50, torch.Generator().manual_seed(4))
+    idx = torch.randint(8, (50,), generator=torch.Generator().manual_seed(4))
+    assert torch.equal(s["m"][0], buf.storage["m"][0, idx])
+    assert torch.equal(s["y"][0], buf.storage["y"][0, idx])
+    w = torch.ones(1, 1, 2, requires_grad=True)
+    buf.add(m=torch.zeros(1, 1, dtype=torch.long), y=2 * w)  # stored detached
+    assert not buf.storage["y"].requires_grad
 
 
 def test_replay_ring_and_sampling():

@@ -16,11 +16,19 @@ class _StopError(Exception):
     """Stands for a kill in the middle of training."""
 
 
-@pytest.mark.parametrize("method", ["ddpg", "a2c"])
-def test_interrupted_training_resumes_bit_for_bit(tmp_path, method):
+@pytest.mark.parametrize(
+    "method, extra",
+    [
+        ("ddpg", {}),
+        # an OU process and both replays (the receiver's too) in the state
+        ("ddpg", {"exploration": "ou", "receiver_replay": 3_000}),
+        ("a2c", {}),
+    ],
+)
+def test_interrupted_training_resumes_bit_for_bit(tmp_path, method, extra):
     cfg = cc.default_config(method, "quick")
     if method == "ddpg":  # a replay and an exploration schedule in the state
-        cfg = dataclasses.replace(cfg, critic_replay=5_000)
+        cfg = dataclasses.replace(cfg, critic_replay=5_000, **extra)
     kw = dict(
         episodes=20_000, batch_size=1_000, eval_every=4_000, eval_blocks=500, seed=3, config=cfg
     )

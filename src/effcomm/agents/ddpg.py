@@ -23,9 +23,9 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
-from effcomm.agents.dqn import EnsembleMLP, soft_update
-from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD, check_learning_config
+from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD, EnsembleMLP, soft_update
 from effcomm.channels.base import bpsk, power_normalize
+from effcomm.checks import check_learning_config
 
 __all__ = ["DDPG", "DDPGConfig"]
 

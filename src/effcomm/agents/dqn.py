@@ -1,134 +1,25 @@
 """Deep Q-learning (paper eqs. dqn_loss and target_update), for ``K`` models trained side by side.
 
-Every network here is an :class:`EnsembleMLP`: ``K`` independent MLPs whose weights are stacked
-on a leading model dimension, so a forward pass of all of them is one batched matmul per layer
-(``torch.baddbmm``). ``K = 1`` is one ordinary DQN; ``K > 1`` trains, e.g., every point of a
-channel sweep at once. The losses are summed over models, so each model's gradient (and its Adam
-state, which is elementwise) is exactly what it would get trained alone.
+Every network here is an :class:`~effcomm.agents.nets.EnsembleMLP`: ``K`` independent MLPs whose
+weights are stacked on a leading model dimension, so a forward pass of all of them is one batched
+matmul per layer (``torch.baddbmm``). ``K = 1`` is one ordinary DQN; ``K > 1`` trains, e.g., every
+point of a channel sweep at once. The losses are summed over models, so each model's gradient (and
+its Adam state, which is elementwise) is exactly what it would get trained alone.
 """
 
 from __future__ import annotations
 
 import copy
-import itertools
-import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import torch
 from torch import Tensor, nn
 
 from effcomm.agents.exploration import epsilon_greedy
-from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD, check_learning_config
+from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD, EnsembleMLP, soft_update
+from effcomm.checks import check_learning_config
 
-__all__ = ["DQN", "DQNConfig", "EnsembleMLP", "soft_update"]
-
-
-class EnsembleMLP(nn.Module):
-    """``K`` MLPs ``Linear -> ReLU -> ... -> Linear`` with stacked weights.
-
-    The same architecture and initialisation as :func:`effcomm.agents.nets.mlp`, batched:
-    ``x: [K, B, in_dim] -> [K, B, out_dim]``.
-
-    Args:
-        num_models: ``K``.
-        in_dim: input features.
-        out_dim: output features.
-        hidden: hidden widths (the paper: 64, 64).
-        init_std: weights ~ N(0, init_std^2), zero biases (the paper: 0.01); ``None`` is
-            PyTorch's ``nn.Linear`` default (uniform in +-1/sqrt(fan_in), weights and biases).
-        generator: source of the initial weights (the global RNG is never used).
-    """
-
-    def __init__(
-        self,
-        num_models: int,
-        in_dim: int,
-        out_dim: int,
-        hidden: Sequence[int] = PAPER_HIDDEN,
-        init_std: float | None = PAPER_INIT_STD,
-        generator: torch.Generator | None = None,
-    ) -> None:
-        super().__init__()
-        if num_models < 1 or in_dim < 1 or out_dim < 1 or any(h < 1 for h in hidden):
-            raise ValueError(
-                f"num_models and layer sizes must be >= 1, got {num_models}, "
-                f"{in_dim}, {list(hidden)}, {out_dim}"
-            )
-        if init_std is not None and not init_std > 0:
-            raise ValueError(f"init_std must be > 0 or None, got {init_std!r}")
-        self.num_models, self.in_dim, self.out_dim = num_models, in_dim, out_dim
-        self.hidden = tuple(int(h) for h in hidden)
-        self.init_std = init_std
-        dims = [in_dim, *self.hidden, out_dim]
-        self.weights = nn.ParameterList()
-        self.biases = nn.ParameterList()
-        for fan_in, fan_out in itertools.pairwise(dims):
-            w = torch.empty(num_models, fan_in, fan_out)
-            b = torch.empty(num_models, 1, fan_out)
-            if init_std is None:
-                bound = 1.0 / math.sqrt(fan_in)
-                w.uniform_(-bound, bound, generator=generator)
-                b.uniform_(-bound, bound, generator=generator)
-            else:
-                w.normal_(0.0, init_std, generator=generator)
-                b.zero_()
-            self.weights.append(nn.Parameter(w))
-            self.biases.append(nn.Parameter(b))
-
-    def forward(self, x: Tensor) -> Tensor:
-        """``x: [K, B, in_dim] -> [K, B, out_dim]``."""
-        n = len(self.weights)
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            x = torch.baddbmm(b, x, w)
-            if i < n - 1:
-                x = torch.relu(x)
-        return x
-
-    def tail(self, z: Tensor, start: int, inplace: bool = False) -> Tensor:
-        """The layers from ``start`` on: ``z: [K, ..., hidden[start - 1]]``, the output of layer
-        ``start - 1`` before its ReLU -> ``[K, ..., out_dim]`` (``start`` >= 1).
-
-        ``inplace``: ``z`` may be overwritten. The ReLUs then reuse their inputs' memory, with
-        the same values: with many rows (valuing candidate words), a fresh ``[K, rows, hidden]``
-        buffer per ReLU costs time (bench/README.md, "In-place ReLUs").
-        """
-        shape = z.shape
-        z = z.reshape(shape[0], -1, shape[-1])
-        for i in range(start, len(self.weights)):
-            # every z after the first is this loop's own
-            act = torch.relu_(z) if inplace or i > start else torch.relu(z)
-            z = torch.baddbmm(self.biases[i], act, self.weights[i])
-        return z.view(*shape[:-1], z.shape[-1])
-
-    def forward_at(self, x: Tensor, index: Tensor) -> Tensor:
-        """The outputs at ``index`` only: ``x: [K, B, in_dim]``, ``index: [K, B]`` (long) ->
-        ``[K, B]``, equal to ``forward(x).gather(-1, index[..., None])[..., 0]`` up to rounding.
-
-        The last layer is evaluated for the indexed output of each sample alone: with many
-        outputs (``2^M`` channel words) it is most of the cost of a Q update otherwise.
-        """
-        n = len(self.weights)
-        for i in range(n - 1):
-            x = torch.relu(torch.baddbmm(self.biases[i], x, self.weights[i]))
-        w, b = self.weights[-1], self.biases[-1]  # [K, H, A], [K, 1, A]
-        rows = w.transpose(1, 2).gather(1, index.unsqueeze(-1).expand(-1, -1, w.shape[1]))
-        return (x * rows).sum(-1) + b[:, 0, :].gather(1, index)
-
-    def member(self, k: int) -> EnsembleMLP:
-        """A copy of model ``k`` alone, as an ensemble of one."""
-        out = copy.deepcopy(self)
-        out.num_models = 1
-        with torch.no_grad():
-            for p_out, p_in in zip(out.parameters(), self.parameters(), strict=True):
-                p_out.data = p_in.data[k : k + 1].clone()
-        return out
-
-
-@torch.no_grad()
-def soft_update(target: nn.Module, online: nn.Module, tau: float) -> None:
-    """Paper eq. target_update: ``theta^- <- tau theta + (1 - tau) theta^-``."""
-    torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), tau)
+__all__ = ["DQN", "DQNConfig"]
 
 
 @dataclass(frozen=True)

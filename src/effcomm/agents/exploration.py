@@ -1,8 +1,9 @@
-"""Exploration: the paper's epsilon schedule, epsilon-greedy choice, Ornstein-Uhlenbeck noise.
+"""Exploration of discrete actions: the paper's epsilon schedule and epsilon-greedy choice.
 
 Paper, Table "DNN architecture and hyperparameters": ``epsilon = eps_end + (eps_0 - eps_end)
-exp(-episode / lambda)`` with ``eps_0 = 0.9``, ``eps_end = 0.05``, ``lambda = 1000``; DDPG adds an
-OU process to the guide's real-valued messages.
+exp(-episode / lambda)`` with ``eps_0 = 0.9``, ``eps_end = 0.05``, ``lambda = 1000``. The schedule
+also scales the noise of continuous actions in :mod:`effcomm.comm.learner`; the noise processes
+themselves (Gaussian, Ornstein-Uhlenbeck) are in :mod:`effcomm.agents.noise`.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-__all__ = ["EpsilonSchedule", "OUNoise", "epsilon_greedy"]
+__all__ = ["EpsilonSchedule", "epsilon_greedy"]
 
 
 @dataclass(frozen=True)
@@ -66,53 +67,3 @@ def epsilon_greedy(
     explore = torch.rand(K, N, generator=generator, device=q.device) < eps
     random = torch.randint(0, A, (K, N), generator=generator, device=q.device)
     return torch.where(explore, random, greedy)
-
-
-class OUNoise:
-    """Ornstein-Uhlenbeck noise, one process per (model, env, dimension).
-
-    ``w <- w + theta (mu - w) dt + sigma sqrt(dt) n``, ``n ~ N(0, 1)``; processes restart at
-    ``mu`` with :meth:`reset` (at the start of each episode).
-
-    Args:
-        shape: ``(K, N, M)``.
-        theta: mean-reversion rate (0.15, Lillicrap et al.).
-        sigma: noise scale (0.2, Lillicrap et al.).
-        dt: time step.
-        mu: long-run mean.
-        device: where the state lives.
-        generator: source of the Gaussian increments.
-    """
-
-    def __init__(
-        self,
-        shape: tuple[int, ...],
-        theta: float = 0.15,
-        sigma: float = 0.2,
-        dt: float = 1.0,
-        mu: float = 0.0,
-        device: str | torch.device = "cpu",
-        generator: torch.Generator | None = None,
-    ) -> None:
-        if theta < 0 or sigma < 0 or dt <= 0:
-            raise ValueError(
-                f"theta and sigma must be >= 0 and dt > 0, got {theta!r}, {sigma!r}, {dt!r}"
-            )
-        self.shape = tuple(shape)
-        self.theta, self.sigma, self.dt, self.mu = theta, sigma, dt, mu
-        self.generator = generator
-        self.state = torch.full(self.shape, float(mu), device=device)
-
-    def reset(self, mask: Tensor | None = None) -> None:
-        """Restart all processes, or those where ``mask: [K, N]`` is True."""
-        if mask is None:
-            self.state = torch.full_like(self.state, self.mu)
-        else:
-            self.state = self.state.masked_fill(mask.unsqueeze(-1), self.mu)
-
-    def sample(self) -> Tensor:
-        """Advance one step and return the noise ``[K, N, M]``."""
-        n = torch.randn(self.shape, generator=self.generator, device=self.state.device)
-        drift = self.theta * (self.mu - self.state) * self.dt
-        self.state = self.state + drift + self.sigma * math.sqrt(self.dt) * n
-        return self.state

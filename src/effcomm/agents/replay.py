@@ -1,4 +1,10 @@
-"""Replay buffer: preallocated tensors, one ring per ensemble member, uniform index sampling."""
+"""Replay buffer: preallocated tensors, one ring per ensemble member, uniform index sampling.
+
+The one replay of every off-policy learner: the ``K`` models of a guided-robot ensemble
+(:mod:`effcomm.train.guided_robot`), the comm learners' heads (:mod:`effcomm.comm.learner`,
+``K = 1``) and the channel-coding learners' receiver and critic replays (the paper's ``R_1``,
+``R_2``; :mod:`effcomm.agents.coding`, ``K = 1``).
+"""
 
 from __future__ import annotations
 
@@ -71,7 +77,7 @@ class ReplayBuffer:
             n = self.capacity
         idx = (self._pos + torch.arange(n, device=self.device)) % self.capacity
         for name, value in batch.items():
-            self.storage[name][:, idx] = value.to(self.storage[name].dtype)
+            self.storage[name][:, idx] = value.detach().to(self.storage[name].dtype)
         self._pos = (self._pos + n) % self.capacity
         self._size = min(self._size + n, self.capacity)
 

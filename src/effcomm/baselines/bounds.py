@@ -24,21 +24,14 @@ from collections.abc import Sequence
 import numpy as np
 from scipy import integrate, optimize, special, stats
 
+from effcomm.checks import check_finite, check_python_int
+
 __all__ = ["cone_half_angle", "normal_approx_bler", "snr_at_bler", "snr_gain_db", "sp59_bler"]
 
 
 def _check(n: int, num_codewords: int) -> None:
-    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
-        raise ValueError(f"n must be an int >= 2, got {n!r}")
-    if isinstance(num_codewords, bool) or not isinstance(num_codewords, int) or num_codewords < 2:
-        raise ValueError(f"num_codewords must be an int >= 2, got {num_codewords!r}")
-
-
-def _check_snr(snr_db: float) -> float:
-    v = float(snr_db)
-    if not math.isfinite(v):
-        raise ValueError(f"snr_db must be a finite number, got {snr_db!r}")
-    return v
+    check_python_int("n", n, 2)
+    check_python_int("num_codewords", num_codewords, 2)
 
 
 def _solid_angle_fraction(theta: float, n: int) -> float:
@@ -75,7 +68,7 @@ def sp59_bler(snr_db: float, n: int = 7, num_codewords: int = 16) -> float:
         The bound, a probability in [0, 1].
     """
     _check(n, num_codewords)
-    sigma = math.sqrt(10.0 ** (-_check_snr(snr_db) / 10.0))
+    sigma = math.sqrt(10.0 ** (-check_finite("snr_db", snr_db) / 10.0))
     theta = cone_half_angle(n, num_codewords)
     a = math.sqrt(n)
     chi2 = stats.chi2(n - 1)
@@ -104,7 +97,7 @@ def normal_approx_bler(snr_db: float, n: int = 7, num_codewords: int = 16) -> fl
     ``V = P (P + 2) / (2 (P + 1)^2)`` (nats), ``P`` the linear SNR.
     """
     _check(n, num_codewords)
-    P = 10.0 ** (_check_snr(snr_db) / 10.0)
+    P = 10.0 ** (check_finite("snr_db", snr_db) / 10.0)
     C = 0.5 * math.log1p(P)
     V = P * (P + 2) / (2 * (P + 1) ** 2)
     arg = (n * C - math.log(num_codewords) + 0.5 * math.log(n)) / math.sqrt(n * V)

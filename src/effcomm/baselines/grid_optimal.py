@@ -23,6 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from effcomm.checks import check_int, check_probability
 from effcomm.envs.moves import MOVE_LIST, NEIGHBOUR_LIST
 
 __all__ = [
@@ -42,22 +43,9 @@ _MOVES = np.array(MOVE_LIST, dtype=np.int64)  # [16, 2]
 _NOISE = np.array(NEIGHBOUR_LIST, dtype=np.int64)  # [8, 2]
 
 
-def _check_L(L: int) -> int:
-    if not isinstance(L, int | np.integer) or L < 2:
-        raise ValueError(f"L must be an integer >= 2, got {L!r}")
-    return int(L)
-
-
-def _check_delta(delta: float) -> float:
-    d = float(delta)
-    if not 0.0 <= d <= 1.0:
-        raise ValueError(f"delta must be in [0, 1], got {delta!r}")
-    return d
-
-
 def next_cell_table(L: int, displacements: np.ndarray) -> np.ndarray:
     """``[L*L, K]``: the cell reached from each cell by each displacement (stay if off the grid)."""
-    L = _check_L(L)
+    L = check_int("L", L, 2)
     xy = np.stack(np.meshgrid(np.arange(L), np.arange(L), indexing="ij"), -1).reshape(-1, 2)
     target = xy[:, None, :] + displacements[None, :, :]  # [C, K, 2]
     inside = ((target >= 0) & (target < L)).all(-1)
@@ -104,7 +92,7 @@ def value_iteration(L: int = 8, delta: float = 0.0, tol: float = 1e-10, max_iter
     For ``delta = 0`` the iteration is exact after at most L sweeps; the result equals
     :func:`shortest_path_steps`.
     """
-    L, delta = _check_L(L), _check_delta(delta)
+    L, delta = check_int("L", L, 2), check_probability("delta", delta, 0, 1)
     if delta == 1.0:
         raise ValueError("delta must be < 1 for the optimal policy to be defined by the moves")
     C = L * L
@@ -181,7 +169,7 @@ def channel_aware_optimal_policy(
     ties for the channel instead of by index, so the baseline is not weakened by an arbitrary
     choice. Returns the policy and its exact expected steps over the noisy channel.
     """
-    L, delta = _check_L(L), _check_delta(delta)
+    L, delta = check_int("L", L, 2), check_probability("delta", delta, 0, 1)
     base = value_iteration(L, delta)
     C = L * L
     move_next = next_cell_table(L, _MOVES)
@@ -234,7 +222,7 @@ def word_optimal_policy(
     non-codewords and the moves that are not shortest-path moves, so this is a lower bound on any
     joint design that keeps that scout. ``policy`` holds word indices.
     """
-    L, delta = _check_L(L), _check_delta(delta)
+    L, delta = check_int("L", L, 2), check_probability("delta", delta, 0, 1)
     conf = np.asarray(confusion, dtype=np.float64)
     if conf.ndim != 2 or conf.shape[1] != 16 or not np.allclose(conf.sum(-1), 1.0):
         raise ValueError(f"confusion must be [W, 16] with rows summing to 1, got {conf.shape}")

@@ -12,40 +12,16 @@ import math
 import torch
 from torch import Tensor, nn
 
+from effcomm.checks import check_snr_db
+
 __all__ = [
     "Channel",
     "bpsk",
-    "check_probability",
-    "check_snr_db",
     "hard_decision",
     "noise_var_from_snr_db",
     "power_normalize",
     "snr_db_from_noise_var",
 ]
-
-
-def check_probability(name: str, value: float, low: float = 0.0, high: float = 1.0) -> float:
-    """Return ``value`` as a float, or raise ``ValueError`` naming ``name`` and ``[low, high]``."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in [{low}, {high}], got {value!r}") from None
-    if math.isnan(v) or not low <= v <= high:
-        raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
-    return v
-
-
-def check_snr_db(value: float, name: str = "snr_db") -> float:
-    """Validate an SNR in dB: a real number or +inf (noiseless); NaN and -inf are errors."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"{name} must be a real number of dB in (-inf, +inf], got {value!r}"
-        ) from None
-    if math.isnan(v) or v == -math.inf:
-        raise ValueError(f"{name} must be a real number of dB in (-inf, +inf], got {value!r}")
-    return v
 
 
 def noise_var_from_snr_db(snr_db: float) -> float:

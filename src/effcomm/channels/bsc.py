@@ -7,7 +7,8 @@ import math
 import torch
 from torch import Tensor
 
-from effcomm.channels.base import Channel, check_probability
+from effcomm.channels.base import Channel
+from effcomm.checks import check_probability
 
 __all__ = ["BSC"]
 

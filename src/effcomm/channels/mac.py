@@ -7,7 +7,8 @@ import math
 import torch
 from torch import Tensor
 
-from effcomm.channels.base import Channel, check_snr_db, noise_var_from_snr_db
+from effcomm.channels.base import Channel, noise_var_from_snr_db
+from effcomm.checks import check_snr_db
 
 __all__ = ["MultipleAccessAWGN", "check_adjacency"]
 

@@ -12,7 +12,9 @@ one the message, each an off-policy learner of :mod:`effcomm.agents` with its ow
 Credit for messages: a message sent at step ``t`` is heard at ``t + 1``, so the message head
 learns from ``(o_t, m_t, r_{t+1}, o_{t+1})``: the reward of the step in which the message is used.
 
-The interface a trainer needs (:class:`Learner`) is small, so other agents plug in.
+The interface a trainer needs (:class:`Learner`) is small, so other agents plug in. It sits on
+top of the algorithms' minibatch ``update`` (the trainer here steps the envs, a learner keeps its
+replays); :mod:`effcomm.agents` compares it with the channel-coding learners' ``step``.
 """
 
 from __future__ import annotations
@@ -29,8 +31,8 @@ from torch import Tensor
 from effcomm.agents.ddpg import DDPG, DDPGConfig
 from effcomm.agents.dqn import DQN, DQNConfig
 from effcomm.agents.exploration import epsilon_greedy
-from effcomm.agents.nets import check_learning_config
 from effcomm.agents.replay import ReplayBuffer
+from effcomm.checks import check_learning_config
 from effcomm.envs.guided_robot import message_index_to_symbols
 
 __all__ = ["BoundedDDPG", "IndependentLearner", "Learner", "LearnerConfig", "flatten_obs"]

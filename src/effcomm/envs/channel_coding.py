@@ -20,7 +20,7 @@ from torch import Tensor
 
 from effcomm.channels.awgn import AWGN
 from effcomm.channels.base import Channel, power_normalize
-from effcomm.envs.guided_robot import check_int
+from effcomm.checks import check_int
 
 __all__ = ["DEFAULT_SNR_DB", "ChannelCodingVecEnv"]
 

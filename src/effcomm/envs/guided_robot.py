@@ -21,14 +21,14 @@ same index. Tables of the baselines are indexed ``[treasure_cell, scout_cell]``.
 
 from __future__ import annotations
 
-import operator
 from typing import Literal
 
 import torch
 from torch import Tensor
 
-from effcomm.channels.base import Channel, check_probability, power_normalize
+from effcomm.channels.base import Channel, power_normalize
 from effcomm.channels.noiseless import Noiseless
+from effcomm.checks import check_int, check_probability
 from effcomm.envs.moves import MOVE_LIST, NEIGHBOUR_LIST
 
 __all__ = [
@@ -37,7 +37,6 @@ __all__ = [
     "GuidedRobotVecEnv",
     "cell_index",
     "cell_position",
-    "check_int",
     "message_index_to_symbols",
 ]
 
@@ -51,20 +50,6 @@ NEIGHBOURS = torch.tensor(NEIGHBOUR_LIST, dtype=torch.long)
 # (L > 13 when delta > 0).
 _OBS_TABLE_MAX_BYTES = 32 * 2**20
 _NEXT_TABLE_MAX_ENTRIES = 2**22
-
-
-def check_int(name: str, value: object, low: int, high: int | None = None) -> int:
-    """Return ``value`` as an int, or raise ``ValueError`` naming ``name`` and its range."""
-    rng = f"[{low}, {high}]" if high is not None else f">= {low}"
-    try:
-        if isinstance(value, bool):
-            raise TypeError
-        v = operator.index(value)  # int and NumPy integers, not floats
-    except TypeError:
-        raise ValueError(f"{name} must be an integer {rng}, got {value!r}") from None
-    if v < low or (high is not None and v > high):
-        raise ValueError(f"{name} must be an integer {rng}, got {value!r}")
-    return v
 
 
 def cell_index(pos: Tensor, L: int) -> Tensor:

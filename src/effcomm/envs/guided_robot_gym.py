@@ -27,7 +27,8 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from effcomm.envs.guided_robot import GuidedRobotVecEnv, check_int
+from effcomm.checks import check_int
+from effcomm.envs.guided_robot import GuidedRobotVecEnv
 
 __all__ = ["GuidedRobotGymEnv"]
 

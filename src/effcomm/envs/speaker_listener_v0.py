@@ -37,7 +37,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from effcomm.envs.guided_robot import check_int
+from effcomm.checks import check_int
 
 __all__ = ["best_return", "parallel_env", "raw_env"]
 

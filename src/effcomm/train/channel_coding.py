@@ -29,8 +29,8 @@ from effcomm.agents.coding import (
     AEConfig,
     AELearner,
     CodingConfig,
+    CodingDDPGConfig,
     CodingLearner,
-    DDPGConfig,
     DDPGLearner,
     Receiver,
     ReinforceConfig,
@@ -39,6 +39,7 @@ from effcomm.agents.coding import (
 )
 from effcomm.baselines.bler import simulate_bler
 from effcomm.channels import AWGN, Channel
+from effcomm.checks import check_python_int
 from effcomm.codes import Hamming74
 from effcomm.envs.channel_coding import ChannelCodingVecEnv
 from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
@@ -59,7 +60,7 @@ __all__ = [
 
 #: method name -> (config class, learner class).
 METHODS: dict[str, tuple[type[CodingConfig], type[CodingLearner]]] = {
-    "ddpg": (DDPGConfig, DDPGLearner),
+    "ddpg": (CodingDDPGConfig, DDPGLearner),
     "reinforce": (ReinforceConfig, ReinforceLearner),
     "a2c": (A2CConfig, ReinforceLearner),
     "ae": (AEConfig, AELearner),
@@ -121,11 +122,11 @@ def default_config(method: str, fidelity: str = "default") -> CodingConfig:
     cfg = cfg_cls()
     if fidelity == "paper":
         cfg = replace(cfg, receiver_replay=100_000, replay_batch=128)
-        if isinstance(cfg, DDPGConfig):
+        if isinstance(cfg, CodingDDPGConfig):
             cfg = replace(cfg, critic_replay=100_000, exploration_decay=1_000.0)
         return cfg
     cfg = replace(cfg, init_std=None, lr_final_ratio=0.1)
-    if isinstance(cfg, DDPGConfig):
+    if isinstance(cfg, CodingDDPGConfig):
         cfg = replace(
             cfg, critic_replay=200_000, critic_steps=4, exploration_decay=budget.episodes / 20
         )
@@ -309,12 +310,6 @@ class _Metered:
         return out
 
 
-def _check_int(name: str, value, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
-    return value
-
-
 def train_channel_code(
     method: str,
     train_snr_db: float | Sequence[float] = DEFAULT_TRAIN_SNR_DB,
@@ -369,17 +364,17 @@ def train_channel_code(
     budget = FIDELITY_BUDGETS.get(fidelity)
     if budget is None:
         raise ValueError(f"fidelity must be one of {sorted(FIDELITY_BUDGETS)}, got {fidelity!r}")
-    episodes = _check_int("episodes", budget.episodes if episodes is None else episodes, 1)
-    batch_size = _check_int(
+    episodes = check_python_int("episodes", budget.episodes if episodes is None else episodes, 1)
+    batch_size = check_python_int(
         "batch_size", budget.batch_size if batch_size is None else batch_size, 1
     )
-    eval_every = _check_int(
+    eval_every = check_python_int(
         "eval_every", budget.eval_every if eval_every is None else eval_every, 1
     )
-    eval_blocks = _check_int(
+    eval_blocks = check_python_int(
         "eval_blocks", budget.eval_blocks if eval_blocks is None else eval_blocks, 1
     )
-    _check_int("seed", seed, 0)
+    check_python_int("seed", seed, 0)
     snrs = (train_snr_db,) if isinstance(train_snr_db, int | float) else tuple(train_snr_db)
     if not snrs or any(not isinstance(s, int | float) or math.isnan(s) for s in snrs):
         raise ValueError(

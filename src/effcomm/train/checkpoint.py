@@ -22,7 +22,7 @@ from typing import Any
 import torch
 
 from effcomm import runs
-from effcomm.agents.dqn import EnsembleMLP
+from effcomm.agents.nets import EnsembleMLP
 from effcomm.baselines import HammingSeparation
 from effcomm.codes import hc_mapping, rc_mapping
 from effcomm.envs.guided_robot import GuidedRobotVecEnv

@@ -44,12 +44,15 @@ import torch
 from torch import Tensor
 
 from effcomm.agents.ddpg import DDPG, DDPGConfig
-from effcomm.agents.dqn import DQN, DQNConfig, EnsembleMLP
-from effcomm.agents.exploration import EpsilonSchedule, OUNoise
+from effcomm.agents.dqn import DQN, DQNConfig
+from effcomm.agents.exploration import EpsilonSchedule
+from effcomm.agents.nets import EnsembleMLP
+from effcomm.agents.noise import OUNoise
 from effcomm.agents.replay import ReplayBuffer
 from effcomm.channels import AWGN, BSC, BurstNoise, Channel, Noiseless
 from effcomm.channels.base import bpsk, power_normalize
-from effcomm.envs.guided_robot import GuidedRobotVecEnv, check_int, message_index_to_symbols
+from effcomm.checks import check_int
+from effcomm.envs.guided_robot import GuidedRobotVecEnv, message_index_to_symbols
 from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
 from effcomm.seeding import sub_seed
 

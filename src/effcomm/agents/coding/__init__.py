@@ -1,11 +1,13 @@
 """Learners of the joint channel coding and modulation game (paper, Section "Joint Channel Coding
-and Modulation"): one module per method, plus the shared networks, replay and noise."""
+and Modulation"): one module per method, plus the shared transmitter and receiver networks.
+
+Replay and exploration noise are the package's own (:mod:`effcomm.agents.replay`,
+:mod:`effcomm.agents.noise`)."""
 
 from effcomm.agents.coding.autoencoder import AEConfig, AELearner
 from effcomm.agents.coding.base import CodingConfig, CodingLearner
-from effcomm.agents.coding.ddpg import DDPGConfig, DDPGLearner
+from effcomm.agents.coding.ddpg import CodingDDPGConfig, DDPGLearner
 from effcomm.agents.coding.networks import Receiver, Transmitter
-from effcomm.agents.coding.noise import GaussianNoise, OUNoise, make_noise
 from effcomm.agents.coding.reinforce import (
     A2CConfig,
     MessageBaseline,
@@ -13,24 +15,19 @@ from effcomm.agents.coding.reinforce import (
     ReinforceLearner,
     gaussian_log_prob,
 )
-from effcomm.agents.coding.replay import ReplayBuffer
 
 __all__ = [
     "A2CConfig",
     "AEConfig",
     "AELearner",
     "CodingConfig",
+    "CodingDDPGConfig",
     "CodingLearner",
-    "DDPGConfig",
     "DDPGLearner",
-    "GaussianNoise",
     "MessageBaseline",
-    "OUNoise",
     "Receiver",
     "ReinforceConfig",
     "ReinforceLearner",
-    "ReplayBuffer",
     "Transmitter",
     "gaussian_log_prob",
-    "make_noise",
 ]

@@ -1,6 +1,12 @@
 """What every channel-coding learner shares: the hyperparameters common to all methods, the
 transmitter/receiver pair and the receiver's cross-entropy update (paper, Algorithm
-"channel_coding", lines "Compute average receiver loss" and "Update theta_2")."""
+"channel_coding", lines "Compute average receiver loss" and "Update theta_2").
+
+A :class:`CodingLearner` plays its own episodes (``step(env, ...)``), unlike the minibatch
+``update`` of :mod:`effcomm.agents.dqn` / :mod:`effcomm.agents.ddpg` and the ``act`` / ``store`` /
+``update`` of :class:`effcomm.comm.learner.Learner`: its play is part of its update (the AE's
+gradient goes through the channel). :mod:`effcomm.agents` compares the three.
+"""
 
 from __future__ import annotations
 
@@ -11,19 +17,11 @@ import torch
 from torch import Tensor
 
 from effcomm.agents.coding.networks import Receiver, Transmitter
-from effcomm.agents.coding.replay import ReplayBuffer
 from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD
+from effcomm.agents.replay import ReplayBuffer
+from effcomm.checks import check_positive, check_python_int
 
-__all__ = ["CodingConfig", "CodingLearner", "check_positive"]
-
-
-def check_positive(name: str, value: float, allow_zero: bool = False) -> None:
-    """Raise ``ValueError`` naming ``name`` unless ``value`` is a finite number > 0 (or >= 0)."""
-    ok = isinstance(value, int | float) and math.isfinite(value)
-    ok = ok and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be a finite number {bound}, got {value!r}")
+__all__ = ["CodingConfig", "CodingLearner"]
 
 
 @dataclass
@@ -51,10 +49,8 @@ class CodingConfig:
             raise ValueError(f"hidden must be a non-empty tuple of ints >= 1, got {self.hidden!r}")
         if self.init_std is not None:
             check_positive("init_std", self.init_std)
-        if not isinstance(self.receiver_replay, int) or self.receiver_replay < 0:
-            raise ValueError(f"receiver_replay must be an int >= 0, got {self.receiver_replay!r}")
-        if not isinstance(self.replay_batch, int) or self.replay_batch < 1:
-            raise ValueError(f"replay_batch must be an int >= 1, got {self.replay_batch!r}")
+        check_python_int("receiver_replay", self.receiver_replay, 0)
+        check_python_int("replay_batch", self.replay_batch, 1)
         if not (isinstance(self.lr_final_ratio, int | float) and 0 < self.lr_final_ratio <= 1):
             raise ValueError(f"lr_final_ratio must be in (0, 1], got {self.lr_final_ratio!r}")
 
@@ -97,7 +93,7 @@ class CodingLearner:
             ReplayBuffer(
                 config.receiver_replay,
                 {"y": ((M,), torch.get_default_dtype()), "m": ((), torch.long)},
-                self.device,
+                device=self.device,
             )
             if config.receiver_replay > 0
             else None
@@ -106,10 +102,10 @@ class CodingLearner:
     def update_receiver(self, y: Tensor, m: Tensor) -> float:
         """One Adam step on the mean cross-entropy of ``(y: [B, M], m: [B])``, or of a replayed
         minibatch after storing them. Returns the loss."""
-        if self.rx_replay is not None:
-            self.rx_replay.add(y=y, m=m)
+        if self.rx_replay is not None:  # one model: [1, B, ...] in and out
+            self.rx_replay.add(y=y[None], m=m[None])
             batch = self.rx_replay.sample(self.config.replay_batch, self.generator)
-            y, m = batch["y"], batch["m"]
+            y, m = batch["y"][0], batch["m"][0]
         loss = self.receiver.loss(y.detach(), m)
         self.rx_opt.zero_grad(set_to_none=True)
         loss.backward()

@@ -15,18 +15,20 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from effcomm.agents.coding.base import CodingConfig, CodingLearner, check_positive
-from effcomm.agents.coding.noise import make_noise
-from effcomm.agents.coding.replay import ReplayBuffer
+from effcomm.agents.coding.base import CodingConfig, CodingLearner
 from effcomm.agents.nets import mlp
+from effcomm.agents.noise import GaussianNoise, OUNoise
+from effcomm.agents.replay import ReplayBuffer
 from effcomm.channels import power_normalize
+from effcomm.checks import check_positive, check_python_int
 
-__all__ = ["DDPGConfig", "DDPGLearner"]
+__all__ = ["CodingDDPGConfig", "DDPGLearner"]
 
 
 @dataclass
-class DDPGConfig(CodingConfig):
-    """DDPG hyperparameters."""
+class CodingDDPGConfig(CodingConfig):
+    """DDPG hyperparameters of the channel-coding transmitter (one-step episodes: no discount,
+    no target networks); the guided-robot guide's are :class:`effcomm.agents.ddpg.DDPGConfig`."""
 
     #: "gaussian" or "ou" exploration noise.
     exploration: str = "gaussian"
@@ -51,21 +53,20 @@ class DDPGConfig(CodingConfig):
         check_positive("exploration_std_end", self.exploration_std_end, allow_zero=True)
         check_positive("exploration_decay", self.exploration_decay)
         check_positive("ou_theta", self.ou_theta)
-        if not isinstance(self.critic_replay, int) or self.critic_replay < 0:
-            raise ValueError(f"critic_replay must be an int >= 0, got {self.critic_replay!r}")
-        if not isinstance(self.critic_steps, int) or self.critic_steps < 1:
-            raise ValueError(f"critic_steps must be an int >= 1, got {self.critic_steps!r}")
+        check_python_int("critic_replay", self.critic_replay, 0)
+        check_python_int("critic_steps", self.critic_steps, 1)
 
 
 class DDPGLearner(CodingLearner):
     """Deterministic transmitter ``mu_psi``, critic ``Q_theta1(o, a)``, CE receiver."""
 
-    def __init__(self, config: DDPGConfig, num_messages, M, device, generator) -> None:
+    def __init__(self, config: CodingDDPGConfig, num_messages, M, device, generator) -> None:
         super().__init__(config, num_messages, M, device, generator)
         self.critic = mlp(num_messages + M, 1, config.hidden, config.init_std).to(device)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.lr)
         self.actor_opt = torch.optim.Adam(self.transmitter.parameters(), lr=config.lr)
-        self.noise = make_noise(config.exploration, config.exploration_std, config.ou_theta)
+        # Sized by the first batch (see exploration_noise); built now so a checkpoint restores.
+        self.noise = self._make_noise((0, M))
         self.replay = (
             ReplayBuffer(
                 config.critic_replay,
@@ -74,7 +75,7 @@ class DDPGLearner(CodingLearner):
                     "a": ((M,), torch.get_default_dtype()),
                     "r": ((), torch.get_default_dtype()),
                 },
-                device,
+                device=device,
             )
             if config.critic_replay > 0
             else None
@@ -94,25 +95,40 @@ class DDPGLearner(CodingLearner):
         )
         return std / cfg.exploration_std
 
+    def _make_noise(
+        self, shape: tuple[int, ...], device: torch.device | None = None
+    ) -> GaussianNoise | OUNoise:
+        cfg, device = self.config, device or self.device
+        if cfg.exploration == "ou":
+            std, theta = cfg.exploration_std, cfg.ou_theta
+            return OUNoise(shape, theta, std, device=device, generator=self.generator)
+        return GaussianNoise(shape, cfg.exploration_std, device, self.generator)
+
+    def exploration_noise(self, mu: Tensor, episode: int) -> Tensor:
+        """The noise ``w: [N, M]`` added to the transmitter outputs ``mu: [N, M]``, its std
+        decayed to ``episode``. An OU process runs across steps, one per batch slot (episodes in
+        the same slot are consecutive); a batch of another shape restarts it at zero."""
+        if self.noise.shape != tuple(mu.shape):
+            self.noise = self._make_noise(tuple(mu.shape), mu.device)
+        return self.noise.sample(self.exploration_scale(episode))
+
     def step(self, env, episodes_done: int) -> int:
         cfg = self.config
         obs, m = env.observe_transmitter(), env.message
         with torch.no_grad():
             mu = self.transmitter(obs)
-            w = self.noise(
-                mu.shape, self.generator, mu.device, self.exploration_scale(episodes_done)
-            )
+            w = self.exploration_noise(mu, episodes_done)
             a = power_normalize(mu + w)  # [N, M]
             y = env.transmit(a)
             _, r, *_ = env.step(self.receiver.log_probs(y))  # r = log Pr(m | y)
         self.update_receiver(y, m)
         # Critic: regress the one-step reward (eq. ch_coding_ddpg_critic_loss).
-        if self.replay is not None:
-            self.replay.add(o=obs, a=a, r=r)
+        if self.replay is not None:  # one model: [1, B, ...] in and out
+            self.replay.add(o=obs[None], a=a[None], r=r[None])
         for _ in range(cfg.critic_steps):
             if self.replay is not None:
                 b = self.replay.sample(max(env.num_envs, cfg.replay_batch), self.generator)
-                o_b, a_b, r_b = b["o"], b["a"], b["r"]
+                o_b, a_b, r_b = b["o"][0], b["a"][0], b["r"][0]
             else:
                 o_b, a_b, r_b = obs, a, r
             critic_loss = (self.q(o_b, a_b) - r_b).pow(2).mean()

@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from effcomm.agents.coding.base import CodingConfig, CodingLearner, check_positive
+from effcomm.agents.coding.base import CodingConfig, CodingLearner
+from effcomm.checks import check_positive, check_python_int
 
 __all__ = [
     "A2CConfig",
@@ -91,9 +92,7 @@ class ReinforceConfig(CodingConfig):
         super().validate()
         check_positive("perturbation_var", self.perturbation_var)
         for name in ("receiver_steps", "transmitter_steps"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                raise ValueError(f"{name} must be an int >= 1, got {v!r}")
+            check_python_int(name, getattr(self, name), 1)
         if not (isinstance(self.alpha, int | float) and 0 < self.alpha <= 1):
             raise ValueError(f"alpha must be in (0, 1], got {self.alpha!r}")
 

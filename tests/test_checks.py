@@ -1,0 +1,44 @@
+"""effcomm.checks: what each check accepts, and its message (callers' tests match them)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from effcomm.checks import (
+    check_finite,
+    check_int,
+    check_positive,
+    check_probability,
+    check_python_int,
+    check_snr_db,
+)
+
+
+def test_integer_checks():
+    assert check_int("L", np.int64(4), 2) == 4 and type(check_int("L", np.int64(4), 2)) is int
+    for bad in (True, 1.0, 1):
+        with pytest.raises(ValueError, match=r"^L must be an integer >= 2, got "):
+            check_int("L", bad, 2)
+    with pytest.raises(ValueError, match=r"^B must be an integer \[1, 16\], got 17$"):
+        check_int("B", 17, 1, 16)
+    assert check_python_int("seed", 0, 0) == 0
+    for bad in (True, np.int64(3), 3.0, -1):
+        with pytest.raises(ValueError, match=r"^seed must be an int >= 0, got "):
+            check_python_int("seed", bad, 0)
+
+
+def test_real_checks():
+    assert check_probability("p", "0.5") == 0.5
+    with pytest.raises(ValueError, match=r"^delta must be in \[0, 1\], got 2$"):
+        check_probability("delta", 2, 0, 1)
+    with pytest.raises(ValueError, match=r"^p must be a number in \[0.0, 1.0\]"):
+        check_probability("p", "x")
+    assert check_snr_db(math.inf) == math.inf
+    with pytest.raises(ValueError, match="snr_db must be a real number of dB"):
+        check_snr_db(-math.inf)
+    with pytest.raises(ValueError, match=r"^snr_db must be a finite number, got inf$"):
+        check_finite("snr_db", math.inf)
+    check_positive("std", 0.0, allow_zero=True)
+    with pytest.raises(ValueError, match=r"^lr must be a finite number > 0, got 0$"):
+        check_positive("lr", 0)
