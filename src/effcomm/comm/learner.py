@@ -31,6 +31,7 @@ from torch import Tensor
 from effcomm.agents.ddpg import DDPG, DDPGConfig
 from effcomm.agents.dqn import DQN, DQNConfig
 from effcomm.agents.exploration import epsilon_greedy
+from effcomm.agents.noise import GaussianNoise
 from effcomm.agents.replay import ReplayBuffer
 from effcomm.checks import check_learning_config
 from effcomm.envs.guided_robot import message_index_to_symbols
@@ -245,10 +246,7 @@ class IndependentLearner:
         o = obs.unsqueeze(0)  # [1, N, D]
         N = obs.shape[0]
         if self.continuous:
-            noise = None
-            if epsilon > 0:
-                std = self.config.noise_std * epsilon
-                noise = std * torch.randn(1, N, self.num_actions, generator=generator)
+            noise = self._noise((1, N, self.num_actions), epsilon, generator)
             action = self.heads["action"].message(o, noise)[0]  # [N, dim] in the box
         elif "action" in self.heads:
             q = self.heads["action"].q(o)  # [1, N, A]
@@ -261,12 +259,17 @@ class IndependentLearner:
             if isinstance(head, DQN):
                 message = epsilon_greedy(head.q(o), epsilon, generator)[0]  # [N]
             else:
-                noise = None
-                if epsilon > 0:
-                    std = self.config.noise_std * epsilon
-                    noise = std * torch.randn(1, N, self.M, generator=generator)
+                noise = self._noise((1, N, self.M), epsilon, generator)
                 message = head.message(o, noise)[0]  # [N, M]
         return action, message
+
+    def _noise(
+        self, shape: tuple[int, ...], epsilon: float, generator: torch.Generator | None
+    ) -> Tensor | None:
+        """DDPG exploration ``[1, N, dim]``: Gaussian, std ``noise_std * epsilon``; None at 0."""
+        if not epsilon > 0:
+            return None
+        return GaussianNoise(shape, self.config.noise_std, generator=generator).sample(epsilon)
 
     def env_action(self, action: Tensor, message: Tensor | None) -> Any:
         """One agent's choice as the env's action: ``{"action": int[, "message": ...]}`` (bits
