@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import time
-import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 
@@ -30,8 +29,8 @@ from effcomm.agents.coding import (
     AEConfig,
     AELearner,
     CodingConfig,
+    CodingDDPGConfig,
     CodingLearner,
-    DDPGConfig,
     DDPGLearner,
     Receiver,
     ReinforceConfig,
@@ -40,10 +39,12 @@ from effcomm.agents.coding import (
 )
 from effcomm.baselines.bler import simulate_bler
 from effcomm.channels import AWGN, Channel
+from effcomm.checks import check_python_int
 from effcomm.codes import Hamming74
 from effcomm.envs.channel_coding import ChannelCodingVecEnv
 from effcomm.fidelity import Fidelity, get_fidelity
 from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
+from effcomm.seeding import sub_seed
 
 __all__ = [
     "COLUMNS",
@@ -59,7 +60,7 @@ __all__ = [
 
 #: method name -> (config class, learner class).
 METHODS: dict[str, tuple[type[CodingConfig], type[CodingLearner]]] = {
-    "ddpg": (DDPGConfig, DDPGLearner),
+    "ddpg": (CodingDDPGConfig, DDPGLearner),
     "reinforce": (ReinforceConfig, ReinforceLearner),
     "a2c": (A2CConfig, ReinforceLearner),
     "ae": (AEConfig, AELearner),
@@ -101,11 +102,11 @@ def default_config(method: str, fidelity: str | Fidelity = "default") -> CodingC
     cfg = cfg_cls()
     if not budget.large_batch:
         cfg = replace(cfg, receiver_replay=100_000, replay_batch=128)
-        if isinstance(cfg, DDPGConfig):
+        if isinstance(cfg, CodingDDPGConfig):
             cfg = replace(cfg, critic_replay=100_000, exploration_decay=1_000.0)
         return cfg
     cfg = replace(cfg, init_std=None, lr_final_ratio=0.1)
-    if isinstance(cfg, DDPGConfig):
+    if isinstance(cfg, CodingDDPGConfig):
         cfg = replace(
             cfg, critic_replay=200_000, critic_steps=4, exploration_decay=budget.episodes / 20
         )
@@ -116,10 +117,6 @@ def _method(method: str) -> tuple[type[CodingConfig], type[CodingLearner]]:
     if method not in METHODS:
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
     return METHODS[method]
-
-
-def _sub_seed(seed: int, *parts: object) -> int:
-    return zlib.crc32(repr((seed, *parts)).encode())
 
 
 def _pairwise_distances(codebook: Tensor) -> Tensor:
@@ -293,12 +290,6 @@ class _Metered:
         return out
 
 
-def _check_int(name: str, value, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
-    return value
-
-
 def train_channel_code(
     method: str,
     train_snr_db: float | Sequence[float] = DEFAULT_TRAIN_SNR_DB,
@@ -351,17 +342,17 @@ def train_channel_code(
     """
     cfg_cls, learner_cls = _method(method)
     budget = get_fidelity(fidelity).coding
-    episodes = _check_int("episodes", budget.episodes if episodes is None else episodes, 1)
-    batch_size = _check_int(
+    episodes = check_python_int("episodes", budget.episodes if episodes is None else episodes, 1)
+    batch_size = check_python_int(
         "batch_size", budget.batch_size if batch_size is None else batch_size, 1
     )
-    eval_every = _check_int(
+    eval_every = check_python_int(
         "eval_every", budget.eval_every if eval_every is None else eval_every, 1
     )
-    eval_blocks = _check_int(
+    eval_blocks = check_python_int(
         "eval_blocks", budget.eval_blocks if eval_blocks is None else eval_blocks, 1
     )
-    _check_int("seed", seed, 0)
+    check_python_int("seed", seed, 0)
     snrs = (train_snr_db,) if isinstance(train_snr_db, int | float) else tuple(train_snr_db)
     if not snrs or any(not isinstance(s, int | float) or math.isnan(s) for s in snrs):
         raise ValueError(
@@ -379,16 +370,16 @@ def train_channel_code(
     envs = [
         _Metered(
             ChannelCodingVecEnv(
-                batch_size, B, M, factory(s), device=device, seed=_sub_seed(seed, "env", i) % 2**31
+                batch_size, B, M, factory(s), device=device, seed=sub_seed(seed, "env", i)
             )
         )
         for i, s in enumerate(snrs)
     ]
     for env in envs:
         env.reset()
-    gen = torch.Generator(device=device).manual_seed(_sub_seed(seed, "learner"))
+    gen = torch.Generator(device=device).manual_seed(sub_seed(seed, "learner", bits=32))
     with torch.random.fork_rng(devices=[]):  # network init without touching the global RNG
-        torch.manual_seed(_sub_seed(seed, "init"))
+        torch.manual_seed(sub_seed(seed, "init", bits=32))
         learner = learner_cls(config, 2**B, M, device, gen)
 
     eval_channel = factory(eval_snr_db) if eval_snr_db is not None else None
@@ -398,7 +389,7 @@ def train_channel_code(
         if eval_channel is None:
             return False
         code = TrainedCode(learner.transmitter, learner.receiver, method, config, snrs, done)
-        eval_gen = torch.Generator(device=device).manual_seed(_sub_seed(seed, "eval"))
+        eval_gen = torch.Generator(device=device).manual_seed(sub_seed(seed, "eval", bits=32))
         est = simulate_bler(
             code.modulate,
             code.decode,

@@ -16,8 +16,8 @@ from effcomm.agents.ddpg import DDPGConfig
 from effcomm.agents.dqn import DQNConfig
 from effcomm.agents.exploration import EpsilonSchedule
 from effcomm.channels.spec import ChannelSpec
+from effcomm.checks import check_int
 from effcomm.codes.initial_codes import HAMMING_CODES, INITIAL_CODES
-from effcomm.envs.guided_robot import check_int
 
 __all__ = [
     "GRID_CHANNEL_KINDS",

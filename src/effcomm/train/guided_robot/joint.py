@@ -25,8 +25,8 @@ from torch import Tensor
 
 from effcomm.agents.ddpg import DDPG
 from effcomm.agents.dqn import DQN
-from effcomm.agents.exploration import OUNoise
 from effcomm.agents.fit import fit_q_to_moves
+from effcomm.agents.noise import OUNoise
 from effcomm.agents.replay import ReplayBuffer
 from effcomm.channels.base import Channel, bpsk
 from effcomm.codes.hamming import extended_hamming_codebook

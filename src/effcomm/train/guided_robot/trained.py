@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import torch
 from torch import Tensor
 
-from effcomm.agents.dqn import EnsembleMLP
+from effcomm.agents.nets import EnsembleMLP
 from effcomm.channels.base import power_normalize
 from effcomm.envs.guided_robot import GuidedRobotVecEnv, message_index_to_symbols
 from effcomm.train.guided_robot.config import JointConfig, NoiselessConfig
