@@ -238,8 +238,9 @@ def train_joint(
 
     Args:
         config: see :class:`~effcomm.train.guided_robot.config.JointConfig`.
-        progress, checkpoint, metrics: as :func:`~effcomm.train.guided_robot.loop.run_training`
-            (an interrupted run resumes bit for bit on CPU).
+        progress: as :func:`~effcomm.train.guided_robot.loop.run_training`.
+        checkpoint: as ``run_training`` (an interrupted run resumes bit for bit on CPU).
+        metrics: as ``run_training``.
 
     Returns:
         :class:`TrainedJoint` with the online networks.
