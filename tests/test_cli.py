@@ -1,4 +1,9 @@
-"""The ``effcomm`` command line, run as a subprocess like a user would."""
+"""The ``effcomm`` command line.
+
+Most tests call :func:`effcomm.cli.main` in-process (a subprocess pays 8-17 s of ``import torch``
+on a loaded machine); the two ``*_as_a_subprocess`` tests run the entry point like a user would:
+the exit status, stdout and stderr of a real process.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from effcomm.cli import main
 from effcomm.experiments.csvio import read_table, write_table
 from effcomm.experiments.registry import REGISTRY
 from effcomm.io import atomic_write
@@ -25,14 +31,29 @@ def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     )
 
 
+def cli(capsys, *args: str) -> tuple[int, str, str]:
+    """``effcomm ARGS`` in-process: (exit status, stdout, stderr).
+
+    argparse reports a usage error by raising ``SystemExit(2)``: that is the exit status the
+    console script gives. Any other exception fails the test (it would be a traceback).
+    """
+    capsys.readouterr()  # drop what came before
+    try:
+        code = main(list(args))
+    except SystemExit as e:
+        code = e.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
 def header(path: Path) -> list[str]:
     with path.open() as f:
         return next(csv.reader(f))
 
 
-def test_list_names_every_figure_and_availability():
+def test_list_names_every_figure_and_availability_as_a_subprocess():
     r = run("list")
-    assert r.returncode == 0
+    assert r.returncode == 0, r.stderr
     for name in REGISTRY:
         assert name in r.stdout
     assert "OPT (HC)" in r.stdout and "available" in r.stdout
@@ -41,6 +62,23 @@ def test_list_names_every_figure_and_availability():
     (line,) = {ln for ln in r.stdout.splitlines() if ln.strip().startswith("REAL (MAX TARGET)")}
     assert "(opt-in: only when named in --columns)" in line and "(a task per row" in line
     assert all("(a task per row" not in ln for ln in r.stdout.splitlines() if "BINARY" in ln)
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        # effcomm's own usage error, and one of argparse's
+        (["reproduce", "bsc_grid_world", "--jobs", "0"], "effcomm: error: --jobs must be >= 1"),
+        (["reproduce", "bsc_grid_world", "--seed", "x"], "--seed: invalid int value: 'x'"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line_as_a_subprocess(args, expected, tmp_path):
+    r = run(*args, "--out", str(tmp_path / "o"))
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and expected in lines[0], r.stderr
+    assert "Traceback" not in r.stderr and r.stdout == ""
+    assert not (tmp_path / "o").exists()
 
 
 @pytest.mark.parametrize(
@@ -64,32 +102,40 @@ def test_list_names_every_figure_and_availability():
         (["frobnicate"], "invalid choice"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(args, expected, tmp_path):
-    r = run(*args, "--out", str(tmp_path / "o")) if args[0] == "reproduce" else run(*args)
-    assert r.returncode == 2, r.stderr
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1, r.stderr
-    assert expected in lines[0]
-    assert "Traceback" not in r.stderr
+def test_bad_input_exits_2_with_one_line(args, expected, tmp_path, capsys):
+    extra = ["--out", str(tmp_path / "o")] if args[0] == "reproduce" else []
+    code, out, err = cli(capsys, *args, *extra)
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("effcomm") and expected in lines[0]
+    assert out == ""
     assert not (tmp_path / "o").exists()  # nothing created on bad input
 
 
-def test_unwritable_out_exits_2(tmp_path):
+def test_unwritable_out_exits_2(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
-    r = run("reproduce", "ch_coding_bler", "--out", str(blocker / "sub"))
-    assert r.returncode == 2
-    assert len(r.stderr.strip().splitlines()) == 1 and "not a writable directory" in r.stderr
+    code, _, err = cli(capsys, "reproduce", "ch_coding_bler", "--out", str(blocker / "sub"))
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1 and "not a writable directory" in err
 
 
-def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path):
+def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path, capsys):
     cols = "HAMMING,HAMMING (SOFT),SP59,NORMAL APPROX"  # no training here: see test_reproduce
-    r = run(
-        "reproduce", "ch_coding_bler", "--columns", cols, "--out", str(tmp_path), "--no-progress"
+    code, out, err = cli(
+        capsys,
+        "reproduce",
+        "ch_coding_bler",
+        "--columns",
+        cols,
+        "--out",
+        str(tmp_path),
+        "--no-progress",
     )
-    assert r.returncode == 0, r.stderr
+    assert code == 0, err
     path = tmp_path / "Data" / "ch_coding_awgn.csv"
-    assert f"CSV: {path}" in r.stdout and "PNG:" in r.stdout
+    assert f"CSV: {path}" in out and "PNG:" in out
     # The paper's column first, ours after it, the 95% half-widths last; the bounds are exact.
     assert header(path) == [
         "SNR",
@@ -109,58 +155,19 @@ def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path):
     assert all(b < s for b, s in zip(cols["SP59"], cols["HAMMING (SOFT)"], strict=True))
 
 
-def test_same_seed_same_csv_whatever_the_jobs(tmp_path):
+def test_same_seed_same_csv_whatever_the_jobs(tmp_path, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
-    cols = "HAMMING"
-    assert (
-        run(
-            "reproduce", "ch_coding_bler_bn", "--columns", cols, "--out", str(a), "--no-progress"
-        ).returncode
-        == 0
-    )
-    assert (
-        run(
-            "reproduce",
-            "ch_coding_bler_bn",
-            "--columns",
-            cols,
-            "--out",
-            str(b),
-            "--jobs",
-            "2",
-            "--no-progress",
-        ).returncode
-        == 0
-    )
+    args = ["reproduce", "ch_coding_bler_bn", "--columns", "HAMMING", "--no-progress"]
+    assert cli(capsys, *args, "--out", str(a))[0] == 0
+    assert cli(capsys, *args, "--out", str(b), "--jobs", "2")[0] == 0  # worker processes
     for f in ("ch_coding_bn01.csv", "ch_coding_bn02.csv"):
         assert (a / "Data" / f).read_text() == (b / "Data" / f).read_text()
 
 
-def test_columns_run_merges_into_existing_csv(tmp_path):
-    assert (
-        run(
-            "reproduce",
-            "ch_coding_bler",
-            "--columns",
-            "HAMMING (SOFT)",
-            "--out",
-            str(tmp_path),
-            "--no-progress",
-        ).returncode
-        == 0
-    )
-    assert (
-        run(
-            "reproduce",
-            "ch_coding_bler",
-            "--columns",
-            "HAMMING",
-            "--out",
-            str(tmp_path),
-            "--no-progress",
-        ).returncode
-        == 0
-    )
+def test_columns_run_merges_into_existing_csv(tmp_path, capsys):
+    args = ["reproduce", "ch_coding_bler", "--out", str(tmp_path), "--no-progress"]
+    assert cli(capsys, *args, "--columns", "HAMMING (SOFT)")[0] == 0
+    assert cli(capsys, *args, "--columns", "HAMMING")[0] == 0
     assert header(tmp_path / "Data" / "ch_coding_awgn.csv")[:3] == [
         "SNR",
         "HAMMING",
