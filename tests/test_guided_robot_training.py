@@ -43,6 +43,12 @@ def _small_noiseless(**kw):
     return default_noiseless_config("quick", deltas=(0.0,), **base)
 
 
+#: Adam steps fitting the fixed Hamming scout before training, where the test is about something
+#: else (seeding, resuming, budgets, REAL messages, checkpoints): the fit path still runs and
+#: draws from the run's generator, at a tenth of the 1000 steps (seconds per run) of ``quick``.
+FEW_FIT_STEPS = 100
+
+
 def _small_joint(**kw):
     base = {
         "L": L, "t_max": 50, "episodes": 60_000, "num_envs": 32, "updates_per_step": 2.0,
@@ -61,7 +67,7 @@ def _table_mean(table: torch.Tensor, seed: int = 7) -> float:
 
 @pytest.fixture(scope="module")
 def noiseless():
-    return train_noiseless_dqn(_small_noiseless())
+    return train_noiseless_dqn(_small_noiseless())  # about 40 s on one core
 
 
 @pytest.fixture(scope="module")
@@ -70,6 +76,7 @@ def joint():
     return train_joint(_small_joint(L=3, episodes=30_000, scout_delay_episodes=3_000))
 
 
+@pytest.mark.slow
 def test_noiseless_dqn_near_lb(noiseless):
     # L = 4, delta = 0: LB = 1.45; within 5% on 4000 episodes (CI about 0.02). Constant lr:
     # with the cosine decay of `quick` this small budget ends at about 1.77.
@@ -78,6 +85,7 @@ def test_noiseless_dqn_near_lb(noiseless):
     assert _table_mean(noiseless.table(0)) <= 1.05 * lb
 
 
+@pytest.mark.slow
 def test_joint_binary_noiseless_channel_near_lb(joint):
     # L = 3, BSC(0): LB = 1.222; a scout that ignores the guide needs about 10x that. The joint
     # DQNs reach about 1.8 after 8K updates (measured 1.79 +- 0.02 on 4000 episodes): the
@@ -92,14 +100,22 @@ def test_joint_binary_noiseless_channel_near_lb(joint):
 
 
 def test_same_seed_same_result():
-    cfg = _small_noiseless(episodes=2_000)
+    # 150 vector steps of 32 envs: 286 updates after learning_starts (the 2K episodes this took
+    # before made about 1.2K): enough for any nondeterminism to show in the weights.
+    cfg = _small_noiseless(episodes=10**9, env_steps=32 * 150)
     a, b = train_noiseless_dqn(cfg), train_noiseless_dqn(cfg)
+    assert a.updates > 250
     assert torch.equal(a.tables, b.tables)
     assert all(torch.equal(x, y) for x, y in zip(a.q.parameters(), b.q.parameters(), strict=True))
-    cj = _small_joint(episodes=1_000, scout_delay_episodes=0)
+    cj = _small_joint(episodes=10**9, env_steps=32 * 150, scout_delay_episodes=0,
+                      scout_init_steps=FEW_FIT_STEPS)  # fmt: skip
     ja, jb = train_joint(cj), train_joint(cj)
+    assert ja.updates > 250
     assert all(
         torch.equal(x, y) for x, y in zip(ja.guide.parameters(), jb.guide.parameters(), strict=True)
+    )
+    assert all(
+        torch.equal(x, y) for x, y in zip(ja.scout.parameters(), jb.scout.parameters(), strict=True)
     )
 
 
@@ -108,9 +124,11 @@ def _real_messages(**overrides) -> tuple[Tensor, TrainedJoint, GuidedRobotVecEnv
     after checking their power normalisation."""
     cfg = _small_joint(
         guide="real", channels=(ChannelSpec("awgn", snr_db=10.0),), scout_delay_episodes=0,
-        **overrides,
+        scout_init_steps=FEW_FIT_STEPS, **overrides,
     )  # fmt: skip
-    tr = train_joint(cfg)[0]
+    trained = train_joint(cfg)
+    assert trained.updates > 100  # the guide did train (150 episodes: 238 updates)
+    tr = trained[0]
     env = tr.make_env(16, seed=0)
     env.reset()
     m = tr.message(env)
@@ -119,7 +137,7 @@ def _real_messages(**overrides) -> tuple[Tensor, TrainedJoint, GuidedRobotVecEnv
 
 
 def test_real_guide_trains_and_normalises():
-    _real_messages(episodes=500)
+    _real_messages(episodes=200)
 
 
 @pytest.mark.parametrize(
@@ -130,7 +148,7 @@ def test_real_guide_trains_and_normalises():
     ],
 )
 def test_real_guide_with_candidate_words_trains(ddpg):
-    m, tr, env = _real_messages(episodes=300, guide_ddpg=ddpg)
+    m, tr, env = _real_messages(episodes=150, guide_ddpg=ddpg)
     again = train_joint(tr.config)  # the candidate words come from the run's generator
     assert torch.equal(again[0].message(env), m)
 
@@ -143,8 +161,12 @@ def test_config_round_trip():
     assert config_from_dict(json.loads(json.dumps(config_to_dict(n)))) == n
 
 
-def test_save_load_round_trip(tmp_path, joint, noiseless):
-    m = joint[0]
+def test_save_load_round_trip(tmp_path):
+    # Briefly trained agents (not the module's fixtures: a `-m "not slow"` run keeps this test
+    # without their minute of training); what is saved need not be good, only restored exactly.
+    few = dict(episodes=10**9, env_steps=32 * 50)
+    m = train_joint(_small_joint(L=3, scout_init_steps=FEW_FIT_STEPS, **few))[0]
+    noiseless = train_noiseless_dqn(_small_noiseless(**few))
     assert m.config.L == 3
     run = save_joint(tmp_path / "joint", m, {"mean_steps": 1.0})
     assert (run / "result.json").is_file()
@@ -196,7 +218,7 @@ def test_env_step_budget_stops_every_member_at_the_same_count():
     # p_e = 0.5: the scout cannot learn anything, episodes stay long; the budget still binds.
     cfg = _small_joint(
         channels=(ChannelSpec("bsc", p_e=0.0), ChannelSpec("bsc", p_e=0.5)),
-        episodes=10**9, env_steps=32 * 300,
+        episodes=10**9, env_steps=32 * 300, scout_init_steps=FEW_FIT_STEPS,
     )  # fmt: skip
     tj = train_joint(cfg)
     assert tj.env_steps == 32 * 300
@@ -287,7 +309,8 @@ def test_interrupted_joint_training_resumes_bit_for_bit(tmp_path):
     for guide, ch in (("binary", ChannelSpec("bsc", p_e=0.1)),
                       ("real", ChannelSpec("bn", snr_db=5.0))):  # fmt: skip
         cfg = _small_joint(guide=guide, channels=(ch,), episodes=10**9, env_steps=32 * 200,
-                           scout_delay_episodes=0, history_every=10)  # fmt: skip
+                           scout_delay_episodes=0, history_every=10,
+                           scout_init_steps=FEW_FIT_STEPS)  # fmt: skip
         whole, resumed = _interrupted_then_resumed(train_joint, cfg, tmp_path / guide)
         assert _same_weights(whole.guide, resumed.guide)
         assert _same_weights(whole.scout, resumed.scout)
