@@ -102,15 +102,18 @@ def test_real_signals_are_power_normalised():
 
 
 def test_broadcast_links_have_independent_noise():
-    # Listener and speaker_1 both hear speaker_0; their noise must be independent.
-    n, snr_db, M = 4000, 0.0, 2
+    # Listener and speaker_1 both hear speaker_0; their noise must be independent. 1000 steps
+    # of M = 8 symbols: 8000 noise samples per link (as 4000 steps of M = 2, at a quarter of the
+    # env steps), so the 4-SE tolerances below are 0.063 nv on the variance and 0.045 on the
+    # correlation.
+    n, snr_db, M = 1000, 0.0, 8
     env = with_noisy_comm(
         speaker_listener_v0.parallel_env(num_speakers=2, max_cycles=n), AWGN(snr_db), M=M
     )
     assert env.incoming("listener_0") == ("speaker_0", "speaker_1")
     env.reset(seed=1)
     silent = {"action": 0, "message": np.zeros(M, np.int64)}  # bits 0 -> symbols +1
-    act = {"speaker_0": silent, "speaker_1": silent, "listener_0": {"action": 0, "message": [0, 0]}}
+    act = {"speaker_0": silent, "speaker_1": silent, "listener_0": silent}
     a, b = [], []
     for _ in range(n):
         obs, *_ = env.step(act)
@@ -118,6 +121,7 @@ def test_broadcast_links_have_independent_noise():
         b.append(obs["speaker_1"]["received"][0] - 1.0)  # speaker_0 -> speaker_1 noise
     a, b = np.concatenate(a), np.concatenate(b)
     k, nv = a.size, 10 ** (-snr_db / 10)
+    assert k == 8000
     assert abs(a.var() - nv) <= K_SE * math.sqrt(2 / k) * nv
     assert abs(np.corrcoef(a, b)[0, 1]) <= K_SE / math.sqrt(k)  # 8000 samples
 

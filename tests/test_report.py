@@ -131,10 +131,17 @@ def test_report_command_writes_markdown_with_figures_and_table(tmp_path, capsys)
     assert "## Beyond the paper" in text
 
 
-def test_report_time_measures_the_a2c_code_and_hamming(tmp_path, capsys):
+def test_report_time_measures_the_a2c_code_and_hamming(tmp_path, capsys, monkeypatch):
+    import functools
+
+    from effcomm.experiments import timing
     from effcomm.runs import save_run
     from effcomm.train import train_channel_code
 
+    # Best of 3 means over 200 calls instead of 20 over 2000 (some 84K encode-decode calls, the
+    # bulk of this test's time): the plumbing is under test here, not the timing's precision.
+    few = functools.partial(timing.time_encode_decode, repeats=3, inner=200)
+    monkeypatch.setattr(timing, "time_encode_decode", few)
     out = _out(tmp_path)
     assert main(["report", str(out), "--time"]) == 2  # no trained A2C code yet
     assert "holds no finished A2C run" in capsys.readouterr().err
@@ -144,6 +151,7 @@ def test_report_time_measures_the_a2c_code_and_hamming(tmp_path, capsys):
     assert "encode+decode per message: learned" in capsys.readouterr().out
     bench = json.loads((out / "bench" / "encode_decode.json").read_text())
     assert bench["learned_us"] > 0 and bench["hamming_us"] > 0
+    assert (bench["repeats"], bench["inner"]) == (3, 200)
     assert _status(evaluate_claims(out), "The learned code's encode-decode") in ("PASS", "FAIL")
 
 

@@ -76,8 +76,10 @@ def tiny_grid_budget(monkeypatch):
     from effcomm.train import guided_robot as gr
 
     # (episodes, env steps per member, num_envs, updates per step, epsilon decay[, scout delay])
-    monkeypatch.setitem(gr._JOINT_BUDGETS, "quick", (10**9, 20_000, 64, 1.0, 500.0, 500))
-    monkeypatch.setitem(gr._NOISELESS_BUDGETS, "quick", (10**9, 20_000, 64, 1.0, 500.0))
+    # 4096 env steps: 64 vector steps, 48 updates after learning_starts (1024). The tests using
+    # it check plumbing (rows, folders, reloads, resumes), not how well the agents learn.
+    monkeypatch.setitem(gr._JOINT_BUDGETS, "quick", (10**9, 4_096, 64, 1.0, 500.0, 500))
+    monkeypatch.setitem(gr._NOISELESS_BUDGETS, "quick", (10**9, 4_096, 64, 1.0, 500.0))
 
 
 def test_trained_grid_columns_run_save_and_reload(tmp_path, tiny_grid_budget, capsys):

@@ -26,11 +26,9 @@ from effcomm.experiments.sweep import SWEEP_FILE
 GRID_COLS = ["OPT (HC)", "OPT (RC)", "LB"]
 
 
-def _cli(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
+def _args(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
+    """``effcomm reproduce bsc_grid_world`` of ``cols`` into ``out``: the arguments."""
     return [
-        sys.executable,
-        "-m",
-        "effcomm.cli",
         "reproduce",
         "bsc_grid_world",
         "--columns",
@@ -38,10 +36,27 @@ def _cli(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
         "--out",
         str(out),
         "--no-progress",
-        "--threads",
-        "1",
         *extra,
     ]
+
+
+def _cli(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
+    """The same as a command line, for a process to interrupt."""
+    return [sys.executable, "-m", "effcomm.cli", *_args(out, "--threads", "1", *extra, cols=cols)]
+
+
+def _rerun(capsys, out: Path, cols: list[str] = GRID_COLS) -> str:
+    """Rerun the interrupted sweep in-process (``effcomm.cli.main``): its stdout, once it exits 0.
+
+    Only the interrupted run needs a process of its own; the rerun would pay torch's import again.
+    """
+    from effcomm.cli import main
+
+    capsys.readouterr()
+    code = main(_args(out, cols=cols))
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    return captured.out
 
 
 def _results(out: Path) -> list[Path]:
@@ -74,7 +89,9 @@ def _interrupt_after(cmd: list[str], out: Path, finished: int, sig: int) -> subp
     return proc
 
 
-def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_points(tmp_path):
+def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_points(
+    tmp_path, capsys
+):
     total = 7 * len(GRID_COLS)
     killed, clean = tmp_path / "killed", tmp_path / "clean"
     proc = _interrupt_after(_cli(killed), killed, 3, signal.SIGKILL)
@@ -83,9 +100,8 @@ def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_poin
     assert 3 <= len(finished) < total
     before = _stamp(finished)
 
-    r = subprocess.run(_cli(killed), capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert f"points: {len(finished)} reused, {total - len(finished)} computed, 0 failed" in r.stdout
+    out = _rerun(capsys, killed)
+    assert f"points: {len(finished)} reused, {total - len(finished)} computed, 0 failed" in out
     assert _stamp(finished) == before  # finished points were neither recomputed nor rewritten
 
     rep.reproduce("bsc_grid_world", clean, columns=GRID_COLS, progress=False)
@@ -93,7 +109,7 @@ def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_poin
     assert (killed / name).read_bytes() == (clean / name).read_bytes()
 
 
-def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path):
+def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path, capsys):
     out, cols = tmp_path / "o", ["OPT (HC)", "LB"]
     proc = _interrupt_after(_cli(out, "--jobs", "2", cols=cols), out, 2, signal.SIGINT)
     assert proc.returncode == 130
@@ -103,9 +119,7 @@ def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path):
     n = len(_results(out))
     time.sleep(0.3)
     assert len(_results(out)) == n  # the workers were stopped with the driver
-    r = subprocess.run(_cli(out, cols=cols), capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert f"points: {n} reused" in r.stdout
+    assert f"points: {n} reused" in _rerun(capsys, out, cols)
 
 
 @pytest.fixture
