@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 # the Ray backend test run instead of skipping.
 EXTRAS ?= dev,docs,mpe,ray
 
-.PHONY: demo test lint format bench docs clean
+.PHONY: demo test test-fast lint format bench docs clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -d $(VENV) || $(PY) -m venv $(VENV)
@@ -24,6 +24,12 @@ demo: $(STAMP)  ## quick reproduction of one figure
 test: $(STAMP)  ## lint, then the test suite
 	$(BIN)/ruff check .
 	$(BIN)/pytest -q
+
+# Local runs only: leaves out the tests marked slow (learning-quality and end-to-end runs);
+# `make test`, which CI runs, runs every test.
+test-fast: $(STAMP)  ## lint, then the tests not marked slow
+	$(BIN)/ruff check .
+	$(BIN)/pytest -q -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

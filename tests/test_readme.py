@@ -24,3 +24,21 @@ def test_quick_start_has_the_two_commands():
     assert commands == ["make demo", "make test"]
     ci = (README.parent / ".ci" / "run").read_text()
     assert "make test" in ci
+
+
+def test_make_test_runs_the_slow_tests_too():
+    """CI runs `make test`: its pytest selects every test, the `slow` ones included; only
+    `make test-fast` (local runs) leaves them out."""
+    import tomllib
+
+    make = (README.parent / "Makefile").read_text()
+    recipes = {
+        name: body for name, body in re.findall(r"^([\w-]+):[^\n]*\n((?:\t[^\n]*\n)+)", make, re.M)
+    }
+    pytest_lines = [ln.strip() for ln in recipes["test"].splitlines() if "pytest" in ln]
+    assert pytest_lines == ["$(BIN)/pytest -q"]
+    assert '-m "not slow"' in recipes["test-fast"]
+    pyproject = tomllib.loads((README.parent / "pyproject.toml").read_text())
+    ini = pyproject["tool"]["pytest"]["ini_options"]
+    assert "-m" not in str(ini.get("addopts", "")).split()
+    assert any(m.startswith("slow:") for m in ini["markers"])
