@@ -69,6 +69,7 @@ BUDGETS = {
 LIMITS = {"ae": 0.03, "reinforce": 0.1, "a2c": 0.1, "ddpg": 0.8}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["ae", "reinforce", "a2c", "ddpg"])
 def test_each_method_learns_at_5db(method, untrained):
     code = train_channel_code(method, 5.0, seed=0, eval_snr_db=None, **BUDGETS[method])
@@ -77,6 +78,7 @@ def test_each_method_learns_at_5db(method, untrained):
     assert est.value < LIMITS[method], (method, est)
 
 
+@pytest.mark.slow
 def test_ae_near_soft_hamming_quickly():
     # 2M episodes (about 6 s): within a factor 1.6 of soft-decision Hamming at 5 dB (about
     # 0.25 dB), measured 1.3.

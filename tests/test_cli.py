@@ -155,6 +155,7 @@ def test_reproduce_channel_coding_writes_registry_csv_and_png(tmp_path, capsys):
     assert all(b < s for b, s in zip(cols["SP59"], cols["HAMMING (SOFT)"], strict=True))
 
 
+@pytest.mark.slow
 def test_same_seed_same_csv_whatever_the_jobs(tmp_path, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
     args = ["reproduce", "ch_coding_bler_bn", "--columns", "HAMMING", "--no-progress"]

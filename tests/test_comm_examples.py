@@ -14,6 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = ["--episodes", "16", "--eval-episodes", "16", "--mc", "500"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "script, rows",
     [("speaker_listener_noise", 18), ("mac_interference", 6)],

@@ -305,6 +305,7 @@ def _same_weights(a: torch.nn.Module, b: torch.nn.Module) -> bool:
     return all(torch.equal(x, y) for x, y in zip(a.parameters(), b.parameters(), strict=True))
 
 
+@pytest.mark.slow
 def test_interrupted_joint_training_resumes_bit_for_bit(tmp_path):
     for guide, ch in (("binary", ChannelSpec("bsc", p_e=0.1)),
                       ("real", ChannelSpec("bn", snr_db=5.0))):  # fmt: skip

@@ -9,10 +9,13 @@ import pytest
 from effcomm.experiments.reproduce import reproduce
 from effcomm.experiments.store import RESULT_FILE
 
-pytestmark = pytest.mark.skipif(
-    importlib.util.find_spec("ray") is None,
-    reason='ray is not installed (pip install "effcomm[ray]")',
-)
+pytestmark = [
+    pytest.mark.skipif(
+        importlib.util.find_spec("ray") is None,
+        reason='ray is not installed (pip install "effcomm[ray]")',
+    ),
+    pytest.mark.slow,  # a Ray instance and its workers: 10-75 s
+]
 
 FILES = ("ch_coding_awgn.csv",)
 

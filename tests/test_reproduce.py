@@ -82,6 +82,7 @@ def tiny_grid_budget(monkeypatch):
     monkeypatch.setitem(gr._NOISELESS_BUDGETS, "quick", (10**9, 4_096, 64, 1.0, 500.0))
 
 
+@pytest.mark.slow
 def test_trained_grid_columns_run_save_and_reload(tmp_path, tiny_grid_budget, capsys):
     """Plumbing of the grid-world columns on a tiny budget (learning quality is tested in
     tests/test_guided_robot_training.py): every row evaluated, a run folder per row that
@@ -125,6 +126,7 @@ def test_one_panel_then_the_whole_figure_reuses_its_points(tmp_path):
         rep.reproduce("awgn_grid_world", tmp_path, csvs=["nope.csv"], progress=False)
 
 
+@pytest.mark.slow
 def test_the_opt_in_real_max_target_column_trains_only_when_named(tmp_path, tiny_grid_budget):
     """``REAL (MAX TARGET)`` is left out of a default run and trains its own recipe when named:
     the 256-256 critic bootstrapped from the best candidate word, in its own run folder."""

@@ -89,6 +89,7 @@ def _interrupt_after(cmd: list[str], out: Path, finished: int, sig: int) -> subp
     return proc
 
 
+@pytest.mark.slow
 def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_points(
     tmp_path, capsys
 ):
@@ -109,6 +110,7 @@ def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_poin
     assert (killed / name).read_bytes() == (clean / name).read_bytes()
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path, capsys):
     out, cols = tmp_path / "o", ["OPT (HC)", "LB"]
     proc = _interrupt_after(_cli(out, "--jobs", "2", cols=cols), out, 2, signal.SIGINT)
@@ -319,6 +321,7 @@ def _kill_worker_on_row_2(task):
     return execute(task)
 
 
+@pytest.mark.slow
 def test_a_dying_worker_fails_only_its_own_task(tmp_path):
     from effcomm.experiments.backends import run_local
     from effcomm.experiments.registry import FIDELITIES, REGISTRY
