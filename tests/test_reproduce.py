@@ -72,12 +72,15 @@ def test_corrupt_checkpoint_is_reported(tmp_path, tiny_budget):
 
 @pytest.fixture
 def tiny_grid_budget(set_budget):
-    small = {"episodes": 10**9, "env_steps": 20_000, "num_envs": 64, "updates_per_step": 1.0,
+    # 4096 env steps: 64 vector steps, 48 updates after learning_starts (1024). The tests using
+    # it check plumbing (rows, folders, reloads, resumes), not how well the agents learn.
+    small = {"episodes": 10**9, "env_steps": 4_096, "num_envs": 64, "updates_per_step": 1.0,
              "epsilon_decay_episodes": 500.0}  # fmt: skip
     set_budget("quick", joint={**small, "scout_delay_episodes": 500},
                noiseless=small)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_trained_grid_columns_run_save_and_reload(tmp_path, tiny_grid_budget, capsys):
     """Plumbing of the grid-world columns on a tiny budget (learning quality is tested in
     tests/test_guided_robot_training.py): every row evaluated, a run folder per row that
@@ -121,6 +124,7 @@ def test_one_panel_then_the_whole_figure_reuses_its_points(tmp_path):
         rep.reproduce("awgn_grid_world", tmp_path, csvs=["nope.csv"], progress=False)
 
 
+@pytest.mark.slow
 def test_the_opt_in_real_max_target_column_trains_only_when_named(tmp_path, tiny_grid_budget):
     """``REAL (MAX TARGET)`` is left out of a default run and trains its own recipe when named:
     the 256-256 critic bootstrapped from the best candidate word, in its own run folder."""

@@ -27,11 +27,9 @@ from effcomm.experiments.tasks import Task, TaskResult
 GRID_COLS = ["OPT (HC)", "OPT (RC)", "LB"]
 
 
-def _cli(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
+def _args(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
+    """``effcomm reproduce bsc_grid_world`` of ``cols`` into ``out``: the arguments."""
     return [
-        sys.executable,
-        "-m",
-        "effcomm.cli",
         "reproduce",
         "bsc_grid_world",
         "--columns",
@@ -39,10 +37,27 @@ def _cli(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
         "--out",
         str(out),
         "--no-progress",
-        "--threads",
-        "1",
         *extra,
     ]
+
+
+def _cli(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
+    """The same as a command line, for a process to interrupt."""
+    return [sys.executable, "-m", "effcomm.cli", *_args(out, "--threads", "1", *extra, cols=cols)]
+
+
+def _rerun(capsys, out: Path, cols: list[str] = GRID_COLS) -> str:
+    """Rerun the interrupted sweep in-process (``effcomm.cli.main``): its stdout, once it exits 0.
+
+    Only the interrupted run needs a process of its own; the rerun would pay torch's import again.
+    """
+    from effcomm.cli import main
+
+    capsys.readouterr()
+    code = main(_args(out, cols=cols))
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    return captured.out
 
 
 def _results(out: Path) -> list[Path]:
@@ -75,7 +90,10 @@ def _interrupt_after(cmd: list[str], out: Path, finished: int, sig: int) -> subp
     return proc
 
 
-def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_points(tmp_path):
+@pytest.mark.slow
+def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_points(
+    tmp_path, capsys
+):
     total = 7 * len(GRID_COLS)
     killed, clean = tmp_path / "killed", tmp_path / "clean"
     proc = _interrupt_after(_cli(killed), killed, 3, signal.SIGKILL)
@@ -84,9 +102,8 @@ def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_poin
     assert 3 <= len(finished) < total
     before = _stamp(finished)
 
-    r = subprocess.run(_cli(killed), capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert f"points: {len(finished)} reused, {total - len(finished)} computed, 0 failed" in r.stdout
+    out = _rerun(capsys, killed)
+    assert f"points: {len(finished)} reused, {total - len(finished)} computed, 0 failed" in out
     assert _stamp(finished) == before  # finished points were neither recomputed nor rewritten
 
     rep.reproduce("bsc_grid_world", clean, columns=GRID_COLS, progress=False)
@@ -94,7 +111,8 @@ def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_poin
     assert (killed / name).read_bytes() == (clean / name).read_bytes()
 
 
-def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path):
+@pytest.mark.slow
+def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path, capsys):
     out, cols = tmp_path / "o", ["OPT (HC)", "LB"]
     proc = _interrupt_after(_cli(out, "--jobs", "2", cols=cols), out, 2, signal.SIGINT)
     assert proc.returncode == 130
@@ -104,9 +122,7 @@ def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path):
     n = len(_results(out))
     time.sleep(0.3)
     assert len(_results(out)) == n  # the workers were stopped with the driver
-    r = subprocess.run(_cli(out, cols=cols), capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert f"points: {n} reused" in r.stdout
+    assert f"points: {n} reused" in _rerun(capsys, out, cols)
 
 
 @pytest.fixture
@@ -304,6 +320,7 @@ def _kill_worker_on_row_2(task):
     return execute(task)
 
 
+@pytest.mark.slow
 def test_a_dying_worker_fails_only_its_own_task(tmp_path):
     from effcomm.experiments.backends import run_local
     from effcomm.experiments.registry import REGISTRY
