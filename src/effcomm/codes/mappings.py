@@ -7,7 +7,7 @@ E, NE, N, NW, W, SW, S, SE. So (i) the two lengths of one direction differ in on
 (ii) two directions 45 degrees apart, at the same length, differ in one bit (the Gray code is
 cyclic, so SE and E are neighbours too). Of the 64 single-bit errors of a message (16 moves x 4
 bits), 48 therefore give a move in the same direction or one 45 degrees off; the other 16 turn
-the scout by 135 or 180 degrees. Tested in ``tests/test_codes.py``.
+the scout by 135 or 180 degrees. Tested in ``tests/codes/test_codes.py``.
 
 RC (random): a seeded random permutation of the 16 messages.
 """

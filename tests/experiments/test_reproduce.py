@@ -31,7 +31,7 @@ def test_learned_coding_columns_train_once_and_are_evaluated_at_every_snr(tmp_pa
     assert xs == [0, 1, 2, 3, 4, 5]
     assert all(0 < v < 1 for v in table["AE (KNOWN CHANNEL)"])
     assert all(c > 0 for c in table["AE (KNOWN CHANNEL)_CI95"])
-    # Plumbing, not learning quality (tests/test_ch_coding_training.py checks that): one model
+    # Plumbing, not learning quality (tests/train/test_channel_coding.py checks that): one model
     # evaluated at every SNR, so its BLER falls with SNR by more than both intervals.
     ae, ci = table["AE (KNOWN CHANNEL)"], table["AE (KNOWN CHANNEL)_CI95"]
     assert ae[-1] + ci[-1] < ae[0] - ci[0]
@@ -83,7 +83,7 @@ def tiny_grid_budget(set_budget):
 @pytest.mark.slow
 def test_trained_grid_columns_run_save_and_reload(tmp_path, tiny_grid_budget, capsys):
     """Plumbing of the grid-world columns on a tiny budget (learning quality is tested in
-    tests/test_guided_robot_training.py): every row evaluated, a run folder per row that
+    tests/train/test_guided_robot.py): every row evaluated, a run folder per row that
     `effcomm eval` re-evaluates, and one noiseless DQN shared by HC and RC."""
     from effcomm.cli import main
 

@@ -11,7 +11,7 @@ fidelity; when a fingerprint moves, it fails and says what to do:
   ``effcomm.train.channel_coding``), then record the new fingerprints;
 - it does not: record the new fingerprints only.
 
-Record them with ``python tests/test_revisions.py --update``.
+Record them with ``python tests/train/test_revisions.py --update``.
 """
 
 from __future__ import annotations
@@ -84,11 +84,11 @@ def test_a_changed_trainer_config_is_recorded_with_its_revision():
             raise AssertionError(
                 f"the configs that {trainer} trains changed at revision {cur['revision']}: if "
                 "the change alters what it computes, raise its revision; either way record "
-                "the new fingerprint: python tests/test_revisions.py --update"
+                "the new fingerprint: python tests/train/test_revisions.py --update"
             )
         raise AssertionError(
             f"{trainer}: revision {cur['revision']} is not recorded (recorded: "
-            f"{old['revision']}): python tests/test_revisions.py --update"
+            f"{old['revision']}): python tests/train/test_revisions.py --update"
         )
 
 

@@ -14,7 +14,7 @@ from effcomm.experiments.store import RESULT_FILE, read_result
 from effcomm.experiments.tasks import GRID_T_MAX, task_folder
 from effcomm.fidelity import FIDELITIES
 
-ARCHIVE = Path(__file__).resolve().parents[1] / "archive"
+ARCHIVE = Path(__file__).resolve().parents[2] / "archive"
 SWEEPS = sorted(p for p in ARCHIVE.glob("*_*") if (p / "runs").is_dir())
 
 
