@@ -11,6 +11,7 @@ from effcomm.checks import (
     check_positive,
     check_probability,
     check_python_int,
+    check_seed,
     check_snr_db,
 )
 
@@ -42,3 +43,15 @@ def test_real_checks():
     check_positive("std", 0.0, allow_zero=True)
     with pytest.raises(ValueError, match=r"^lr must be a finite number > 0, got 0$"):
         check_positive("lr", 0)
+
+
+def test_seed_check_one_range_for_every_command():
+    assert check_seed("--seed", 0) == 0 and check_seed("--seed", 2**31 - 1) == 2**31 - 1
+    for bad in (-1, 2**31, 10**20, True, 1.0):
+        with pytest.raises(ValueError, match=r"^--seed must be an integer \[0, 2147483647\], got"):
+            check_seed("--seed", bad)
+    assert check_seed("--seed", 2**31 - 3, count=3) == 2**31 - 3  # seeds up to 2**31 - 1
+    with pytest.raises(
+        ValueError, match=r"^--seed must be an integer \[0, 2147483645\] \(with 3 seeds\), got"
+    ):
+        check_seed("--seed", 2**31 - 2, count=3)

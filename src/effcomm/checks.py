@@ -19,8 +19,12 @@ __all__ = [
     "check_positive",
     "check_probability",
     "check_python_int",
+    "check_seed",
     "check_snr_db",
 ]
+
+#: the largest seed any command accepts: seeds feed ``torch.manual_seed`` and NumPy/int32 envs.
+SEED_MAX = 2**31 - 1
 
 
 def check_int(name: str, value: object, low: int, high: int | None = None) -> int:
@@ -35,6 +39,21 @@ def check_int(name: str, value: object, low: int, high: int | None = None) -> in
     if v < low or (high is not None and v > high):
         raise ValueError(f"{name} must be an integer {rng}, got {value!r}")
     return v
+
+
+def check_seed(name: str, value: object, count: int = 1) -> int:
+    """Return ``value`` if it is a seed in ``[0, SEED_MAX - (count - 1)]`` (so that the ``count``
+    seeds ``value .. value + count - 1`` all fit), else raise ``ValueError`` naming ``name`` and
+    that range: one seed range for every command, defined here."""
+    high = SEED_MAX - (count - 1)
+    try:
+        return check_int(name, value, 0, high)
+    except ValueError:
+        if count > 1:
+            raise ValueError(
+                f"{name} must be an integer [0, {high}] (with {count} seeds), got {value!r}"
+            ) from None
+        raise
 
 
 def check_python_int(name: str, value: object, low: int) -> int:

@@ -44,8 +44,10 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--fidelity", default="quick", help=f"one of {', '.join(FIDELITIES)}")
     rep.add_argument("--out", default="results", help="output folder (default: results)")
-    rep.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
-    rep.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    rep.add_argument("--seed", type=int, default=0, help="base seed, 0..2**31-1 (default 0)")
+    rep.add_argument(
+        "--jobs", type=int, default=1, help="worker processes, at most one per task (default 1)"
+    )
     rep.add_argument("--device", default="cpu", help="cpu or cuda")
     rep.add_argument(
         "--threads",
@@ -82,12 +84,14 @@ def _build_parser() -> argparse.ArgumentParser:
 
     ev = sub.add_parser("eval", help="re-evaluate a guided-robot run folder (greedy policies)")
     ev.add_argument("run_dir", help="e.g. results/runs/bsc_grid_world/binary/quick-s0/row2")
-    ev.add_argument("--episodes", type=int, default=10_000, help="fresh episodes (default 10K)")
+    ev.add_argument(
+        "--episodes", type=int, default=10_000, help="fresh episodes, 1..10**6 (default 10K)"
+    )
     ev.add_argument("--seed", type=int, default=12345, help="evaluation seed")
 
     pl = sub.add_parser("play", help="show episodes of a guided-robot run: grid, path, codewords")
     pl.add_argument("run_dir", help="a guided-robot run folder")
-    pl.add_argument("--episodes", type=int, default=3, help="episodes to show (default 3)")
+    pl.add_argument("--episodes", type=int, default=3, help="episodes to show, 1..1000 (default 3)")
     pl.add_argument("--seed", type=int, default=0, help="seed of the episodes")
 
     cb = sub.add_parser("codebook", help="print and plot the code a channel-coding run learned")
@@ -176,7 +180,7 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         fig = select_csvs(figure_spec(args.figure), csvs)
         select_columns(fig, columns)
         select_rows(fig, rows)
-    check_options(args.fidelity, args.jobs, args.seeds, args.backend, args.address)
+    check_options(args.fidelity, args.jobs, args.seeds, args.backend, args.address, args.seed)
     if args.threads is not None:
         if args.threads < 1:
             raise UsageError(f"--threads must be >= 1, got {args.threads}")
@@ -251,7 +255,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
             f"encode+decode per message: learned {t['learned_us']:.2f} us, "
             f"Hamming(7,4) {t['hamming_us']:.2f} us ({t['run']})"
         )
-    path, claims = write_report(args.out)
+    path, claims = write_report(args.out, lambda line: print(f"note: {line}", file=sys.stderr))
     for title, beyond in (("paper's claims", False), ("beyond the paper", True)):
         rows = [c for c in claims if c.beyond == beyond]
         counts = [f"{sum(c.status == s for c in rows)} {s}" for s in ("PASS", "FAIL", "NOT RUN")]
@@ -260,23 +264,35 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+#: the most episodes ``eval`` and ``play`` take (eval's envs are one tensor row each).
+MAX_EVAL_EPISODES, MAX_PLAY_EPISODES = 10**6, 1000
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    from effcomm.checks import check_int, check_seed
     from effcomm.errors import UsageError
     from effcomm.runs import RunError, is_finished
 
-    if args.episodes < 1:
-        raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
+    high = MAX_PLAY_EPISODES if args.command == "play" else MAX_EVAL_EPISODES
+    try:
+        check_int("--episodes", args.episodes, 1, high)
+        check_seed("--seed", args.seed)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
     if not is_finished(args.run_dir):
         raise RunError(f"{args.run_dir} is not a finished run folder (no readable result.json)")
-    from effcomm.train.guided_robot import evaluate_run, play_run
+    from effcomm.evaluation import episode_lengths
+    from effcomm.play import play_episodes
+    from effcomm.train.guided_robot import load_trained
 
+    run = load_trained(args.run_dir)  # RunError saying what is wrong with the folder
     try:
         if args.command == "play":
-            print(play_run(args.run_dir, episodes=args.episodes, seed=args.seed))
+            print(play_episodes(run.agent, run.make_env(1, args.seed), args.episodes))
             return 0
-        stats = evaluate_run(args.run_dir, episodes=args.episodes, seed=args.seed)
+        stats = episode_lengths(run.make_env(args.episodes, args.seed), run.act)
     except (KeyError, ValueError, RuntimeError) as e:
-        raise RunError(f"{args.run_dir} is not a guided-robot run ({e})") from None
+        raise RunError(f"{args.run_dir} holds a corrupt guided-robot run ({e})") from None
     m = stats.mean
     print(
         f"{args.run_dir}: {m.value:.4f} +- {m.ci95:.4f} steps (95% CI) over {m.n} episodes, "

@@ -16,6 +16,7 @@ import json
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
@@ -127,7 +128,9 @@ def load_run(
     except ValueError as e:
         raise RunError(f"{run_dir} has a corrupt JSON file ({e})") from None
     try:
-        state = torch.load(run_dir / CHECKPOINT, map_location=map_location, weights_only=True)
+        with warnings.catch_warnings():  # e.g. a plain pickle's "Detected pickle protocol 4"
+            warnings.simplefilter("ignore")
+            state = torch.load(run_dir / CHECKPOINT, map_location=map_location, weights_only=True)
     except FileNotFoundError:
         raise RunError(f"{run_dir} has no {CHECKPOINT}") from None
     except Exception as e:  # truncated or not a torch file

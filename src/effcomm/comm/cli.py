@@ -11,11 +11,14 @@ import argparse
 import importlib
 import json
 import math
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from effcomm.channels import Channel, ChannelSpec
 from effcomm.channels.spec import PARSE_HELP
+from effcomm.checks import check_positive, check_seed
 
 __all__ = [
     "add_train_parser",
@@ -71,6 +74,19 @@ def load_factory(spec: str) -> Callable[..., Any]:
     return factory
 
 
+def _check_out(out: str) -> None:
+    """``ValueError`` unless ``--out`` can become a run folder (before any training)."""
+    if not str(out).strip():
+        raise ValueError("--out must name a folder, got ''")
+    p = Path(out).absolute()
+    while not p.exists():  # the folder and its missing parents are created after training
+        p = p.parent
+    if not p.is_dir():
+        raise ValueError(f"--out {out!r} is not a writable directory ({p} is a file)")
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {out!r} is not a writable directory ({p} is read-only)")
+
+
 def add_train_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``train`` subcommand to ``subparsers``; returns its parser."""
     p = subparsers.add_parser(
@@ -121,13 +137,12 @@ def run_train(args: argparse.Namespace) -> int:
     for name in ("episodes", "num_envs", "eval_episodes", "M"):
         if getattr(args, name) < 1:
             raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    if args.seed < 0:
-        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    check_seed("--seed", args.seed)
     if not (0.0 <= args.gamma <= 1.0) or not math.isfinite(args.gamma):
         raise ValueError(f"--gamma must be in [0, 1], got {args.gamma}")
-    if not args.lr > 0:
-        raise ValueError(f"--lr must be > 0, got {args.lr}")
+    check_positive("--lr", args.lr)
     topology = parse_topology(args.topology)
+    _check_out(args.out)
 
     def env_factory() -> Any:
         try:

@@ -60,33 +60,75 @@ Table = tuple[list[float], dict[str, list[float]]]
 
 
 class _Data:
-    """The CSVs of ``OUT/Data``, read once each (None when missing or unreadable)."""
+    """The CSVs of ``OUT/Data``, read once each (None when missing or unreadable; an unreadable
+    one is reported through ``on_note``)."""
 
-    def __init__(self, out: Path) -> None:
+    def __init__(self, out: Path, on_note: Callable[[str], None] | None = None) -> None:
         self.dir = out / "Data"
         self._cache: dict[str, Table | None] = {}
+        self.on_note = on_note or (lambda _line: None)
+        self._gains: dict[tuple[str, str], dict[str, float]] | None = None
 
     def table(self, file: str) -> Table | None:
         if file not in self._cache:
+            path = self.dir / file
             try:
-                _, xs, cols = read_table(self.dir / file)
-                self._cache[file] = (xs, cols)
-            except (OSError, ValueError, IndexError):
+                self._cache[file] = _read_checked(path)
+            except FileNotFoundError:
+                self._cache[file] = None
+            except (OSError, ValueError, IndexError) as e:
+                self.on_note(f"{path} is unreadable ({e}): its claims are NOT RUN")
                 self._cache[file] = None
         return self._cache[file]
 
     def gains(self) -> dict[tuple[str, str], dict[str, float]]:
-        """``(file, column) -> {GAIN_OVER_HAMMING_DB: ..., ...}``."""
+        """``(file, column) -> {GAIN_OVER_HAMMING_DB: ..., ...}`` (read once)."""
+        if self._gains is None:
+            self._gains = self._read_gains()
+        return self._gains
+
+    def _read_gains(self) -> dict[tuple[str, str], dict[str, float]]:
+        path = self.dir / GAINS_FILE
         try:
-            with (self.dir / GAINS_FILE).open(newline="") as f:
+            with path.open(newline="") as f:
                 rows = list(csv.DictReader(f))
-        except OSError:
+        except FileNotFoundError:
+            return {}
+        except (OSError, ValueError) as e:  # ValueError: not UTF-8, a NUL byte
+            self.on_note(f"{path} is unreadable ({e}): its claims are NOT RUN")
             return {}
         out = {}
         for r in rows:
+            if not isinstance(r.get("FILE"), str) or not isinstance(r.get("COLUMN"), str):
+                self.on_note(f"{path} is unreadable (a row without FILE, COLUMN): its claims "
+                             "are NOT RUN")  # fmt: skip
+                return {}
             vals = {k: _float(v) for k, v in r.items() if k not in ("FILE", "COLUMN")}
             out[(r["FILE"], r["COLUMN"])] = vals
         return out
+
+
+def _read_checked(path: Path) -> Table:
+    """``(xs, columns)`` of a CSV that :func:`~effcomm.experiments.csvio.write_table` wrote
+    whole, else ``ValueError`` saying what is wrong (garbage, or cut short by a crash)."""
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ValueError("not a text file") from None
+    if not text.endswith("\n"):  # every row written ends with a newline
+        raise ValueError("truncated: the last line is incomplete" if text else "empty")
+    rows = list(csv.reader(text.splitlines()))
+    if len(rows) < 2 or len(rows[0]) < 2:
+        raise ValueError("no header and data rows")
+    width = len(rows[0])
+    for i, r in enumerate(rows[1:], 2):
+        if len(r) != width:
+            raise ValueError(f"line {i} has {len(r)} fields, the header {width}")
+    _, xs, cols = read_table(path)
+    if not all(math.isfinite(x) for x in xs):
+        raise ValueError("an x value is not a finite number")
+    return xs, cols
 
 
 def _float(v: str | None) -> float:
@@ -527,10 +569,12 @@ def _grid_beyond(data: _Data) -> list[Claim]:
     return out
 
 
-def evaluate_claims(out: str | Path) -> list[Claim]:
-    """Check the paper's claims (and ours) against the CSVs of ``out``."""
+def evaluate_claims(out: str | Path, on_note: Callable[[str], None] | None = None) -> list[Claim]:
+    """Check the paper's claims (and ours) against the CSVs of ``out``; a CSV that is there
+    but unreadable (garbage, truncated) is reported with ``on_note(line)`` and counts as not
+    run."""
     out = Path(out)
-    data = _Data(out)
+    data = _Data(out, on_note)
     checks: list[Callable[[], list[Claim]]] = [
         lambda: [_joint_beats_separate(data, "bsc", "the BSC")],
         lambda: [_joint_beats_separate(data, "awgn", "AWGN")],
@@ -567,8 +611,11 @@ def _figures(out: Path) -> list[Path]:
     return ordered + list(pngs.values())
 
 
-def write_report(out: str | Path) -> tuple[Path, list[Claim]]:
-    """Write ``OUT/REPORT.md`` (atomically); returns its path and the claims.
+def write_report(
+    out: str | Path, on_note: Callable[[str], None] | None = None
+) -> tuple[Path, list[Claim]]:
+    """Write ``OUT/REPORT.md`` (atomically); returns its path and the claims (``on_note``: as
+    :func:`evaluate_claims`).
 
     Raises:
         UsageError: ``out`` is not a folder.
@@ -578,7 +625,7 @@ def write_report(out: str | Path) -> tuple[Path, list[Claim]]:
     out = Path(out)
     if not out.is_dir():
         raise UsageError(f"{out} is not a folder (the --out of a reproduction)")
-    claims = evaluate_claims(out)
+    claims = evaluate_claims(out, on_note)
     paper = [c for c in claims if not c.beyond]
     ours = [c for c in claims if c.beyond]
     counts = ", ".join(f"{sum(c.status == s for c in paper)} {s}" for s in (PASS, FAIL, NOT_RUN))

@@ -13,6 +13,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from effcomm.checks import check_seed
 from effcomm.errors import UsageError
 from effcomm.experiments.aggregate import column_values
 from effcomm.experiments.backends import BACKENDS, task_key
@@ -83,6 +84,10 @@ def select_columns(fig: FigureSpec, requested: list[str] | None) -> list[ColumnS
     known = {c.name: c for c in fig.columns()}
     if requested is None:
         return [c for c in known.values() if not c.opt_in]
+    if not requested:
+        raise UsageError(
+            f"--columns needs at least one column name; valid columns: {', '.join(known)}"
+        )
     chosen = []
     for name in requested:
         if name not in known:
@@ -186,14 +191,22 @@ def plan_tasks(
     ]
 
 
-def check_options(fidelity: str, jobs: int, seeds: int, backend: str, address) -> None:
-    """:class:`UsageError` naming the first bad option and its valid range."""
+def check_options(
+    fidelity: str, jobs: int, seeds: int, backend: str, address, seed: int = 0
+) -> None:
+    """:class:`UsageError` naming the first bad option and its valid range (``seed``: the base
+    seed, so that ``seed .. seed + seeds - 1`` are all valid seeds, see
+    :func:`effcomm.checks.check_seed`)."""
     if fidelity not in FIDELITIES:
         raise UsageError(f"unknown fidelity {fidelity!r}; valid: {', '.join(FIDELITIES)}")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise UsageError(f"--jobs must be >= 1, got {jobs}")
     if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= MAX_SEEDS:
         raise UsageError(f"--seeds must be an integer in 1..{MAX_SEEDS}, got {seeds}")
+    try:
+        check_seed("--seed", seed, seeds)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
     if backend not in BACKENDS:
         raise UsageError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if address is not None and backend != "ray":
@@ -272,7 +285,7 @@ def _reproduce(
     result: ReproduceResult,
     rows: dict[str, set[int]] | None = None,
 ) -> ReproduceResult:
-    check_options(fidelity, jobs, seeds, backend, address)
+    check_options(fidelity, jobs, seeds, backend, address, seed)
     fid = FIDELITIES[fidelity]
     out = Path(out)
     seed_list = list(range(seed, seed + seeds))
@@ -344,6 +357,7 @@ def reproduce(
         UsageError: unknown figure, column, fidelity or backend.
     """
     fig = select_csvs(figure_spec(figure), csvs)
+    check_options(fidelity, jobs, seeds, backend, address, seed)
     if fig.drawer is not None and rows is not None:
         raise UsageError(f"--rows cannot be used with `reproduce {figure}` (it has no CSV)")
     if fig.drawer is not None:
@@ -425,6 +439,8 @@ def _draw(
 
 def check_writable(out: str | Path) -> Path:
     """Create ``out`` and check that files can be written in it, else :class:`UsageError`."""
+    if not str(out).strip():
+        raise UsageError("--out must name a folder, got ''")
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -52,9 +52,27 @@ def sweep_status(out: str | Path) -> SweepStatus:
         raise UsageError(f"{out} has no readable {SWEEP_FILE}: not a sweep folder of effcomm")
     status = SweepStatus(out, commands=list(data.get("commands", [])))
     for key, entry in sorted(data["tasks"].items()):
+        where = f"{out / SWEEP_FILE}: task {key!r}"
+        if not _inside(out, key):
+            raise UsageError(f"{where} points outside {out}: not a sweep record of effcomm")
+        if not isinstance(entry, dict) or not isinstance(entry.get("config_hash"), str):
+            raise UsageError(f"{where} has no config_hash: not a sweep record of effcomm")
+        try:
+            rows = int(entry.get("rows", 1))
+        except (TypeError, ValueError):
+            raise UsageError(f"{where} has a bad rows count {entry.get('rows')!r}") from None
         state = point_state(out / key, entry["config_hash"])
-        status.points.append((key, entry["label"], int(entry.get("rows", 1)), state))
+        status.points.append((key, str(entry.get("label", key)), rows, state))
     return status
+
+
+def _inside(out: Path, key: str) -> bool:
+    """True when ``key`` is a relative path that stays inside ``out`` (no ``..``, no link out)."""
+    rel = Path(key)
+    if not key or rel.is_absolute() or ".." in rel.parts:
+        return False
+    root = out.resolve()
+    return (root / rel).resolve().is_relative_to(root)
 
 
 def format_status(status: SweepStatus, verbose: bool = False) -> str:

@@ -11,6 +11,7 @@ and the others go on. :func:`record_sweep` keeps the planned tasks in ``OUT/swee
 from __future__ import annotations
 
 import json
+import os
 import sys
 import threading
 import time
@@ -201,7 +202,8 @@ def run_sweep(
     Args:
         tasks: distinct tasks (by point folder).
         backend: ``"local"`` or ``"ray"``.
-        jobs: worker processes of the local backend.
+        jobs: worker processes of the local backend, at most one per task to run (a note
+            says so when they are more than the CPU cores).
         address: Ray cluster address (``backend="ray"``).
         progress: show the progress bar.
         on_note: where notes and failures are printed as they happen (default: stderr, above
@@ -249,6 +251,11 @@ def run_sweep(
             say(str(fail))
         bar.finish(task, out.result is not None)
 
+    if backend == "local":
+        jobs = min(jobs, max(1, len(todo)))  # a worker per task at most
+        cores = _cores()
+        if jobs > cores:
+            say(f"note: --jobs {jobs} is more workers than the {cores} CPU cores; they share them")
     try:
         if backend == "ray":
             run_ray(todo, bar.start, on_done, address=address)
@@ -257,6 +264,14 @@ def run_sweep(
     finally:
         bar.close()
     return run
+
+
+def _cores() -> int:
+    """The CPU cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 def record_sweep(out: Path, tasks: list[Task], command: list[str] | None = None) -> Path:
