@@ -281,16 +281,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise UsageError(str(e)) from None
     if not is_finished(args.run_dir):
         raise RunError(f"{args.run_dir} is not a finished run folder (no readable result.json)")
-    from effcomm.evaluation import episode_lengths
-    from effcomm.play import play_episodes
     from effcomm.train.guided_robot import load_trained
 
     run = load_trained(args.run_dir)  # RunError saying what is wrong with the folder
     try:
         if args.command == "play":
-            print(play_episodes(run.agent, run.make_env(1, args.seed), args.episodes))
+            print(run.play(args.episodes, args.seed))
             return 0
-        stats = episode_lengths(run.make_env(args.episodes, args.seed), run.act)
+        stats = run.evaluate(args.episodes, args.seed)
     except (KeyError, ValueError, RuntimeError) as e:
         raise RunError(f"{args.run_dir} holds a corrupt guided-robot run ({e})") from None
     m = stats.mean

@@ -110,6 +110,14 @@ class LoadedRun:
             return self.agent.act(env)
         return self.agent(env)
 
+    def evaluate(self, episodes: int = 10_000, seed: int = 0) -> EpisodeStats:
+        """Greedy evaluation on ``episodes`` fresh episodes from ``seed``."""
+        return episode_lengths(self.make_env(episodes, seed), self.act)
+
+    def play(self, episodes: int = 3, seed: int = 0) -> str:
+        """Text of ``episodes`` greedy episodes (see :mod:`effcomm.play`)."""
+        return play_episodes(self.agent, self.make_env(1, seed), episodes)
+
 
 def _ensemble_from_state(sd: dict[str, torch.Tensor]) -> EnsembleMLP:
     ws = sorted((k for k in sd if k.startswith("weights.")), key=lambda k: int(k.split(".")[1]))
@@ -148,11 +156,9 @@ def load_trained(run_dir: str | Path) -> LoadedRun:
 
 def evaluate_run(run_dir: str | Path, episodes: int = 10_000, seed: int = 0) -> EpisodeStats:
     """Greedy evaluation of a saved run on ``episodes`` fresh episodes from ``seed``."""
-    run = load_trained(run_dir)
-    return episode_lengths(run.make_env(episodes, seed), run.act)
+    return load_trained(run_dir).evaluate(episodes, seed)
 
 
 def play_run(run_dir: str | Path, episodes: int = 3, seed: int = 0) -> str:
     """Text of ``episodes`` greedy episodes of a saved run (see :mod:`effcomm.play`)."""
-    run = load_trained(run_dir)
-    return play_episodes(run.agent, run.make_env(1, seed), episodes)
+    return load_trained(run_dir).play(episodes, seed)
