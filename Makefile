@@ -14,11 +14,15 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/pip install -q -c constraints.txt -e ".[$(EXTRAS)]"
 	touch $(STAMP)
 
-# The demo computes the figure's columns that need no training (about 20 s); the full figure is
-# `effcomm reproduce bsc_grid_world --fidelity quick` (it trains the joint and separate agents).
+# The demo (about 45 s after the install): a (7,4) code learned from the reward alone (A2C)
+# against Hamming(7,4) and the sphere-packing bound, then the BSC grid world's columns that need
+# no training. The whole grid-world figure, with the trained joint and separate agents, is
+# `effcomm reproduce bsc_grid_world --fidelity quick` (minutes).
+DEMO_CODING := HAMMING,A2C,SP59
 DEMO_COLUMNS := OPT (HC),OPT (RC),LB,OPT_NOISY (HC),OPT_NOISY (RC),LB_NOISY
 
-demo: $(STAMP)  ## quick reproduction of one figure
+demo: $(STAMP)  ## quick reproductions: a learned code, and the grid world's baselines
+	$(BIN)/effcomm reproduce ch_coding_bler --fidelity quick --columns "$(DEMO_CODING)" --out results/demo --jobs 2 --threads 1
 	$(BIN)/effcomm reproduce bsc_grid_world --fidelity quick --columns "$(DEMO_COLUMNS)" --out results/demo
 
 test: $(STAMP)  ## lint, then the test suite
