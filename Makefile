@@ -14,9 +14,9 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/pip install -q -c constraints.txt -e ".[$(EXTRAS)]"
 	touch $(STAMP)
 
-# The demo (51 s after the install on 2 loaded cores): a (7,4) code learned from the reward alone (A2C)
-# against Hamming(7,4) and the sphere-packing bound, then the BSC grid world's columns that need
-# no training. The whole grid-world figure, with the trained joint and separate agents, is
+# The demo (51 s after the install, on 2 loaded cores): a (7,4) code learned from the reward
+# alone (A2C) against Hamming(7,4) and the sphere-packing bound, then the BSC grid world's columns
+# that need no training. The whole grid-world figure, with the trained joint and separate agents, is
 # `effcomm reproduce bsc_grid_world --fidelity quick` (minutes).
 DEMO_CODING := HAMMING,A2C,SP59
 DEMO_COLUMNS := OPT (HC),OPT (RC),LB,OPT_NOISY (HC),OPT_NOISY (RC),LB_NOISY
