@@ -25,10 +25,10 @@ from effcomm.agents.dqn import DQN, DQNConfig
 from effcomm.agents.exploration import EpsilonSchedule
 from effcomm.agents.replay import ReplayBuffer
 from effcomm.baselines import lower_bound
+from effcomm.channels import ChannelSpec
 from effcomm.envs.guided_robot import GuidedRobotVecEnv
 from effcomm.evaluation import episode_lengths
 from effcomm.train.guided_robot import (
-    ChannelSpec,
     default_joint_config,
     default_noiseless_config,
     train_joint,

@@ -29,13 +29,14 @@ import time
 
 import numpy as np
 import torch
-from effcomm.experiments.points import make_tasks
 
 from effcomm.baselines import lower_bound
-from effcomm.experiments.registry import FIDELITIES, REGISTRY
+from effcomm.channels import ChannelSpec
+from effcomm.experiments.columns import make_tasks
+from effcomm.experiments.registry import REGISTRY
+from effcomm.fidelity import FIDELITIES
 from effcomm.train.channel_coding import train_channel_code
 from effcomm.train.guided_robot import (
-    ChannelSpec,
     default_joint_config,
     default_noiseless_config,
     train_joint,

@@ -16,6 +16,7 @@ from dataclasses import replace
 import torch
 
 from effcomm.agents.nets import EnsembleMLP
+from effcomm.channels import ChannelSpec
 from effcomm.train import guided_robot as gr
 
 
@@ -29,7 +30,7 @@ def _allocating_tail(self, z, start, inplace=False):
 
 
 def _train(env_steps: int) -> tuple[float, torch.Tensor]:
-    cfg = gr.default_joint_config("default", channels=(gr.ChannelSpec("awgn", snr_db=6.0),),
+    cfg = gr.default_joint_config("default", channels=(ChannelSpec("awgn", snr_db=6.0),),
                                   guide="real", env_steps=env_steps, seed=0)  # fmt: skip
     cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **gr.REAL_RECIPES["max-target"]))
     start = time.perf_counter()

@@ -31,7 +31,10 @@ import torch
 
 import effcomm.train.guided_robot as gr
 from effcomm.agents.exploration import EpsilonSchedule
+from effcomm.channels import ChannelSpec
 from effcomm.evaluation import episode_lengths
+from effcomm.fidelity import FIDELITIES
+from effcomm.train.guided_robot.recipes import _FAST_DQN
 
 P_E = (0.0, 0.1, 0.2)
 
@@ -41,7 +44,7 @@ def variant_overrides(variant: str) -> dict:
         "scout_delay_episodes": 30_000,
         "epsilon": EpsilonSchedule(decay_episodes=20_000.0),
         "scout_init_code": False,
-        "scout": gr._FAST_DQN,
+        "scout": _FAST_DQN,
     }
     for part in variant.split("+"):
         if part == "hamming":
@@ -55,7 +58,7 @@ def variant_overrides(variant: str) -> dict:
         elif part == "seps":
             over["scout_epsilon"] = EpsilonSchedule(eps_0=0.05, eps_end=0.05)
         elif part == "slow":
-            over["scout"] = replace(gr._FAST_DQN, lr=1e-4)
+            over["scout"] = replace(_FAST_DQN, lr=1e-4)
         elif part == "ctde":
             over["scout_target"] = "guide"
         elif part == "decay":
@@ -86,11 +89,11 @@ def main() -> None:
     torch.set_num_threads(1)
     if args.snr is None:
         points = tuple(float(x) for x in args.p_e.split(","))
-        channels = tuple(gr.ChannelSpec("bsc", p_e=p) for p in points)
+        channels = tuple(ChannelSpec("bsc", p_e=p) for p in points)
         name = "p_e"
     else:
         points = tuple(float(x) for x in args.snr.split(","))
-        channels = tuple(gr.ChannelSpec("awgn", snr_db=x) for x in points)
+        channels = tuple(ChannelSpec("awgn", snr_db=x) for x in points)
         name = "snr"
     cfg = gr.default_joint_config(
         "quick", channels=channels, seed=args.seed, **variant_overrides(args.variant)
@@ -98,7 +101,7 @@ def main() -> None:
     if args.budget == "seconds":
         cfg = replace(cfg, max_seconds=args.seconds, episodes=10**9, env_steps=None)
     else:
-        steps = gr._JOINT_BUDGETS[args.budget][1]
+        steps = FIDELITIES[args.budget].joint.env_steps
         cfg = replace(cfg, episodes=10**9, env_steps=steps, history_every=max(steps // 2_000, 1))
     tj = gr.train_joint(cfg)
     cells = []

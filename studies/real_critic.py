@@ -20,10 +20,12 @@ import torch
 from effcomm.agents import ddpg as ddpg_module
 from effcomm.agents import dqn as dqn_module
 from effcomm.baselines.grid_optimal import _MOVES, next_cell_table, value_iteration
+from effcomm.channels import ChannelSpec
 from effcomm.channels.base import power_normalize
 from effcomm.envs.guided_robot import message_index_to_symbols
 from effcomm.evaluation import episode_lengths
 from effcomm.train import guided_robot as gr
+from effcomm.train.guided_robot import joint
 from real_exploration import VARIANTS
 
 
@@ -53,10 +55,10 @@ def main() -> None:
     parser.add_argument("--env-steps", type=int, default=3_000_000)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    gr.DDPG = _Captured  # the trainer builds its guide from these module-level names
-    gr.DQN = _CapturedDQN
+    joint.DDPG = _Captured  # the trainer builds its agents from these module-level names
+    joint.DQN = _CapturedDQN
     binary = VARIANTS[args.variant] is None
-    channels = (gr.ChannelSpec("awgn", snr_db=args.snr_db),)
+    channels = (ChannelSpec("awgn", snr_db=args.snr_db),)
     cfg = gr.default_joint_config("default", channels=channels,
                                   guide="binary" if binary else "real",
                                   env_steps=args.env_steps)  # fmt: skip

@@ -21,6 +21,7 @@ from dataclasses import replace
 
 import torch
 
+from effcomm.channels import ChannelSpec
 from effcomm.evaluation import episode_lengths
 from effcomm.train import guided_robot as gr
 
@@ -59,7 +60,7 @@ def main() -> None:
     if unknown:
         parser.error(f"--variants: unknown {', '.join(unknown)}; choose from {', '.join(VARIANTS)}")
     torch.set_num_threads(1)
-    channels = tuple(gr.ChannelSpec("awgn", snr_db=x) for x in snrs)
+    channels = tuple(ChannelSpec("awgn", snr_db=x) for x in snrs)
     print(f"{'variant':17s} {'env steps':>10s} {'train s':>8s} {'channel':12s} {'steps':>14s} "
           f"{'t_max':>5s}")  # fmt: skip
     for name in names:

@@ -17,9 +17,9 @@ import time
 
 import torch
 
-from effcomm.channels import AWGN, BurstNoise
+from effcomm.channels import AWGN, BurstNoise, ChannelSpec
 from effcomm.codes import Hamming74, hc_mapping
-from effcomm.train.guided_robot import ChannelSpec, default_joint_config, train_joint
+from effcomm.train.guided_robot import default_joint_config, train_joint
 
 KINDS = (
     ("hamming-hc", 1000, "output"),
