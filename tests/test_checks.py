@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+import torch
 
 from effcomm.checks import (
     check_finite,
@@ -11,6 +12,7 @@ from effcomm.checks import (
     check_positive,
     check_probability,
     check_python_int,
+    check_real,
     check_snr_db,
 )
 
@@ -29,7 +31,8 @@ def test_integer_checks():
 
 
 def test_real_checks():
-    assert check_probability("p", "0.5") == 0.5
+    with pytest.raises(ValueError, match=r"^p must be a number in \[0.0, 1.0\], got '0.5'$"):
+        check_probability("p", "0.5")  # strings are not numbers (issue 24)
     with pytest.raises(ValueError, match=r"^delta must be in \[0, 1\], got 2$"):
         check_probability("delta", 2, 0, 1)
     with pytest.raises(ValueError, match=r"^p must be a number in \[0.0, 1.0\]"):
@@ -42,3 +45,19 @@ def test_real_checks():
     check_positive("std", 0.0, allow_zero=True)
     with pytest.raises(ValueError, match=r"^lr must be a finite number > 0, got 0$"):
         check_positive("lr", 0)
+
+
+def test_one_rule_for_real_numbers():
+    for ok in (1, 0.5, np.float32(0.5), np.int64(2), np.array(0.5), torch.tensor(0.5)):
+        assert type(check_real("x", ok)) is float and check_real("x", ok) == float(ok)
+        assert check_probability("p", ok, 0, 2) == float(ok)
+        check_positive("x", ok)
+    for bad in ("0.5", True, np.bool_(True), None, 1j, torch.tensor([0.5]), torch.tensor(True)):
+        with pytest.raises(ValueError, match=r"^x must be a real number, got "):
+            check_real("x", bad)
+        with pytest.raises(ValueError, match=r"^x must be a finite number"):
+            check_finite("x", bad)
+        with pytest.raises(ValueError, match=r"^x must be a finite number > 0"):
+            check_positive("x", bad)
+        with pytest.raises(ValueError, match=r"^snr_db must be a real number of dB"):
+            check_snr_db(bad)

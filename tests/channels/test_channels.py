@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 
+import numpy as np
 import pytest
 import torch
 
@@ -13,6 +14,8 @@ from effcomm.channels import (
     BSC,
     BurstNoise,
     Channel,
+    Erasure,
+    MultipleAccessAWGN,
     Noiseless,
     bpsk,
     hard_decision,
@@ -267,3 +270,74 @@ def test_burst_llr_is_the_two_state_mixture_and_bounded_near_the_words():
     assert torch.equal(scaled, -ch.scaled_llr(-y))
     # an output in [3, 5] is far likelier a burst than a clean +1: it counts for under half
     assert scaled[y >= 3].abs().max() < 0.5
+
+
+# -- argument checks (issue 24) -----------------------------------------------------------------
+@pytest.mark.parametrize(
+    "x", [[[0.0, 1.0, 1.0]], [[1.0, -1.0, 2.0]], [[1.0, math.nan, 1.0]], [[0.0, -1.0, 1.0]]]
+)
+def test_bsc_rejects_input_other_than_symbols(x):
+    with pytest.raises(ValueError, match=r"^BSC input must be BPSK symbols \+-1"):
+        BSC(0.1, seed=0)(torch.tensor(x))
+
+
+def test_bsc_passes_all_zero_messages_nothing_sent():
+    x = torch.tensor([[0.0, 0.0, 0.0], [1.0, -1.0, 1.0]])
+    y = BSC(0.5, seed=0)(x)
+    assert torch.equal(y[0], x[0]) and bool((y[1].abs() == 1).all())
+
+
+def test_bpsk_takes_bits_only():
+    assert torch.equal(bpsk([0, 1]), torch.tensor([1.0, -1.0]))
+    assert torch.equal(bpsk(torch.tensor([True, False])), torch.tensor([-1.0, 1.0]))
+    for bad, shown in (([0, 1, 2], "2"), (torch.tensor([0.5]), "0.5"), ([-1], "-1")):
+        with pytest.raises(ValueError, match=rf"^bits must be 0 or 1, got an entry {shown}$"):
+            bpsk(bad)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_power_normalize_rejects_non_finite_and_takes_lists(bad):
+    x = torch.ones(2, 7)
+    x[1, 0] = bad
+    with pytest.raises(ValueError, match=r"^x entries must be finite"):
+        power_normalize(x)
+    assert torch.equal(power_normalize([[3.0, 4.0]]), power_normalize(torch.tensor([[3.0, 4.0]])))
+    with pytest.raises(ValueError, match=r"^x must have shape \[\.\.\., M\]"):
+        power_normalize(torch.tensor(1.0))
+
+
+@pytest.mark.parametrize(
+    ("factory", "param"),
+    [
+        (lambda: BSC("0.1"), "p_e"),
+        (lambda: BSC(True), "p_e"),
+        (lambda: AWGN("5"), "snr_db"),
+        (lambda: AWGN(False), "snr_db"),
+        (lambda: AWGN(None), "snr_db"),
+        (lambda: AWGN(5.0 + 0j), "snr_db"),
+        (lambda: BurstNoise("3", 0.1), "snr_db"),
+        (lambda: BurstNoise(3.0, "0.1"), "p_b"),
+        (lambda: BurstNoise(3.0, 0.1, sigma_b="2"), "sigma_b"),
+        (lambda: BurstNoise(3.0, 0.1, sigma_b=True), "sigma_b"),
+        (lambda: BurstNoise.from_expected_snr(3.0, 0.1, sigma_b="2"), "sigma_b"),
+        (lambda: Erasure("0.1"), "p"),
+        (lambda: MultipleAccessAWGN("5"), "snr_db"),
+        (lambda: BSC(0.1, seed="0"), "seed"),
+        (lambda: AWGN(5.0, seed=-1), "seed"),
+        (lambda: AWGN(5.0, seed=1.0), "seed"),
+    ],
+)
+def test_numeric_arguments_reject_strings_bools_and_non_reals(factory, param):
+    with pytest.raises(ValueError, match=rf"^{param} must be "):
+        factory()
+
+
+def test_numeric_arguments_take_numpy_scalars_and_0d_tensors():
+    assert BSC(np.float32(0.25)).p_e == 0.25
+    assert AWGN(np.int64(5)).snr_db == 5.0
+    assert AWGN(torch.tensor(5.0)).snr_db == 5.0
+    assert BurstNoise(3.0, 0.1, sigma_b=np.float32(2)).sigma_b == 2.0
+    assert BurstNoise(3.0, np.float64(0.1)).p_b == 0.1
+    assert Erasure(np.float64(0.5)).p == 0.5
+    assert MultipleAccessAWGN(np.float32(5.0)).snr_db == 5.0
+    assert BSC(0.1, seed=np.int64(3)).seed == 3

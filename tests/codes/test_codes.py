@@ -189,3 +189,80 @@ def test_extended_hamming_codebook_rejects_bad_lengths(n):
 
     with pytest.raises(ValueError, match="n must be"):
         extended_hamming_codebook(n)
+
+
+# -- argument checks (issue 24): each bad input a ValueError naming the argument ---------------
+@pytest.mark.parametrize(
+    ("message", "shown"),
+    [(torch.tensor([-1]), -1), (16, 16), (torch.tensor([3, 16]), 16), ([-1], -1)],
+)
+@pytest.mark.parametrize("method", ["encode", "modulate"])
+def test_encode_rejects_messages_outside_0_to_15(code, method, message, shown):
+    with pytest.raises(
+        ValueError, match=rf"^message must be integers 0\.\.15, got an entry {shown}$"
+    ):
+        getattr(code, method)(message)
+
+
+@pytest.mark.parametrize(
+    "message", [torch.tensor([1.0]), 2.0, torch.tensor([True]), "5", None, [[1], [2, 3]]]
+)
+def test_encode_rejects_messages_that_are_not_integers(code, message):
+    with pytest.raises(ValueError, match=r"^message must be "):
+        code.encode(message)
+
+
+def test_encode_and_modulate_take_ints_and_lists(code):
+    assert torch.equal(code.encode(5), code.codebook[5])
+    assert torch.equal(code.encode([5, 3]), code.encode(torch.tensor([5, 3])))
+    assert torch.equal(code.modulate([[0, 15]]), code.symbols[torch.tensor([[0, 15]])])
+
+
+@pytest.mark.parametrize("shape", [(), (6,), (2, 8), (7, 1)])
+@pytest.mark.parametrize(
+    "method", ["decode_hard", "decode_hard_symbols", "decode_soft", "decode_ml"]
+)
+def test_decoders_reject_a_last_dimension_other_than_7(code, method, shape):
+    args = (AWGN(5.0),) if method == "decode_ml" else ()
+    name = "word" if method == "decode_hard" else "y"
+    with pytest.raises(ValueError, match=rf"^{name} must have shape \[\.\.\., 7\], got shape"):
+        getattr(code, method)(torch.zeros(shape, dtype=torch.long), *args)
+
+
+@pytest.mark.parametrize("value", [-1, 2])
+def test_decode_hard_rejects_values_other_than_bits(code, value):
+    with pytest.raises(ValueError, match=rf"^word must be bits 0 or 1, got an entry {value}$"):
+        code.decode_hard(torch.full((3, 7), value))
+    with pytest.raises(ValueError, match=r"^word must be bits 0 or 1, got an entry nan$"):
+        code.decode_hard(torch.full((7,), math.nan))
+
+
+def test_encode_bits_rejects_bad_bits(code):
+    with pytest.raises(ValueError, match=r"^bits must have shape \[\.\.\., 4\]"):
+        code.encode_bits(torch.zeros(7, dtype=torch.long))
+    with pytest.raises(ValueError, match=r"^bits must be bits 0 or 1, got an entry 2$"):
+        code.encode_bits(torch.tensor([0, 1, 2, 0]))
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("method", ["decode_hard_symbols", "decode_soft", "decode_ml"])
+def test_soft_and_symbol_decoders_reject_non_finite_outputs(code, method, bad):
+    y = torch.ones(4, 7)
+    y[2, 3] = bad
+    args = (AWGN(5.0),) if method == "decode_ml" else ()
+    with pytest.raises(ValueError, match=r"^y entries must be finite"):
+        getattr(code, method)(y, *args)
+
+
+def test_decoders_take_lists_and_reject_other_objects(code):
+    word = [1, 0, 1, 0, 1, 0, 1]
+    assert torch.equal(code.decode_hard(word), code.decode_hard(torch.tensor(word)))
+    y = [-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0]
+    assert torch.equal(code.decode_soft(y), code.decode_soft(torch.tensor(y)))
+    assert torch.equal(code.decode_hard_symbols(y), code.decode_soft(y))
+    with pytest.raises(ValueError, match=r"^y must be a tensor"):
+        code.decode_soft("1010101")
+    with pytest.raises(ValueError, match=r"^y must be real channel outputs, got dtype torch.bool"):
+        code.decode_soft(torch.ones(7, dtype=torch.bool))
+    with pytest.raises(ValueError, match=r"^channel must be an effcomm Channel, got None$"):
+        code.decode_ml(torch.ones(2, 7), None)

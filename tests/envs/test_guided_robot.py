@@ -403,6 +403,13 @@ def test_parameter_validation(kwargs, name):
         GuidedRobotVecEnv(**args)
 
 
+@pytest.mark.parametrize("L", [69, 10**6])
+def test_L_is_bounded_by_the_memory_of_the_state_tables(L):
+    # L = 10**6 used to ask the allocator for terabytes; the bound names the 1 GiB it keeps to.
+    with pytest.raises(ValueError, match=r"^L must be <= 68, got .*bytes per state .*1 GiB$"):
+        GuidedRobotVecEnv(1, L=L)
+
+
 def test_call_validation():
     env = GuidedRobotVecEnv(4, M=5, seed=0)
     env.reset()

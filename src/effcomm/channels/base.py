@@ -12,7 +12,13 @@ import math
 import torch
 from torch import Tensor, nn
 
-from effcomm.checks import check_snr_db
+from effcomm.checks import (
+    as_tensor,
+    check_all_finite,
+    check_int,
+    check_snr_db,
+    check_values_in,
+)
 
 __all__ = [
     "Channel",
@@ -40,11 +46,14 @@ def bpsk(bits: Tensor) -> Tensor:
     """Map bits to BPSK symbols: 0 -> +1, 1 -> -1.
 
     Args:
-        bits: ``[..., n]`` integer or bool tensor of 0/1.
+        bits: ``[..., n]`` tensor (or list) of 0/1, of any real or bool dtype; another value
+            raises ``ValueError`` (checked on CPU tensors).
 
     Returns:
         ``[..., n]`` float tensor of +-1.
     """
+    bits = as_tensor("bits", bits)
+    check_values_in("bits", bits, (0, 1), "0 or 1")
     return 1.0 - 2.0 * bits.to(torch.get_default_dtype())
 
 
@@ -57,12 +66,18 @@ def power_normalize(x: Tensor, eps: float = 1e-12) -> Tensor:
     """Paper eq. (power_norm): ``x[k] <- sqrt(M) x[k] / sqrt(x^T x)``, so ``||x||^2 = M``.
 
     Args:
-        x: ``[..., M]`` real channel inputs; each message is the last dimension.
+        x: ``[..., M]`` finite real channel inputs (a tensor or a list); each message is the
+            last dimension. NaN or inf raises ``ValueError`` (checked on CPU tensors).
         eps: guards the all-zero message, which is mapped to zero.
 
     Returns:
         ``[..., M]``, each message with squared norm ``M`` (average power 1 per channel use).
     """
+    if not isinstance(x, Tensor):
+        x = as_tensor("x", x).to(torch.get_default_dtype())
+    if x.ndim == 0:
+        raise ValueError("x must have shape [..., M], got a 0-d tensor")
+    check_all_finite("x", x)
     M = x.shape[-1]
     norm = x.pow(2).sum(dim=-1, keepdim=True).clamp_min(eps).sqrt()
     return math.sqrt(M) * x / norm
@@ -86,7 +101,7 @@ class Channel(nn.Module):
 
     def __init__(self, seed: int | None = None) -> None:
         super().__init__()
-        self.seed = seed
+        self.seed = None if seed is None else check_int("seed", seed, 0)
         self._generators: dict[torch.device, torch.Generator] = {}
 
     def generator_for(self, device: torch.device | str) -> torch.Generator:

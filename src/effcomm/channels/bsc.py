@@ -8,9 +8,27 @@ import torch
 from torch import Tensor
 
 from effcomm.channels.base import Channel
-from effcomm.checks import check_probability
+from effcomm.checks import check_probability, checks_values
 
 __all__ = ["BSC"]
+
+
+def _check_symbols(x: Tensor) -> None:
+    """``ValueError`` unless each message of ``x: [..., M]`` is +-1 symbols or all zeros."""
+    if not checks_values(x) or x.numel() == 0:
+        return
+    if x.ndim == 0:
+        raise ValueError("x must have shape [batch, ..., M], got a 0-d tensor")
+    a = x.abs()
+    lo, hi = torch.aminmax(a)
+    if lo.item() == 1 and hi.item() == 1:  # all symbols: one reduction (NaN fails it)
+        return
+    ok = (a == 1).all(-1) | (a == 0).all(-1)
+    if not bool(ok.all()):
+        raise ValueError(
+            "BSC input must be BPSK symbols +-1 (or an all-zero message, nothing sent), got "
+            f"{x[~ok][0].tolist()}; map bits with effcomm.channels.bpsk"
+        )
 
 
 class BSC(Channel):
@@ -23,7 +41,10 @@ class BSC(Channel):
         p_e: crossover probability in [0, 0.5].
         seed: seed of the channel's own generator (see :class:`Channel`).
 
-    Input/output: ``x: [batch, ..., M]`` of +-1 -> ``y`` of the same shape and dtype.
+    Input/output: ``x: [batch, ..., M]`` of +-1 -> ``y`` of the same shape and dtype. A message
+    (last dimension) of all zeros, the package's "nothing sent" (a silent sender, an erasure),
+    passes through as zeros; any other value, e.g. 0/1 bits instead of their BPSK symbols (see
+    :func:`~effcomm.channels.bpsk`), raises ``ValueError`` (checked on CPU tensors).
 
     Example:
         >>> ch = BSC(0.1, seed=0)
@@ -38,6 +59,7 @@ class BSC(Channel):
         self.p_e = check_probability("p_e", p_e, 0.0, 0.5)
 
     def forward(self, x: Tensor, generator: torch.Generator | None = None) -> Tensor:
+        _check_symbols(x)
         if self.p_e == 0.0:
             return x
         u = torch.rand(x.shape, generator=self._gen(x, generator), device=x.device)

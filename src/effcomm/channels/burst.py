@@ -8,7 +8,7 @@ import torch
 from torch import Tensor
 
 from effcomm.channels.base import Channel, noise_var_from_snr_db
-from effcomm.checks import check_probability, check_snr_db
+from effcomm.checks import check_positive, check_probability, check_snr_db
 
 __all__ = ["BurstNoise"]
 
@@ -89,8 +89,7 @@ class BurstNoise(Channel):
         super().__init__(seed)
         self.low_snr_db = check_snr_db(snr_db)
         self.p_b = check_probability("p_b", p_b)
-        if not (isinstance(sigma_b, int | float) and math.isfinite(sigma_b) and sigma_b >= 0):
-            raise ValueError(f"sigma_b must be a finite number >= 0, got {sigma_b!r}")
+        check_positive("sigma_b", sigma_b, allow_zero=True)
         self.sigma_b = float(sigma_b)
         self.p_lh = check_probability("p_lh", self.p_b if p_lh is None else p_lh)
         self.p_hh = check_probability("p_hh", self.p_b if p_hh is None else p_hh)
@@ -133,6 +132,8 @@ class BurstNoise(Channel):
 
         target = check_snr_db(snr_db)
         p_b = check_probability("p_b", p_b)
+        check_positive("sigma_b", sigma_b, allow_zero=True)
+        sigma_b = float(sigma_b)
         if p_b == 1.0 or sigma_b == 0:
             low = target if p_b < 1 else None
             if low is None:

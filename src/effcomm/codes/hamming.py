@@ -3,19 +3,33 @@
 Systematic form ``c = [d | p]`` with ``G = [I_4 | P]`` and ``H = [P^T | I_3]``. Messages are
 integers 0..15 (bit ``i`` of the integer is data bit ``i``) or their ``[..., 4]`` bits; codewords
 are ``[..., 7]`` bits. Channel symbols are BPSK, bit 0 -> +1 (see :func:`effcomm.channels.bpsk`).
+
+What :class:`Hamming74` accepts (anything else raises ``ValueError`` naming the argument): each
+argument is a tensor, or a number or (nested) list that is converted to one. Messages are of an
+integer dtype (not bool) with values 0..15; bits (:meth:`~Hamming74.encode_bits`,
+:meth:`~Hamming74.decode_hard`) are 0/1 of any real or bool dtype with last dimension 4 or 7;
+channel outputs (:meth:`~Hamming74.decode_hard_symbols`, :meth:`~Hamming74.decode_soft`,
+:meth:`~Hamming74.decode_ml`) are finite reals with last dimension 7. Shapes and dtypes are
+checked everywhere; values (range, NaN) on CPU tensors only, where the check is one vectorised
+reduction, since on an accelerator it would cost a host sync per call
+(:func:`effcomm.checks.checks_values`).
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from typing import TYPE_CHECKING
 
 import torch
 from torch import Tensor
 
-if TYPE_CHECKING:
-    from effcomm.channels import Channel
+from effcomm.channels import Channel
+from effcomm.checks import (
+    as_tensor,
+    check_all_finite,
+    check_last_dim,
+    check_values_in,
+)
 
 __all__ = [
     "G",
@@ -98,18 +112,44 @@ class Hamming74:
         """A copy of the code with its tables on ``device``."""
         return Hamming74(device)
 
+    # -- argument checks ------------------------------------------------------------------------
+    def _message(self, message: Tensor | int | list) -> Tensor:
+        m = as_tensor("message", message, self.device)
+        if m.dtype == torch.bool or m.dtype.is_floating_point or m.dtype.is_complex:
+            raise ValueError(
+                f"message must be integers 0..15 (an integer tensor), got dtype {m.dtype}"
+            )
+        check_values_in("message", m, tuple(range(16)), "integers 0..15")
+        return m
+
+    @staticmethod
+    def _bits(name: str, bits: Tensor | list, n: int) -> Tensor:
+        b = as_tensor(name, bits)
+        check_last_dim(name, b, n)
+        check_values_in(name, b, (0, 1), "bits 0 or 1")
+        return b
+
+    @staticmethod
+    def _outputs(y: Tensor | list) -> Tensor:
+        y = as_tensor("y", y)
+        if y.dtype == torch.bool or y.dtype.is_complex:
+            raise ValueError(f"y must be real channel outputs, got dtype {y.dtype}")
+        check_last_dim("y", y, 7)
+        check_all_finite("y", y)
+        return y
+
     # -- encoding -------------------------------------------------------------------------------
-    def encode(self, message: Tensor) -> Tensor:
+    def encode(self, message: Tensor | int | list) -> Tensor:
         """Message integers ``[...]`` (0..15) -> codeword bits ``[..., 7]``."""
-        return self.codebook[message]
+        return self.codebook[self._message(message)]
 
-    def encode_bits(self, bits: Tensor) -> Tensor:
-        """Data bits ``[..., 4]`` -> codeword bits ``[..., 7]`` (``c = d G mod 2``)."""
-        return (bits.long() @ self.G) % 2
+    def encode_bits(self, bits: Tensor | list) -> Tensor:
+        """Data bits ``[..., 4]`` (0/1) -> codeword bits ``[..., 7]`` (``c = d G mod 2``)."""
+        return (self._bits("bits", bits, 4).long() @ self.G) % 2
 
-    def modulate(self, message: Tensor) -> Tensor:
-        """Message integers ``[...]`` -> BPSK symbols ``[..., 7]`` of their codewords."""
-        return self.symbols[message]
+    def modulate(self, message: Tensor | int | list) -> Tensor:
+        """Message integers ``[...]`` (0..15) -> BPSK symbols ``[..., 7]`` of their codewords."""
+        return self.symbols[self._message(message)]
 
     # -- hard decisions -------------------------------------------------------------------------
     def syndrome(self, word: Tensor) -> Tensor:
@@ -129,11 +169,15 @@ class Hamming74:
         """Syndrome decoding: received bits ``[..., 7]`` -> message integers ``[...]``.
 
         Corrects any single bit error. Uses the 128-entry table built by the syndrome decoder.
+        ``word`` holds bits 0/1 (any real or bool dtype), last dimension 7.
         """
+        word = self._bits("word", word, 7)
         return self.hard_table[(word.long() * self._weights).sum(-1)]
 
     def decode_hard_symbols(self, y: Tensor) -> Tensor:
-        """BPSK outputs ``[..., 7]`` -> hard decisions (``y < 0`` is 1) -> syndrome decoding."""
+        """Finite BPSK outputs ``[..., 7]`` -> hard decisions (``y < 0`` is 1) -> syndrome
+        decoding."""
+        y = self._outputs(y)
         return self.hard_table[((y < 0).long() * self._weights).sum(-1)]
 
     # -- soft decisions -------------------------------------------------------------------------
@@ -143,23 +187,27 @@ class Hamming74:
         With equal-energy codewords, ML is the maximum correlation ``<y, s_m>``.
 
         Args:
-            y: ``[..., 7]`` real channel outputs.
+            y: ``[..., 7]`` finite real channel outputs.
 
         Returns:
             ``[...]`` message integers.
         """
+        y = self._outputs(y)
         return (y @ self.symbols.to(y.dtype).T).argmax(-1)
 
     def decode_ml(self, y: Tensor, channel: Channel) -> Tensor:
         """Maximum-likelihood decoding with a known channel: ``argmax_m log p(y | s_m)``.
 
         Args:
-            y: ``[B, 7]`` channel outputs of BPSK codewords.
+            y: ``[B, 7]`` finite channel outputs of BPSK codewords.
             channel: a :class:`~effcomm.channels.Channel` with ``log_likelihood``.
 
         Returns:
             ``[B]`` message integers. Over AWGN this equals :meth:`decode_soft`.
         """
+        y = self._outputs(y)
+        if not isinstance(channel, Channel):
+            raise ValueError(f"channel must be an effcomm Channel, got {channel!r}")
         return channel.log_likelihood(y, self.symbols.to(y.dtype)).argmax(-1)
 
     # -- properties -----------------------------------------------------------------------------

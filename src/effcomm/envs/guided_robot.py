@@ -21,6 +21,7 @@ same index. Tables of the baselines are indexed ``[treasure_cell, scout_cell]``.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import torch
@@ -50,6 +51,13 @@ NEIGHBOURS = torch.tensor(NEIGHBOUR_LIST, dtype=torch.long)
 # (L > 13 when delta > 0).
 _OBS_TABLE_MAX_BYTES = 32 * 2**20
 _NEXT_TABLE_MAX_ENTRIES = 2**22
+# The tables that always exist grow with the L^4 states too: the pair ids (int64) and the hit
+# flags (bool) are kept, and building them takes a few more int64 [L^4] arrays; measured peak
+# about 43 bytes per state (L = 56, delta > 0). L is bounded so that 48 bytes per state fit in
+# 1 GiB: L <= 68. Larger grids would need a table-free environment.
+_STATE_BYTES = 48
+_STATE_TABLES_MAX_BYTES = 2**30
+_L_MAX = math.isqrt(math.isqrt(_STATE_TABLES_MAX_BYTES // _STATE_BYTES))  # floor of 4th root: 68
 
 
 def cell_index(pos: Tensor, L: int) -> Tensor:
@@ -106,7 +114,8 @@ class GuidedRobotVecEnv:
 
     Args:
         num_envs: number of parallel episodes ``N >= 1``.
-        L: grid side, ``L >= 2``.
+        L: grid side, ``2 <= L <= 68``: the tables indexed by the ``L^4`` states are
+            bounded at 1 GiB.
         delta: transition-noise probability in [0, 1]: after the intended move the scout moves
             by a uniformly drawn :data:`NEIGHBOURS` displacement w.p. ``delta``.
         t_max: episode cap ``>= 1``; an episode still running after ``t_max`` steps is truncated.
@@ -155,6 +164,12 @@ class GuidedRobotVecEnv:
     ) -> None:
         self.num_envs = check_int("num_envs", num_envs, 1)
         self.L = check_int("L", L, 2)
+        if self.L > _L_MAX:
+            need = self.L**4 * _STATE_BYTES / 2**30
+            raise ValueError(
+                f"L must be <= {_L_MAX}, got {L!r}: the tables indexed by the L^4 states take "
+                f"about {_STATE_BYTES} bytes per state ({need:.3g} GiB here), bounded at 1 GiB"
+            )
         self.delta = check_probability("delta", delta)
         self.t_max = check_int("t_max", t_max, 1)
         self.M = check_int("M", M, 1)
