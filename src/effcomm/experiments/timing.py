@@ -73,9 +73,14 @@ def time_encode_decode(out: str | Path, repeats: int = 20, inner: int = 2000) ->
         for _ in range(inner):
             code.decode(code.modulate(m))
 
+    # Hamming74's arithmetic without its argument checks (about 15 us a call), which the
+    # learned code's modulate/decode do not make either: the codes are timed, not the checks.
+    weights = 1 << torch.arange(7)
+
     def hamming() -> None:
         for _ in range(inner):
-            ham.decode_hard_symbols(ham.modulate(m))
+            y = ham.symbols[m]  # = ham.modulate(m)
+            ham.hard_table[((y < 0).long() * weights).sum(-1)]  # = ham.decode_hard_symbols(y)
 
     with torch.inference_mode():
         learned_s = best_time(learned, repeats) / inner
