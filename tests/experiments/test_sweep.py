@@ -541,3 +541,34 @@ def test_the_progress_bar_thread_polls_and_stops_on_close(tmp_path, monkeypatch)
     assert polled.wait(5.0)
     bar.close()
     assert bar._poller is not None and not bar._poller.is_alive()
+
+
+def test_without_a_terminal_progress_is_a_few_plain_lines(tmp_path, monkeypatch, capsys):
+    """Into a log (stderr no terminal) the bar prints no redraws: one plain line at the start,
+    at most one per ``LOG_EVERY_S`` while tasks finish, and one at the end."""
+    from types import SimpleNamespace
+
+    from effcomm.experiments import sweep
+
+    monkeypatch.setattr(sweep, "task_folder", lambda t: tmp_path)
+    tasks = [SimpleNamespace(rows=(i,)) for i in range(50)]
+    bar = sweep._Progress(total=50, done=0, enabled=True, desc="fig", poll_s=0, interactive=False)
+    for t in tasks:
+        bar.start(t)
+        bar.finish(t, ok=t.rows[0] != 7)
+    bar.close()
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == [
+        "fig: 0/50 points, running 0, failed 0",
+        "fig: 50/50 points, running 0, failed 1",
+    ]
+    assert "\r" not in "".join(lines)
+    monkeypatch.setattr(sweep, "LOG_EVERY_S", 0.0)  # a line whenever something changes
+    bar = sweep._Progress(total=2, done=1, enabled=True, desc="fig", poll_s=0, interactive=False)
+    bar.start(tasks[0])
+    bar.finish(tasks[0], ok=True)
+    bar.close()
+    assert capsys.readouterr().err.splitlines()[-2:] == [
+        "fig: 2/2 points, running 0, failed 0",
+        "fig: 2/2 points, running 0, failed 0",
+    ]

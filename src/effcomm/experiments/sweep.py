@@ -11,6 +11,7 @@ and the others go on. :func:`record_sweep` keeps the planned tasks in ``OUT/swee
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import threading
@@ -46,6 +47,8 @@ __all__ = ["SWEEP_FILE", "Failure", "SweepRun", "load_sweep", "record_sweep", "r
 SWEEP_FILE = "sweep.json"
 #: seconds between two reads of the running tasks' training progress by the progress bar.
 POLL_S = 10.0
+#: when stderr is no terminal (a log file, CI), a plain progress line at most this often.
+LOG_EVERY_S = 30.0
 #: at most this many running tasks' progress is shown on the bar.
 MAX_SHOWN = 3
 #: below this fraction trained the rate is too young to give a time left.
@@ -89,17 +92,32 @@ class _Progress:
     seconds, how far each has trained (the last row of its ``metrics.csv``,
     :func:`~effcomm.experiments.store.training_progress`) and shows it after ``running``:
     ``running 1 (37%, ~29 min left)``. Tasks that log no budget (baselines) show nothing.
+
+    When stderr is no terminal (``interactive=None`` asks it), there is no bar to redraw: a
+    plain line ``desc: 3/42 points, running 2, failed 0`` goes to stderr at most every
+    :data:`LOG_EVERY_S` seconds, and once at the end.
     """
 
     def __init__(
-        self, total: int, done: int, enabled: bool, desc: str, poll_s: float = POLL_S
+        self,
+        total: int,
+        done: int,
+        enabled: bool,
+        desc: str,
+        poll_s: float = POLL_S,
+        interactive: bool | None = None,
     ) -> None:
+        if interactive is None:
+            interactive = sys.stderr.isatty()
+        self._log = enabled and not interactive  # plain lines instead of a bar
+        self._total, self._done, self._desc = total, done, desc
+        self._logged_at = -math.inf
         self.bar = tqdm(
             total=total,
             initial=done,
             desc=desc,
             unit="pt",
-            disable=not enabled,
+            disable=not enabled or self._log,
             mininterval=0.5,
             dynamic_ncols=True,
         )
@@ -132,8 +150,15 @@ class _Progress:
             running += f" ({'; '.join(shown)}{f'; +{more} more' if more else ''})"
         return f"{running}, failed {self.failed}"
 
-    def _show(self) -> None:
-        self.bar.set_postfix_str(self.postfix(), refresh=True)
+    def _show(self, force: bool = False) -> None:
+        if not self._log:
+            self.bar.set_postfix_str(self.postfix(), refresh=True)
+            return
+        now = time.monotonic()
+        if force or now - self._logged_at >= LOG_EVERY_S:
+            self._logged_at = now
+            line = f"{self._desc}: {self._done}/{self._total} points, {self.postfix()}"
+            print(line, file=sys.stderr, flush=True)
 
     def poll(self) -> None:
         """Read each running task's training progress and show it."""
@@ -160,6 +185,7 @@ class _Progress:
             self._running.pop(id(task), None)
             self._trained.pop(id(task), None)
             self.failed += 0 if ok else len(task.rows)
+            self._done += len(task.rows)
         self.bar.update(len(task.rows))
         self._show()
 
@@ -173,6 +199,8 @@ class _Progress:
         self._stop.set()
         if self._poller is not None:
             self._poller.join()
+        if self._log:
+            self._show(force=True)
         self.bar.close()
 
 
