@@ -109,3 +109,13 @@ def test_soft_ml_on_bursty_noise_beats_hard_and_correlation():
     hard = hamming_bler(ch, soft=False, max_errors=3_000, generator=gen())
     soft = hamming_bler(ch, soft=True, max_errors=3_000, generator=gen())
     assert soft.value + soft.ci95 < hard.value - hard.ci95
+
+
+def test_value_iteration_bounds_L_by_its_memory():
+    """L = 10^3 would ask value iteration for about 10^3 TB: a clear error instead, at once."""
+    from effcomm.baselines.grid_optimal import value_iteration
+
+    with pytest.raises(
+        ValueError, match=r"^L must be <= 30 for value iteration, got 1000: .* 1 GiB"
+    ):
+        value_iteration(1000, 0.0)

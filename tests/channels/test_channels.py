@@ -341,3 +341,13 @@ def test_numeric_arguments_take_numpy_scalars_and_0d_tensors():
     assert Erasure(np.float64(0.5)).p == 0.5
     assert MultipleAccessAWGN(np.float32(5.0)).snr_db == 5.0
     assert BSC(0.1, seed=np.int64(3)).seed == 3
+
+
+def test_hard_decision_rejects_non_finite_outputs():
+    """A NaN would become bit 0 (``NaN < 0`` is False): a clear error instead."""
+    from effcomm.channels import hard_decision
+
+    assert torch.equal(hard_decision(torch.tensor([-0.5, 0.0, 2.0])), torch.tensor([1, 0, 0]))
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="y entries must be finite"):
+            hard_decision(torch.tensor([0.5, bad]))

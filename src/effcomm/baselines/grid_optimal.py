@@ -18,6 +18,7 @@ that the env's Monte-Carlo mean of the optimal policy equals LB checks one again
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -84,6 +85,13 @@ def _fixed_point(q_of, W: np.ndarray, goal: np.ndarray, tol: float, max_iter: in
     raise RuntimeError(f"{what} did not converge in {max_iter} sweeps")
 
 
+#: value iteration holds several ``[L^2, L^2, 16]`` float64 arrays (Q values, expected next
+#: values): its peak is about 1,290 bytes per (scout, treasure) state (tracemalloc, L = 12 and
+#: 16, delta = 0.05), bounded at 1 GiB.
+_VI_BYTES_PER_STATE = 1_300
+_VI_L_MAX = math.isqrt(math.isqrt(2**30 // _VI_BYTES_PER_STATE))  # floor of the 4th root: 30
+
+
 @lru_cache(maxsize=32)
 def value_iteration(L: int = 8, delta: float = 0.0, tol: float = 1e-10, max_iter: int = 100_000):
     """Solve ``V(g, s) = 1 + min_a E[V(g, s')]``, ``V(g, g) = 0``, for the expected steps.
@@ -93,6 +101,12 @@ def value_iteration(L: int = 8, delta: float = 0.0, tol: float = 1e-10, max_iter
     :func:`shortest_path_steps`.
     """
     L, delta = check_int("L", L, 2), check_probability("delta", delta, 0, 1)
+    if L > _VI_L_MAX:
+        raise ValueError(
+            f"L must be <= {_VI_L_MAX} for value iteration, got {L}: it holds about "
+            f"{_VI_BYTES_PER_STATE} bytes per state of the L^4 states "
+            f"({L**4 * _VI_BYTES_PER_STATE / 2**30:.3g} GiB here), bounded at 1 GiB"
+        )
     if delta == 1.0:
         raise ValueError("delta must be < 1 for the optimal policy to be defined by the moves")
     C = L * L

@@ -58,7 +58,11 @@ def bpsk(bits: Tensor) -> Tensor:
 
 
 def hard_decision(y: Tensor) -> Tensor:
-    """Hard decisions on BPSK outputs, ``y < 0`` -> bit 1: ``[..., n]`` -> ``[..., n]`` long."""
+    """Hard decisions on BPSK outputs, ``y < 0`` -> bit 1: ``[..., n]`` -> ``[..., n]`` long.
+
+    NaN or inf in ``y`` raises ``ValueError`` (checked on CPU tensors): a NaN would otherwise
+    become bit 0."""
+    check_all_finite("y", y)
     return (y < 0).long()
 
 
