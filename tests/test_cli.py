@@ -397,3 +397,19 @@ def test_report_warns_on_a_garbage_or_truncated_csv_and_calls_it_not_run(
     assert code == 0 and err == ""
     (row,) = [r for r in (tmp_path / "REPORT.md").read_text().splitlines() if "the BSC" in r]
     assert "**PASS**" in row
+
+
+def test_a_sweep_note_is_printed_once(tmp_path, capsys):
+    """A note the sweep prints as it happens (here: a corrupt point it recomputes) is not
+    repeated in the command's summary, with or without the progress bar."""
+    from effcomm.cli import main
+
+    args = ["reproduce", "ch_coding_bler", "--columns", "HAMMING", "--rows", "0",
+            "--out", str(tmp_path), "--no-progress"]  # fmt: skip
+    assert main(args) == 0
+    result = tmp_path / "runs" / "ch_coding_awgn" / "hamming" / "quick-s0" / "row0"
+    (result / "task_result.json").write_text("garbage")
+    capsys.readouterr()
+    assert main(args) == 0
+    out, err = capsys.readouterr()
+    assert (out + err).count("is truncated or corrupt") == 1

@@ -212,7 +212,8 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         )
         return 130
     for note in result.notes:
-        print(f"note: {note}")
+        if note not in result.live_notes:  # the sweep printed those as they happened
+            print(f"note: {note}")
     if result.gains:
         print("average SNR gains (dB): over HAMMING | gap to SP59 | gap to AE (KNOWN CHANNEL)")
         for file, col, g, sp, ae in result.gains:
@@ -225,12 +226,11 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         print(f"PNG: {p}")
     failed = len(result.failures)
     print(f"points: {result.cached} reused, {result.computed} computed, {failed} failed")
-    if result.failures:
-        for fail in result.failures:
-            print(fail, file=sys.stderr)
+    if result.failures:  # each one was printed as a FAILED line when it failed
         print(
-            f"effcomm: {len(result.failures)} task(s) failed; the other points are written. "
-            "Fix the cause and run the same command again: finished points are reused.",
+            f"effcomm: {len(result.failures)} task(s) failed (the FAILED lines above); the other "
+            "points are written. Fix the cause and run the same command again: finished points "
+            "are reused.",
             file=sys.stderr,
         )
         return 1

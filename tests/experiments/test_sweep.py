@@ -202,6 +202,8 @@ def test_a_failing_point_is_reported_and_the_sweep_goes_on(tmp_path, monkeypatch
         f"FAILED bsc_grid_world.csv LB row 2 seed 0: RuntimeError: boom on row 2 "
         f"(see {folder / 'error.txt'})" in err
     )
+    assert err.count("FAILED bsc_grid_world.csv") == 1  # as it failed, not again at the end
+    assert "1 task(s) failed (the FAILED lines above)" in err
     assert "boom on row 2" in (folder / "error.txt").read_text()
     _, _, table = read_table(tmp_path / "Data" / "bsc_grid_world.csv")
     assert math.isnan(table["LB"][2]) and not any(math.isnan(v) for v in table["OPT (HC)"])

@@ -54,6 +54,9 @@ class ReproduceResult:
     gains: list[list] = field(default_factory=list)
     png_paths: list[Path] = field(default_factory=list)
     failures: list[Failure] = field(default_factory=list)
+    #: the notes of :attr:`notes` that the sweep already printed as they happened (as it prints
+    #: each failure), so that a command's summary does not repeat them.
+    live_notes: list[str] = field(default_factory=list)
     cached: int = 0
     computed: int = 0
 
@@ -300,6 +303,7 @@ def _reproduce(
         compute=None if rows is None else lambda t: _covers(t, rows),
     )  # fmt: skip
     result.notes += sweep.notes
+    result.live_notes += sweep.notes
     result.failures = sweep.failures
     result.cached, result.computed = sweep.cached, sweep.computed
     for fig, ts in per_figure:
