@@ -41,6 +41,10 @@ P_E = (0.0, 0.1, 0.2)
 
 def variant_overrides(variant: str) -> dict:
     over: dict = {
+        # the `quick` config freezes its (Hamming) scout at M = 7: every variant but `frozen`
+        # trains it (until 2026-12-17 this line was missing, so the variants without `hamming`
+        # or `hc` ran a frozen random scout since the fixed scout became the default)
+        "train_scout": True,
         "scout_delay_episodes": 30_000,
         "epsilon": EpsilonSchedule(decay_episodes=20_000.0),
         "scout_init_code": False,
