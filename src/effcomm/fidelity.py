@@ -4,7 +4,7 @@
 learns, what is frozen or what an agent observes (docs/design.md, "The fidelity rule"). Each
 trainer reads its own budget from here (:attr:`Fidelity.joint`, :attr:`Fidelity.noiseless`,
 :attr:`Fidelity.coding`), and the sweeps read the evaluation budget: no fidelity is defined
-anywhere else, and none is looked up by its name outside :func:`get_fidelity`.
+anywhere else, and a name becomes a :class:`Fidelity` through :func:`get_fidelity`.
 
 This module imports nothing else of effcomm, so trainers and experiments both read it.
 """

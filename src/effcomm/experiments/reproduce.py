@@ -23,7 +23,7 @@ from effcomm.experiments.gains import gain_rows, write_gains
 from effcomm.experiments.registry import EXACT_KINDS, REGISTRY, ColumnSpec, CsvSpec, FigureSpec
 from effcomm.experiments.sweep import Failure, SweepRun, record_sweep, run_sweep
 from effcomm.experiments.tasks import Task, x_value
-from effcomm.fidelity import FIDELITIES, Fidelity
+from effcomm.fidelity import FIDELITIES, Fidelity, get_fidelity
 
 __all__ = [
     "MAX_SEEDS",
@@ -289,7 +289,7 @@ def _reproduce(
     rows: dict[str, set[int]] | None = None,
 ) -> ReproduceResult:
     check_options(fidelity, jobs, seeds, backend, address, seed)
-    fid = FIDELITIES[fidelity]
+    fid = get_fidelity(fidelity)
     out = Path(out)
     seed_list = list(range(seed, seed + seeds))
     per_figure = [(fig, plan_tasks(fig, cols, seed_list, fid, device, out)) for fig, cols in plan]
