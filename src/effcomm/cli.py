@@ -215,9 +215,15 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
         if note not in result.live_notes:  # the sweep printed those as they happened
             print(f"note: {note}")
     if result.gains:
-        print("average SNR gains (dB): over HAMMING | gap to SP59 | gap to AE (KNOWN CHANNEL)")
-        for file, col, g, sp, ae in result.gains:
-            print(f"  {file:<22} {col:<20} {g:+7.2f} | {sp:+7.2f} | {ae:+7.2f}")
+        print(
+            "average gains (dB): over HAMMING at equal BLER | BLER ratio over HAMMING at equal "
+            "SNR | gap to SP59 | gap to AE (KNOWN CHANNEL)"
+        )
+        for r in result.gains:
+            print(
+                f"  {r.FILE:<22} {r.COLUMN:<20} {r.GAIN_OVER_HAMMING_DB:+7.2f} | "
+                f"{r.GAIN_BLER_RATIO_DB:+7.2f} | {r.GAP_TO_SP59_DB:+7.2f} | {r.GAP_TO_AE_DB:+7.2f}"
+            )
     for p in result.csv_paths:
         print(f"CSV: {p}")
     if result.gains_path:

@@ -1,4 +1,4 @@
-"""SP59 and the normal approximation (baselines/bounds.py), and the SNR gain between curves."""
+"""SP59 and the normal approximation (baselines/bounds.py), and the gains between BLER curves."""
 
 from __future__ import annotations
 
@@ -11,6 +11,8 @@ import torch
 
 from effcomm.baselines import hamming_bler
 from effcomm.baselines.bounds import (
+    bler_ratio_gain_ci95,
+    bler_ratio_gain_db,
     cone_half_angle,
     normal_approx_bler,
     snr_gain_db,
@@ -104,8 +106,67 @@ def test_snr_gain_drops_zero_bler_points():
         (lambda: normal_approx_bler(math.inf), "snr_db"),
         (lambda: snr_gain_db([0, 1], [0.1, 0.05], [5, 6], [0.001, 0.0005]), "overlap"),
         (lambda: snr_gain_db([0, 1], [0.05, 0.1], [0, 1], [0.1, 0.05]), "bler_a"),
+        (lambda: bler_ratio_gain_db([0.1, 1.5], [0.1, 0.1]), r"bler_a must be in \[0, 1\]"),
+        (lambda: bler_ratio_gain_db([0.1, 0.1], [-0.1, 0.1]), r"bler_b must be in \[0, 1\]"),
+        (lambda: bler_ratio_gain_db([0.1, 0.1], [math.inf, 0.1]), "bler_b"),
+        (lambda: bler_ratio_gain_db([0.1, 0.1], [0.1]), "same grid"),
+        (lambda: bler_ratio_gain_ci95([0.1], [-0.01], [0.2], [0.01]), "ci95_a"),
     ],
 )
 def test_bad_parameters_raise(call, name):
     with pytest.raises(ValueError, match=name):
         call()
+
+
+# ---------------------------------------------------------------- the BLER-ratio reading
+def test_bler_ratio_gain_hand_computed():
+    # 10 log10(0.1 / 0.01) = 10, 10 log10(0.1 / 0.001) = 20: mean 15 dB.
+    assert bler_ratio_gain_db([0.01, 0.001], [0.1, 0.1]) == pytest.approx(15.0, abs=1e-12)
+    assert bler_ratio_gain_db([0.1, 0.1], [0.01, 0.001]) == pytest.approx(-15.0, abs=1e-12)
+    # a factor 2 at every point: 10 log10 2 = 3.0103 dB
+    assert bler_ratio_gain_db([0.05, 0.005, 5e-4], [0.1, 0.01, 1e-3]) == pytest.approx(
+        10 * math.log10(2), abs=1e-12
+    )
+    assert bler_ratio_gain_db([0.2], [0.2]) == 0.0
+
+
+def test_bler_ratio_gain_leaves_out_nan_and_zero_points():
+    # The rule: a point counts only where both BLERs are finite and > 0.
+    assert bler_ratio_gain_db([math.nan, 0.01], [0.2, 0.1]) == pytest.approx(10.0)
+    assert bler_ratio_gain_db([0.01, 0.01], [0.1, math.nan]) == pytest.approx(10.0)
+    assert bler_ratio_gain_db([0.0, 0.01], [0.1, 0.1]) == pytest.approx(10.0)  # no error seen
+    assert bler_ratio_gain_db([0.01, 0.01], [0.0, 0.1]) == pytest.approx(10.0)
+    assert math.isnan(bler_ratio_gain_db([0.0, math.nan], [0.1, 0.1]))  # no point left
+    assert math.isnan(bler_ratio_gain_db([], []))
+    assert math.isnan(bler_ratio_gain_ci95([0.0], [0.0], [0.1], [0.01]))
+    assert math.isnan(bler_ratio_gain_ci95([0.1], [math.nan], [0.2], [0.01]))
+
+
+def test_bler_ratio_gain_ci95_hand_computed():
+    # One point, a = 0.1 +- 0.01, b = 0.2 +- 0.02: (10 / ln 10) * sqrt(0.1^2 + 0.1^2).
+    h = 10 / math.log(10) * math.hypot(0.1, 0.1)
+    assert bler_ratio_gain_ci95([0.1], [0.01], [0.2], [0.02]) == pytest.approx(h, rel=1e-12)
+    # Two equal points: the mean's half-width shrinks by sqrt(2); a NaN point is left out.
+    two = bler_ratio_gain_ci95([0.1, 0.1], [0.01, 0.01], [0.2, 0.2], [0.02, 0.02])
+    assert two == pytest.approx(h / math.sqrt(2), rel=1e-12)
+    assert bler_ratio_gain_ci95([0.1, math.nan], [0.01, 0.5], [0.2, 0.2], [0.02, 0.02]) == (
+        pytest.approx(h, rel=1e-12)
+    )
+
+
+def test_bler_ratio_gain_ci95_matches_the_spread_of_simulated_estimates():
+    # 4,000 replications of a 3-point curve pair, each BLER a binomial estimate over 20,000
+    # blocks (at least 1,000 expected errors a point, where the delta method is accurate to
+    # about 0.1%). The replications' standard deviation has a relative standard error of
+    # 1 / sqrt(2 * 4000) = 1.1%; the predicted one (the half-width / 1.96) must agree within 4.5%
+    # (4 standard errors) and the mean gain be unbiased within 4 standard errors of the mean.
+    rng = np.random.default_rng(0)
+    pa, pb, n, reps = np.array([0.2, 0.1, 0.05]), np.array([0.3, 0.2, 0.15]), 20_000, 4_000
+    a = rng.binomial(n, pa, size=(reps, 3)) / n
+    b = rng.binomial(n, pb, size=(reps, 3)) / n
+    g = np.array([bler_ratio_gain_db(x, y) for x, y in zip(a, b, strict=True)])
+    ci = lambda p: 1.959963984540054 * np.sqrt(p * (1 - p) / n)  # noqa: E731
+    predicted_sd = bler_ratio_gain_ci95(pa, ci(pa), pb, ci(pb)) / 1.959963984540054
+    assert g.std(ddof=1) == pytest.approx(predicted_sd, rel=0.045)
+    true = bler_ratio_gain_db(pa, pb)
+    assert abs(g.mean() - true) < 4 * predicted_sd / math.sqrt(reps)

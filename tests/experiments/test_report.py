@@ -198,3 +198,60 @@ def test_the_opt_in_real_column_gets_its_own_claims_only_where_it_was_run(tmp_pa
     claims = claims_with([8.0, 5.5, 4.1, 3.2])
     (mine,) = [c for c in claims if c.claim.startswith("REAL (MAX TARGET) is no worse")]
     assert mine.status == "FAIL" and "worse at 9 dB (+0.20 > 0.14)" in mine.ours
+
+
+def _coding_out(tmp_path: Path) -> Path:
+    """A gains file with both readings and a ch_coding_awgn.csv with HAMMING and SP59."""
+    data = tmp_path / "Data"
+    # SP59 a factor 10 below HAMMING at every SNR: ratio cap 10 dB; horizontal cap 1 dB (both
+    # curves fall a decade per dB, so SP59 reaches HAMMING's BLERs 1 dB earlier).
+    write_table(data / "ch_coding_awgn.csv", "SNR", [0.0, 1.0, 2.0, 3.0],
+                {"HAMMING": [0.5, 0.05, 0.005, 0.0005],
+                 "SP59": [0.05, 0.005, 0.0005, 0.00005]})  # fmt: skip
+    (data / "ch_coding_gains.csv").write_text(
+        "FILE,COLUMN,GAIN_OVER_HAMMING_DB,GAIN_BLER_RATIO_DB,GAIN_BLER_RATIO_DB_CI95,"
+        "GAP_TO_SP59_DB,GAP_TO_AE_DB\n"
+        "ch_coding_awgn.csv,DDPG,0.800,1.100,0.030,0.200,nan\n"  # ratio within 0.25 of 1.24
+        "ch_coding_awgn.csv,REINFORCE,0.900,2.600,0.030,0.100,nan\n"  # ratio within 0.25 of 2.58
+        "ch_coding_awgn.csv,A2C,0.950,3.200,nan,0.050,nan\n"  # ratio 0.50 below 3.70
+    )
+    return tmp_path
+
+
+def test_each_reading_of_the_gain_has_its_own_claims(tmp_path):
+    claims = evaluate_claims(_coding_out(tmp_path))
+    hz = "average gain over Hamming(7,4) is the paper's, horizontal reading"
+    ratio = "average gain over Hamming(7,4) is the paper's, BLER-ratio reading"
+    assert _status(claims, f"DDPG's {hz}") == "FAIL"  # 0.80 against 1.24: 0.44 > 0.25
+    assert _status(claims, f"REINFORCE's {hz}") == "FAIL"
+    assert _status(claims, f"DDPG's {ratio}") == "PASS"  # 1.10 against 1.24
+    assert _status(claims, f"REINFORCE's {ratio}") == "PASS"
+    assert _status(claims, f"A2C's {ratio}") == "FAIL"  # 3.20 against 3.70
+    (row,) = [c for c in claims if c.claim.startswith(f"REINFORCE's {ratio}")]
+    assert "+2.60 ± 0.03 dB (ours − paper +0.02 dB; SP59 +10.00 dB)" in row.ours
+    assert not row.beyond and "GAIN_BLER_RATIO_DB" in row.data
+    (row,) = [c for c in claims if c.claim.startswith(f"A2C's {ratio}")]
+    assert row.ours.startswith("+3.20 dB (")  # no half-width: none shown
+    # The ranking holds under both readings.
+    assert _status(claims, "A2C beats REINFORCE beats DDPG") == "PASS"
+
+
+def test_sp59_caps_the_gain_only_under_the_horizontal_reading(tmp_path):
+    claims = evaluate_claims(_coding_out(tmp_path))
+    (hz,) = [c for c in claims if c.claim.startswith("Under the horizontal reading")]
+    (ratio,) = [c for c in claims if c.claim.startswith("Under the BLER-ratio reading")]
+    assert hz.beyond and ratio.beyond
+    assert hz.status == "FAIL" and "SP59's gain over HAMMING +1.00 dB" in hz.ours
+    assert "DDPG, REINFORCE, A2C above the cap" in hz.ours
+    assert ratio.status == "PASS" and "+10.00 dB" in ratio.ours
+
+
+def test_a_gains_file_without_the_ratio_reading_leaves_its_claims_not_run(tmp_path):
+    claims = evaluate_claims(_out(tmp_path))  # the old header: horizontal reading only
+    ratio = "average gain over Hamming(7,4) is the paper's, BLER-ratio reading"
+    for col in ("DDPG", "REINFORCE", "A2C"):
+        assert _status(claims, f"{col}'s {ratio}") == "NOT RUN"
+    hz = "average gain over Hamming(7,4) is the paper's, horizontal reading"
+    assert _status(claims, f"DDPG's {hz}") == "PASS"  # 1.00 against 1.24: within 0.25
+    assert _status(claims, f"A2C's {hz}") == "FAIL"  # 2.00 against 3.70
+    assert _status(claims, "Under the horizontal reading") == "NOT RUN"  # no ch_coding_awgn.csv

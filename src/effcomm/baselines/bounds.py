@@ -13,7 +13,12 @@ SNR is the paper's: signal power 1 per channel use (``||x||^2 = n``), noise vari
 * :func:`normal_approx_bler`: the Polyanskiy-Poor-Verdu normal approximation for the AWGN
   channel, ``log K = n C - sqrt(n V) Q^{-1}(eps) + (1/2) log n``, solved for ``eps``. An
   approximation, neither a limit nor a target at ``n = 7``.
-* :func:`snr_gain_db`: average horizontal distance between two BLER curves.
+* :func:`snr_gain_db`: average horizontal distance between two BLER curves (dB of SNR saved at
+  equal BLER).
+* :func:`bler_ratio_gain_db`: average vertical distance between two BLER curves on the same SNR
+  grid, ``mean_i 10 log10(bler_b[i] / bler_a[i])`` (dB of BLER ratio at equal SNR), and
+  :func:`bler_ratio_gain_ci95`, its Monte-Carlo 95% half-width. The paper reports "average
+  gains" without saying which of the two it means (docs/results.md compares both).
 """
 
 from __future__ import annotations
@@ -26,7 +31,15 @@ from scipy import integrate, optimize, special, stats
 
 from effcomm.checks import check_finite, check_python_int
 
-__all__ = ["cone_half_angle", "normal_approx_bler", "snr_at_bler", "snr_gain_db", "sp59_bler"]
+__all__ = [
+    "bler_ratio_gain_ci95",
+    "bler_ratio_gain_db",
+    "cone_half_angle",
+    "normal_approx_bler",
+    "snr_at_bler",
+    "snr_gain_db",
+    "sp59_bler",
+]
 
 
 def _check(n: int, num_codewords: int) -> None:
@@ -160,3 +173,84 @@ def snr_at_bler(snr: Sequence[float], bler: Sequence[float], target: float) -> f
     if not lb.min() <= lt <= lb.max():
         return math.nan
     return float(_snr_at_log_bler(s, lb, np.array([lt]))[0])
+
+
+_DB_PER_NEPER = 10.0 / math.log(10.0)
+
+
+def _bler_array(name: str, bler: Sequence[float]) -> np.ndarray:
+    b = np.asarray(bler, dtype=np.float64)
+    if b.ndim != 1:
+        raise ValueError(f"{name} must be 1-D (one BLER per SNR point), got shape {b.shape}")
+    bad = ~np.isnan(b) & ~((b >= 0) & (b <= 1))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"{name} must be in [0, 1] (NaN for a missing point), got {b[i]!r} at index {i}"
+        )
+    return b
+
+
+def _ratio_points(bler_a: Sequence[float], bler_b: Sequence[float]):
+    a, b = _bler_array("bler_a", bler_a), _bler_array("bler_b", bler_b)
+    if a.shape != b.shape:
+        raise ValueError(
+            f"bler_a and bler_b must have one value per SNR point of the same grid, got "
+            f"{a.size} and {b.size} values"
+        )
+    keep = np.isfinite(a) & np.isfinite(b) & (a > 0) & (b > 0)
+    return a, b, keep
+
+
+def bler_ratio_gain_db(bler_a: Sequence[float], bler_b: Sequence[float]) -> float:
+    """By how many dB curve a's BLER lies below curve b's, averaged over a common SNR grid.
+
+    ``mean_i 10 log10(bler_b[i] / bler_a[i])`` over the points ``i`` where both BLERs are finite
+    and > 0; positive when a is better. The rule for the other points: a NaN (a point not run)
+    and a 0 (no block error seen, so the ratio is unbounded) leave the point out, which can
+    only understate the gain of a curve whose zeros are its best points; NaN when no point is
+    left.
+
+    Args:
+        bler_a, bler_b: ``[n_snr]`` BLERs in [0, 1] (or NaN) at the same SNRs, in the same order.
+
+    Raises:
+        ValueError: a value outside [0, 1], or grids of different lengths.
+
+    Example: ``bler_ratio_gain_db([0.01, 0.001], [0.1, 0.1])`` is ``(10 + 20) / 2 = 15.0``.
+    """
+    a, b, keep = _ratio_points(bler_a, bler_b)
+    if not keep.any():
+        return math.nan
+    return float(np.mean(_DB_PER_NEPER * (np.log(b[keep]) - np.log(a[keep]))))
+
+
+def bler_ratio_gain_ci95(
+    bler_a: Sequence[float],
+    ci95_a: Sequence[float],
+    bler_b: Sequence[float],
+    ci95_b: Sequence[float],
+) -> float:
+    """95% half-width of :func:`bler_ratio_gain_db` from the points' own 95% half-widths.
+
+    By the delta method, ``10 log10(p_hat)`` has standard error ``(10 / ln 10) se(p_hat) / p``;
+    the points' estimates are independent, so over the ``n`` points the mean keeps
+    ``sqrt(sum_i h_i^2) / n`` with ``h_i = (10 / ln 10) sqrt((ci95_a/a)^2 + (ci95_b/b)^2)``.
+    Only Monte-Carlo noise of the BLER estimates: not the spread between training seeds.
+    Same points as :func:`bler_ratio_gain_db`; NaN when none is left or a half-width is missing.
+
+    Args:
+        bler_a, bler_b: ``[n_snr]`` BLERs, as for :func:`bler_ratio_gain_db`.
+        ci95_a, ci95_b: ``[n_snr]`` their 95% half-widths (>= 0).
+    """
+    a, b, keep = _ratio_points(bler_a, bler_b)
+    ca = np.asarray(ci95_a, dtype=np.float64)
+    cb = np.asarray(ci95_b, dtype=np.float64)
+    if ca.shape != a.shape or cb.shape != b.shape:
+        raise ValueError("ci95_a and ci95_b must have one value per SNR point, like bler_a")
+    if np.any(ca[keep] < 0) or np.any(cb[keep] < 0):
+        raise ValueError("ci95_a and ci95_b must be >= 0")
+    if not keep.any() or not (np.isfinite(ca[keep]).all() and np.isfinite(cb[keep]).all()):
+        return math.nan
+    h = _DB_PER_NEPER * np.hypot(ca[keep] / a[keep], cb[keep] / b[keep])
+    return float(math.sqrt(float(np.sum(h**2))) / h.size)

@@ -4,8 +4,11 @@ against OUT's CSVs, each PASS, FAIL or NOT RUN.
 Every check compares point estimates averaged over the x grid (the rows where both curves have a
 value); the table gives the numbers behind each verdict. A claim is NOT RUN when a CSV or column
 it needs is missing, and PASS only when every panel that was run passes. Grid-world values are
-average steps (lower is better); channel-coding gains are average SNR gains in dB from
-``Data/ch_coding_gains.csv`` (:mod:`effcomm.experiments.gains`).
+average steps (lower is better); channel-coding gains are average gains in dB from
+``Data/ch_coding_gains.csv`` (:mod:`effcomm.experiments.gains`). The paper's gain figures are
+checked under both readings of "gain", each its own claim: the horizontal one (SNR saved at equal
+BLER, ``GAIN_OVER_HAMMING_DB``) and the vertical one (BLER ratio at equal SNR,
+``GAIN_BLER_RATIO_DB``); "SP59 caps the gain" is checked per reading too.
 
 The encode-decode time claim reads ``OUT/bench/encode_decode.json``,
 ``{"learned_us": ..., "hamming_us": ...}`` (microseconds per message of the learned code and of
@@ -15,6 +18,7 @@ without it the claim is NOT RUN.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
@@ -23,17 +27,36 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from effcomm.baselines.bounds import bler_ratio_gain_db, snr_gain_db
 from effcomm.experiments.csvio import read_table
 from effcomm.experiments.gains import GAINS_FILE
 from effcomm.experiments.registry import REGISTRY
 from effcomm.io import atomic_write
 
-__all__ = ["PAPER_GAINS_DB", "REPORT_FILE", "Claim", "evaluate_claims", "write_report"]
+__all__ = [
+    "GAIN_READINGS",
+    "PAPER_GAINS_DB",
+    "PAPER_GAIN_TOL_DB",
+    "REPORT_FILE",
+    "Claim",
+    "evaluate_claims",
+    "write_report",
+]
 
 REPORT_FILE = "REPORT.md"
 BENCH_FILE = "bench/encode_decode.json"
 #: the paper's average gains over Hamming(7,4) on AWGN, dB.
 PAPER_GAINS_DB = {"DDPG": 1.24, "REINFORCE": 2.58, "A2C": 3.70}
+#: our tolerance for "our average gain is the paper's" (dB), under either reading. A quarter dB:
+#: about 8 times the Monte-Carlo 95% half-width of the BLER-ratio gain at ``default`` (0.02 to
+#: 0.03 dB, docs/results.md), smaller than the 0.4 dB between the paper's DDPG and the next
+#: column; the spread between training seeds is not known (one seed was run).
+PAPER_GAIN_TOL_DB = 0.25
+#: the two readings of "average gain": (name, gains column, what it measures).
+GAIN_READINGS = (
+    ("horizontal", "GAIN_OVER_HAMMING_DB", "SNR saved at equal BLER"),
+    ("BLER-ratio", "GAIN_BLER_RATIO_DB", "mean 10 log10(BLER_HAMMING / BLER) at equal SNR"),
+)
 #: the paper's encode-decode time increase of the learned scheme over Hamming(7,4).
 PAPER_TIME_RATIO = 323 / 286
 #: our threshold for "close to the known-channel autoencoder" (dB).
@@ -357,14 +380,90 @@ def _bandwidth(data: _Data) -> Claim:
 _NO_OVERLAP = "not comparable: its BLER curve does not overlap HAMMING's (e.g. it did not learn)"
 
 
-def _gain(gains, file: str, col: str) -> float | None:
-    """The gain over HAMMING of ``col`` in ``file``: None if not run, -inf if the column ran
-    but its curve cannot be compared with HAMMING's (a flat, untrained curve)."""
+def _gain(gains, file: str, col: str, key: str = "GAIN_OVER_HAMMING_DB") -> float | None:
+    """The gain over HAMMING (``key``: which reading) of ``col`` in ``file``: None if not run
+    (or the gains file predates the reading), -inf if the column ran but its curve cannot be
+    compared with HAMMING's (a flat, untrained curve)."""
     row = gains.get((file, col))
-    if row is None:
+    if row is None or key not in row:
         return None
-    g = row.get("GAIN_OVER_HAMMING_DB", math.nan)
+    g = row[key]
     return g if math.isfinite(g) else -math.inf
+
+
+def _sp59_caps(data: _Data, file: str = "ch_coding_awgn.csv") -> dict[str, float]:
+    """SP59's own gain over HAMMING under each reading (gains column -> dB): what no code of
+    16 words in 7 channel uses can exceed. NaN where the CSV or a column is missing."""
+    caps = {key: math.nan for _, key, _ in GAIN_READINGS}
+    t = data.table(file)
+    if t is None or "SP59" not in t[1] or "HAMMING" not in t[1]:
+        return caps
+    xs, table = t
+    with contextlib.suppress(ValueError):  # curves that cannot be compared: NaN
+        caps["GAIN_OVER_HAMMING_DB"] = snr_gain_db(xs, table["SP59"], xs, table["HAMMING"])
+    with contextlib.suppress(ValueError):
+        caps["GAIN_BLER_RATIO_DB"] = bler_ratio_gain_db(table["SP59"], table["HAMMING"])
+    return caps
+
+
+def _paper_gain_claims(data: _Data) -> list[Claim]:
+    """One claim per column and reading: our average gain over HAMMING (AWGN) against the
+    paper's, PASS within :data:`PAPER_GAIN_TOL_DB`."""
+    gains, awgn, caps = data.gains(), "ch_coding_awgn.csv", _sp59_caps(data)
+    claims = []
+    for reading, key, meaning in GAIN_READINGS:
+        cap = caps[key]
+        cap_text = f"; SP59 {cap:+.2f} dB" if math.isfinite(cap) else ""
+        for col, paper in PAPER_GAINS_DB.items():
+            g = _gain(gains, awgn, col, key)
+            if g is None:
+                status, ours = NOT_RUN, "not run"
+            elif g == -math.inf:
+                status, ours = FAIL, "not comparable (its curve cannot be read against HAMMING's)"
+            else:
+                ci = gains[(awgn, col)].get(f"{key}_CI95", math.nan)
+                ours = f"{g:+.2f}" + (f" ± {ci:.2f}" if math.isfinite(ci) else "") + " dB"
+                ours += f" (ours − paper {g - paper:+.2f} dB{cap_text})"
+                status = PASS if abs(g - paper) <= PAPER_GAIN_TOL_DB else FAIL
+            claims.append(
+                Claim(
+                    f"{col}'s average gain over Hamming(7,4) is the paper's, {reading} reading "
+                    f"({meaning}, AWGN)",
+                    f"{GAINS_FILE} ({awgn}: {key})",
+                    ours,
+                    f"{paper:+.2f} dB (PASS within {PAPER_GAIN_TOL_DB:g} dB)",
+                    status,
+                )
+            )
+    return claims
+
+
+def _sp59_cap_claims(data: _Data) -> list[Claim]:
+    """Per reading: is every gain the paper reports below SP59's own gain over HAMMING? Under a
+    reading where it is not, the paper's figure is out of reach of any (7,4) code."""
+    caps, claims = _sp59_caps(data), []
+    worst = max(PAPER_GAINS_DB.values())
+    for reading, key, meaning in GAIN_READINGS:
+        cap = caps[key]
+        if math.isfinite(cap):
+            over = [c for c, v in PAPER_GAINS_DB.items() if v > cap]
+            ours = f"SP59's gain over HAMMING {cap:+.2f} dB; the paper's largest {worst:+.2f} dB"
+            ours += f" ({', '.join(over)} above the cap)" if over else " (all below the cap)"
+            status = FAIL if over else PASS
+        else:
+            status, ours = NOT_RUN, "not run (needs HAMMING and SP59 in ch_coding_awgn.csv)"
+        claims.append(
+            Claim(
+                f"Under the {reading} reading ({meaning}) the paper's gains are possible: "
+                "SP59 caps the gain above them",
+                "ch_coding_awgn.csv (HAMMING, SP59)",
+                ours,
+                "(beyond the paper)",
+                status,
+                beyond=True,
+            )
+        )
+    return claims
 
 
 def _gain_text(g: float) -> str:
@@ -405,24 +504,29 @@ def _gain_claims(data: _Data) -> list[Claim]:
             _verdict(ok),
         )
     )
-    g = {c: _gain(gains, awgn, c) for c in PAPER_GAINS_DB}
-    if all(v is not None for v in g.values()):
-        status = PASS if g["A2C"] > g["REINFORCE"] > g["DDPG"] else FAIL
-        ours = ", ".join(
-            f"{c} {v:+.2f} dB" if v > -math.inf else f"{c} not comparable" for c, v in g.items()
+    # The ranking under each reading; PASS only when it holds under every reading written.
+    parts, ok = [], []
+    for reading, key, _ in GAIN_READINGS:
+        g = {c: _gain(gains, awgn, c, key) for c in PAPER_GAINS_DB}
+        if not all(v is not None for v in g.values()):
+            continue
+        ok.append(g["A2C"] > g["REINFORCE"] > g["DDPG"])
+        parts.append(
+            f"{reading}: "
+            + ", ".join(
+                f"{c} {v:+.2f} dB" if v > -math.inf else f"{c} not comparable" for c, v in g.items()
+            )
         )
-    else:
-        status, ours = NOT_RUN, "not run"
     claims.append(
         Claim(
             "A2C beats REINFORCE beats DDPG (AWGN)",
             f"{GAINS_FILE} ({awgn})",
-            ours,
+            "; ".join(parts) or "not run",
             "3.70 > 2.58 > 1.24 dB",
-            status,
+            _verdict(ok),
         )
     )
-    return claims
+    return claims + _paper_gain_claims(data)
 
 
 def _first_step_below(xs: list[float], ys: list[float], level: float) -> float:
@@ -488,6 +592,7 @@ def _beyond(data: _Data) -> list[Claim]:
             ae.append(f"{file.removesuffix('.csv')[10:]} {a:+.2f} dB")
             ae_ok.append(a <= AE_GAP_DB)
     claims = [
+        *_sp59_cap_claims(data),
         Claim(
             "No learned code beats the SP59 sphere-packing bound (sanity)",
             GAINS_FILE,

@@ -19,7 +19,7 @@ from effcomm.experiments.aggregate import column_values
 from effcomm.experiments.backends import BACKENDS, task_key
 from effcomm.experiments.columns import make_tasks
 from effcomm.experiments.csvio import CI_SUFFIX, read_table, write_table
-from effcomm.experiments.gains import gain_rows, write_gains
+from effcomm.experiments.gains import GainRow, gain_rows, write_gains
 from effcomm.experiments.registry import EXACT_KINDS, REGISTRY, ColumnSpec, CsvSpec, FigureSpec
 from effcomm.experiments.sweep import Failure, SweepRun, record_sweep, run_sweep
 from effcomm.experiments.tasks import Task, x_value
@@ -51,7 +51,7 @@ class ReproduceResult:
     png_path: Path | None = None
     notes: list[str] = field(default_factory=list)
     gains_path: Path | None = None
-    gains: list[list] = field(default_factory=list)
+    gains: list[GainRow] = field(default_factory=list)
     png_paths: list[Path] = field(default_factory=list)
     failures: list[Failure] = field(default_factory=list)
     #: the notes of :attr:`notes` that the sweep already printed as they happened (as it prints
