@@ -99,6 +99,8 @@ def test_bad_input_exits_2_with_one_line_as_a_subprocess(args, expected, tmp_pat
         (["reproduce", "bsc_vis", "--rows", "0.2"], "--rows cannot be used"),
         (["eval", "/nonexistent/run"], "not a finished run folder"),
         (["codebook", "/nonexistent/run"], "not a run folder"),
+        (["codebook", "/nonexistent/run", "--rtol", "1"], "--rtol must be in [0, 1), got 1.0"),
+        (["codebook", "/nonexistent/run", "--snr", "nan"], "--snr must be a number of dB"),
         (["reproduce", "bsc_grid_world", "--seed", "x"], "invalid int value"),
         (["frobnicate"], "invalid choice"),
     ],

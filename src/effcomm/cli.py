@@ -94,8 +94,21 @@ def _build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--episodes", type=int, default=3, help="episodes to show, 1..1000 (default 3)")
     pl.add_argument("--seed", type=int, default=0, help="seed of the episodes")
 
-    cb = sub.add_parser("codebook", help="print and plot the code a channel-coding run learned")
+    cb = sub.add_parser(
+        "codebook",
+        help="print and plot the code a channel-coding run learned, and its distance profile "
+        "against Hamming(7,4)'s",
+    )
     cb.add_argument("run_dir", help="a run folder, e.g. results/runs/ch_coding_awgn/a2c/quick-s0")
+    cb.add_argument(
+        "--rtol",
+        type=float,
+        default=0.02,
+        help="a pair within (1 + RTOL) d_min counts as nearest, 0 <= RTOL < 1 (default 0.02)",
+    )
+    cb.add_argument(
+        "--snr", type=float, default=4.7, help="SNR (dB) of the union bound printed (default 4.7)"
+    )
 
     from effcomm.comm.cli import add_train_parser
 
@@ -306,9 +319,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_codebook(args: argparse.Namespace) -> int:
+    from effcomm.errors import UsageError
     from effcomm.experiments.codebook import codebook_report
 
-    text, png = codebook_report(args.run_dir)
+    if not 0.0 <= args.rtol < 1.0:
+        raise UsageError(f"--rtol must be in [0, 1), got {args.rtol}")
+    if not -100.0 <= args.snr <= 100.0:
+        raise UsageError(f"--snr must be a number of dB in [-100, 100], got {args.snr}")
+    text, png = codebook_report(args.run_dir, rtol=args.rtol, snr_db=args.snr)
     print(text)
     print(f"PNG: {png}")
     return 0

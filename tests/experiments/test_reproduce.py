@@ -44,7 +44,21 @@ def test_learned_coding_columns_train_once_and_are_evaluated_at_every_snr(tmp_pa
     assert config["method"] == "ae" and len(result["bler"]) == 6
     assert state["method"] == "ae" and "transmitter" in state
     text, png = codebook_report(run)
-    assert "min distance" in text and "Hamming(7,4) BPSK" in text and png.exists()
+    assert "minimum distance d_min" in text and "Hamming(7,4) BPSK" in text and png.exists()
+
+    # Hamming's column of the profile: d_min sqrt(12), 56 nearest pairs, 7 per codeword, and
+    # its distance histogram (56 pairs at sqrt(12), 56 at 4, 8 at sqrt(28)).
+    def cells(prefix: str) -> list[str]:
+        (line,) = [line for line in text.splitlines() if line.startswith(prefix)]
+        return line.split()
+
+    assert cells("minimum distance d_min")[-1] == "3.464"
+    assert cells("pairs within 2% of d_min")[-1] == "56"
+    assert cells("nearest neighbours per codeword (within 2%)")[-3:] == ["7.00", "/", "7"]
+    assert [cells(f"  [{b}")[-1] for b in ("3.25,", "4.00,", "5.25,")] == ["56", "56", "8"]
+    from effcomm.cli import main
+
+    assert main(["codebook", str(run), "--rtol", "0.05"]) == 0
 
 
 def test_convergence_csv_has_one_x_column_for_all_methods(tmp_path, tiny_budget):

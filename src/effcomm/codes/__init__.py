@@ -1,5 +1,11 @@
 """Channel codes and move-to-message mappings."""
 
+from effcomm.codes.distance import (
+    DistanceProfile,
+    distance_histogram,
+    distance_profile,
+    union_bound_bler,
+)
 from effcomm.codes.hamming import (
     G,
     H,
@@ -16,6 +22,7 @@ from effcomm.codes.mappings import DIRECTIONS, MOVE_LIST, MoveMapping, hc_mappin
 __all__ = [
     "DIRECTIONS",
     "MOVE_LIST",
+    "DistanceProfile",
     "G",
     "H",
     "Hamming74",
@@ -23,9 +30,12 @@ __all__ = [
     "bits_to_int",
     "bler_bsc",
     "bler_hard_awgn",
+    "distance_histogram",
+    "distance_profile",
     "extended_hamming_codebook",
     "hc_mapping",
     "int_to_bits",
     "nearest_codeword",
     "rc_mapping",
+    "union_bound_bler",
 ]
