@@ -78,7 +78,7 @@ def distance_profile(codebook: Tensor, rtol: float = 0.02) -> DistanceProfile:
         codebook: ``[K, M]``, ``K >= 2`` codewords, finite.
         rtol: relative tolerance in [0, 1): a pair within ``(1 + rtol) d_min`` counts as a
             nearest pair (a learned code has no exact ties; 2% of ``d_min`` changes its pairwise
-            error probability ``Q(d / 2 sigma)`` by about 10% at BLER 1e-2).
+            error probability ``Q(d / 2 sigma)`` by about 20% at 4.7 dB).
 
     Raises:
         ValueError: a codebook of the wrong shape or with non-finite values, or ``rtol`` out of

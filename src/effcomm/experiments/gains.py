@@ -32,6 +32,7 @@ __all__ = [
     "LEARNED_CODING_COLUMNS",
     "GainRow",
     "gain_rows",
+    "horizontal_gain",
     "ratio_gain",
     "write_gains",
 ]
@@ -55,8 +56,9 @@ class GainRow(NamedTuple):
 GAINS_HEADER = list(GainRow._fields)
 
 
-def _gain(xs, a, b) -> float:
-    """dB by which curve ``a`` beats curve ``b`` horizontally; NaN when they cannot be compared."""
+def horizontal_gain(xs, a, b) -> float:
+    """dB by which curve ``a`` beats curve ``b`` horizontally (``xs``, ``a``, ``b``: ``[n_snr]``);
+    NaN when they cannot be compared."""
     try:
         return snr_gain_db(xs, a, xs, b)
     except ValueError:  # a flat or non-overlapping curve (e.g. an untrained quick model)
@@ -88,11 +90,12 @@ def gain_rows(file: str, xs: list[float], table: dict[str, list[float]]) -> list
         if col not in table:
             continue
         y = table[col]
-        over_hamming = _gain(xs, y, table["HAMMING"]) if "HAMMING" in table else math.nan
+        over_hamming = horizontal_gain(xs, y, table["HAMMING"]) if "HAMMING" in table else math.nan
         ratio, ratio_ci = ratio_gain(table, col)
-        to_sp59 = _gain(xs, table["SP59"], y) if "SP59" in table else math.nan
+        to_sp59 = horizontal_gain(xs, table["SP59"], y) if "SP59" in table else math.nan
         ae = table.get("AE (KNOWN CHANNEL)")
-        to_ae = _gain(xs, ae, y) if ae is not None and col != "AE (KNOWN CHANNEL)" else math.nan
+        mine = ae is not None and col != "AE (KNOWN CHANNEL)"
+        to_ae = horizontal_gain(xs, ae, y) if mine else math.nan
         rows.append(GainRow(file, col, over_hamming, ratio, ratio_ci, to_sp59, to_ae))
     return rows
 
