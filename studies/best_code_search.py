@@ -23,8 +23,10 @@ the paper's SNR (``sigma^2 = 10^(-snr/10)``), uniform messages, exact maximum-li
    difference from the discordant blocks (one code wrong, the other right), and the same in dB
    of SNR through the slope of Hamming's log BLER there.
 
-Every code's distance profile (:func:`effcomm.codes.distance_profile`) is printed beside
-Hamming's, and SP59's SNR at BLER 1e-2 (:func:`effcomm.baselines.bounds.sp59_bler`) beside.
+The geometry of the best union-bound code is described (cosines, antipodal pairs orthogonal to
+the rest, the dimension of the rest). Every code's distance profile
+(:func:`effcomm.codes.distance_profile`) is printed beside Hamming's, and SP59's SNR at BLER
+1e-2 (:func:`effcomm.baselines.bounds.sp59_bler`) beside.
 The result of the run below is in studies/README.md ("The best 16-point code in R^7").
 
     OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python studies/best_code_search.py   # ~5 CPU-minutes
@@ -183,6 +185,30 @@ def same_distances(a: Tensor, b: Tensor, tol: float = 1e-3) -> bool:
     return bool((da - db).abs().max() <= tol)
 
 
+def structure(code: Tensor) -> list[str]:
+    """A description of a ``[K, N]`` code's geometry: its cosines, the antipodal pairs that are
+    orthogonal to every other codeword, and the dimension and cosines of the rest."""
+    cos = (code @ code.T / N).numpy()  # [K, K]
+    iu = np.triu_indices(K, 1)
+    values, counts = np.unique(np.round(cos[iu], 3) + 0.0, return_counts=True)
+    pairs = zip(values, counts, strict=True)
+    lines = ["cosines between codewords (pairs, rounded to 0.001): "
+             + ", ".join(f"{v:+.3f}: {c}" for v, c in pairs)]  # fmt: skip
+    antipodal = {i for i in range(K) if (cos[i] < -0.999).any()}
+    others = [[j for j in range(K) if j != i and cos[i, j] > -0.999] for i in range(K)]
+    split = [i for i in antipodal if all(abs(cos[i, j]) < 1e-3 for j in others[i])]
+    rest = [i for i in range(K) if i not in split]
+    sv = np.linalg.svd(code[rest].numpy(), compute_uv=False)
+    rank = int((sv > 1e-6 * sv[0]).sum())
+    rows = {tuple(sorted(np.round(cos[i, [j for j in rest if j != i]], 3) + 0.0)) for i in rest}
+    per = "; the same cosines from every one of them: " + ", ".join(
+        f"{v:+.3f} x{c}" for v, c in zip(*np.unique(next(iter(rows)), return_counts=True),
+                                         strict=True)) if len(rows) == 1 else ""  # fmt: skip
+    lines.append(f"{len(split)} codewords in antipodal pairs orthogonal to all other codewords; "
+                 f"the other {len(rest)} span {rank} dimensions{per}")  # fmt: skip
+    return lines
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--starts", type=int, default=1000, help="random starts (stage 1)")
@@ -282,7 +308,7 @@ def main() -> None:
         print("  " + profile_row(name, code, args.snr))
     torch.set_printoptions(precision=4, sci_mode=False)
     print(f"UB-best (rows: codewords):\n{finalists[1]}")
-    print(f"its Gram matrix / 7:\n{(finalists[1] @ finalists[1].T / N).numpy().round(3)}")
+    print("UB-best structure: " + "\n  ".join(structure(finalists[1])))
     print(f"CPU time {time.process_time() - t0:.0f} s")
 
 

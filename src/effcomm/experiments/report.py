@@ -48,9 +48,9 @@ BENCH_FILE = "bench/encode_decode.json"
 #: the paper's average gains over Hamming(7,4) on AWGN, dB.
 PAPER_GAINS_DB = {"DDPG": 1.24, "REINFORCE": 2.58, "A2C": 3.70}
 #: our tolerance for "our average gain is the paper's" (dB), under either reading. A quarter dB:
-#: about 8 times the Monte-Carlo 95% half-width of the BLER-ratio gain at ``default`` (0.02 to
-#: 0.03 dB, docs/results.md), smaller than the 0.4 dB between the paper's DDPG and the next
-#: column; the spread between training seeds is not known (one seed was run).
+#: about 5 times the Monte-Carlo 95% half-width of the BLER-ratio gain at ``default`` (0.05 dB)
+#: and 1.5 to 3.5 times the change between the two ``default`` runs recorded in
+#: docs/results.md (0.07 to 0.16 dB; one seed each, so the spread over seeds is not known).
 PAPER_GAIN_TOL_DB = 0.25
 #: the two readings of "average gain": (name, gains column, what it measures).
 GAIN_READINGS = (
