@@ -67,7 +67,8 @@ def main() -> None:
         ddpg = VARIANTS[name]
         cfg = gr.default_joint_config("default", channels=channels,
                                       guide="binary" if ddpg is None else "real",
-                                      env_steps=args.env_steps, seed=args.seed)  # fmt: skip
+                                      env_steps=args.env_steps, seed=args.seed,
+                                      scout="hamming")  # fmt: skip
         if ddpg is not None:
             cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **ddpg))
         start = time.perf_counter()

@@ -21,6 +21,8 @@ from effcomm.experiments.csvio import read_table, write_table
 from effcomm.experiments.registry import REGISTRY
 from effcomm.io import atomic_write
 
+REAL_MAX = "REAL (MAX TARGET, HAMMING SCOUT)"
+
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     return subprocess.run(
@@ -60,7 +62,7 @@ def test_list_names_every_figure_and_availability_as_a_subprocess():
     assert "OPT (HC)" in r.stdout and "available" in r.stdout
     assert "bsc_vis" in r.stdout and "figure only" in r.stdout
     # one line per panel of awgn_grid_world, both alike
-    (line,) = {ln for ln in r.stdout.splitlines() if ln.strip().startswith("REAL (MAX TARGET)")}
+    (line,) = {ln for ln in r.stdout.splitlines() if ln.strip().startswith(REAL_MAX)}
     assert "(opt-in: only when named in --columns)" in line and "(a task per row" in line
     assert all("(a task per row" not in ln for ln in r.stdout.splitlines() if "BINARY" in ln)
 

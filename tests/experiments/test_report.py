@@ -13,6 +13,9 @@ PE = [0.0, 0.1, 0.2]
 SNR = [0.0, 3.0, 6.0, 9.0]
 
 
+REAL_MAX = "REAL (MAX TARGET, HAMMING SCOUT)"
+
+
 def _status(claims, start: str) -> str:
     (c,) = [c for c in claims if c.claim.startswith(start)]
     return c.status
@@ -180,21 +183,21 @@ def test_grid_beyond_rows_check_baselines_and_lb(tmp_path):
 def test_the_opt_in_real_column_gets_its_own_claims_only_where_it_was_run(tmp_path):
     out = _out(tmp_path)
     names = [c.claim for c in evaluate_claims(out)]
-    assert not any(n.startswith("REAL (MAX TARGET)") for n in names)
+    assert not any(n.startswith("REAL (MAX TARGET") for n in names)
     binary, ci = [9.0, 6.0, 4.0, 3.0], [0.1, 0.1, 0.1, 0.1]  # the difference's half-width 0.14
 
     def claims_with(real_max):
         write_table(out / "Data" / "awgn_grid_world.csv", "SNR", SNR,
-                    {"BINARY": binary, "REAL (MAX TARGET)": real_max,
-                     "BINARY_CI95": ci, "REAL (MAX TARGET)_CI95": ci})  # fmt: skip
+                    {"BINARY (HAMMING SCOUT)": binary, REAL_MAX: real_max,
+                     "BINARY (HAMMING SCOUT)_CI95": ci, REAL_MAX + "_CI95": ci})  # fmt: skip
         return evaluate_claims(out)
 
     # better at 0-3 dB, above BINARY by 0.1 at 6 dB (inside 0.14) and level at 9 dB: PASS
     claims = claims_with([8.0, 5.5, 4.1, 3.0])
-    (mine,) = [c for c in claims if c.claim.startswith("REAL (MAX TARGET) is no worse")]
+    (mine,) = [c for c in claims if c.claim.startswith(f"{REAL_MAX} is no worse")]
     assert mine.status == "PASS" and mine.beyond and "δ=0: no worse" in mine.ours
-    assert _status(claims, "REAL (MAX TARGET)'s gain over BPSK is largest at low SNR") == "PASS"
+    assert _status(claims, f"{REAL_MAX}'s gain over BPSK is largest at low SNR") == "PASS"
     # 0.2 above BINARY at 9 dB, outside the interval: FAIL, and the point is named
     claims = claims_with([8.0, 5.5, 4.1, 3.2])
-    (mine,) = [c for c in claims if c.claim.startswith("REAL (MAX TARGET) is no worse")]
+    (mine,) = [c for c in claims if c.claim.startswith(f"{REAL_MAX} is no worse")]
     assert mine.status == "FAIL" and "worse at 9 dB (+0.20 > 0.14)" in mine.ours

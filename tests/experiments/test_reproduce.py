@@ -13,6 +13,8 @@ from effcomm.experiments.csvio import read_table
 from effcomm.experiments.reproduce import reproduce
 from effcomm.runs import RunError, load_run
 
+REAL_MAX = "REAL (MAX TARGET, HAMMING SCOUT)"
+
 
 @pytest.fixture
 def tiny_budget(set_budget):
@@ -126,21 +128,22 @@ def test_one_panel_then_the_whole_figure_reuses_its_points(tmp_path):
 
 @pytest.mark.slow
 def test_the_opt_in_real_max_target_column_trains_only_when_named(tmp_path, tiny_grid_budget):
-    """``REAL (MAX TARGET)`` is left out of a default run and trains its own recipe when named:
-    the 256-256 critic bootstrapped from the best candidate word, in its own run folder."""
+    """``REAL (MAX TARGET, HAMMING SCOUT)`` is left out of a default run and trains its own
+    recipe when named: the 256-256 critic bootstrapped from the best candidate word, in its own
+    run folder."""
     from effcomm.experiments.registry import REGISTRY
     from effcomm.train.guided_robot import load_trained
 
     fig = REGISTRY["awgn_grid_world"]
-    assert "REAL (MAX TARGET)" not in [c.name for c in rep.select_columns(fig, None)]
-    assert [c.kind for c in rep.select_columns(fig, ["REAL (MAX TARGET)"])] == ["REAL_MAX"]
-    res = reproduce("awgn_grid_world", tmp_path, columns=["REAL (MAX TARGET)"],
+    assert REAL_MAX not in [c.name for c in rep.select_columns(fig, None)]
+    assert [c.kind for c in rep.select_columns(fig, [REAL_MAX])] == ["REAL_MAX"]
+    res = reproduce("awgn_grid_world", tmp_path, columns=[REAL_MAX],
                     csvs=["awgn_grid_world.csv"], progress=False)  # fmt: skip
     assert res.computed == 2 and not res.failures  # a task per SNR: 0 and 23 dB at quick
     _, _, table = read_table(tmp_path / "Data" / "awgn_grid_world.csv")
-    trained = [v for v in table["REAL (MAX TARGET)"] if not math.isnan(v)]
+    trained = [v for v in table[REAL_MAX] if not math.isnan(v)]
     assert len(trained) == 2 and all(1 <= v <= 200 for v in trained)
-    base = tmp_path / "runs" / "awgn_grid_world" / "real_max_target" / "quick-s0"
+    base = tmp_path / "runs" / "awgn_grid_world" / "real_max_target_hamming_scout" / "quick-s0"
     runs = {row: load_trained(base / row) for row in ("row0", "row8")}
     ddpg = runs["row0"].agent.config.guide_ddpg
     assert (ddpg.candidates, ddpg.max_target, ddpg.critic_widths) == (16, True, (256, 256))
@@ -150,7 +153,7 @@ def test_the_opt_in_real_max_target_column_trains_only_when_named(tmp_path, tiny
     assert not (base / "train_state.pt").exists() and not (base / "task.json").exists()
     # an interrupted sweep keeps the SNRs it finished: only the lost one trains again
     shutil.rmtree(base / "row8")
-    again = reproduce("awgn_grid_world", tmp_path, columns=["REAL (MAX TARGET)"],
+    again = reproduce("awgn_grid_world", tmp_path, columns=[REAL_MAX],
                       csvs=["awgn_grid_world.csv"], progress=False)  # fmt: skip
     assert (again.computed, again.cached) == (1, 1)
 
@@ -164,9 +167,13 @@ def test_a_default_selection_notes_the_opt_in_columns_it_leaves_out():
         rep._note_opt_in(REGISTRY[name], result)
         notes[name] = result.notes
     assert notes["awgn_grid_world"] == [
-        "awgn_grid_world: opt-in columns not computed (name them in --columns): REAL (MAX TARGET)"
+        "awgn_grid_world: opt-in columns not computed (name them in --columns): "
+        f"BINARY (HAMMING SCOUT), REAL (HAMMING SCOUT), {REAL_MAX}"
     ]
-    assert notes["bsc_grid_world"] == []
+    assert notes["bsc_grid_world"] == [
+        "bsc_grid_world: opt-in columns not computed (name them in --columns): "
+        "BINARY (HAMMING SCOUT), BINARY_NOISY (HAMMING SCOUT)"
+    ]
 
 
 def test_rows_computes_only_the_chosen_rows_and_keeps_the_finished_ones(tmp_path):

@@ -27,6 +27,9 @@ from effcomm.experiments.tasks import Task, TaskResult
 GRID_COLS = ["OPT (HC)", "OPT (RC)", "LB"]
 
 
+REAL_MAX = "REAL (MAX TARGET, HAMMING SCOUT)"
+
+
 def _args(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
     """``effcomm reproduce bsc_grid_world`` of ``cols`` into ``out``: the arguments."""
     return [
@@ -425,8 +428,10 @@ def test_every_task_of_the_registry_has_a_hash():
     from effcomm.experiments.store import task_hash
     from effcomm.fidelity import FIDELITIES
     from effcomm.train.guided_robot import REAL_RECIPES
+    from effcomm.train.guided_robot.recipes import SCOUT_RECIPES
 
-    assert {recipe for _, recipe in JOINT_KINDS.values()} <= set(REAL_RECIPES)
+    assert {recipe for _, recipe, _ in JOINT_KINDS.values()} <= set(REAL_RECIPES)
+    assert {scout for _, _, scout in JOINT_KINDS.values()} == set(SCOUT_RECIPES)
     hashes = {
         task_hash(t)
         for fig in REGISTRY.values()
@@ -450,7 +455,7 @@ def test_a_split_column_is_a_task_per_row_in_its_own_folder():
     csv = REGISTRY["awgn_grid_world"].csvs[0]
     cols = {c.name: c for c in csv.columns}
     for name, rows in (("quick", (0, 8)), ("default", tuple(range(len(csv.points))))):
-        tasks = columns.make_tasks(csv, cols["REAL (MAX TARGET)"], 0, FIDELITIES[name], "cpu")
+        tasks = columns.make_tasks(csv, cols[REAL_MAX], 0, FIDELITIES[name], "cpu")
         assert tuple(r for t in tasks for r in t.rows) == rows
         assert all(len(t.rows) == 1 for t in tasks)
         assert (

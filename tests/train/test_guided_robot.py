@@ -358,8 +358,43 @@ def test_extended_hamming_equals_hamming_at_m7_and_is_the_default_above():
         _initial_code("extended-hamming-hc", words, 1, 16, gen),
         _initial_code("hamming-hc", words, 1, 16, gen),
     )
-    assert default_joint_config("quick", M=7).scout_init_code == "hamming-hc"
-    assert default_joint_config("default", M=10).scout_init_code == "extended-hamming-hc"
+    assert default_joint_config("quick", M=7, scout="hamming").scout_init_code == "hamming-hc"
+    m10 = default_joint_config("default", M=10, scout="hamming")
+    assert m10.scout_init_code == "extended-hamming-hc"
+
+
+@pytest.mark.parametrize("fidelity", ["quick", "default", "paper"])
+@pytest.mark.parametrize("M", [5, 7, 10])
+def test_the_paper_s_scout_learns_from_a_random_network_on_the_raw_output(fidelity, M):
+    """The fidelity rule: at every fidelity the default (paper) recipe trains both agents, with
+    no code fitted into the scout and the raw channel output as its observation; the Hamming
+    scout is opt-in, and says why where it cannot be built."""
+    from effcomm.train.guided_robot import config_to_dict, default_joint_config
+
+    bn = (ChannelSpec("bn", snr_db=5.0, p_b=0.1),)
+    for channels in ((ChannelSpec("bsc", p_e=0.1),), bn):
+        cfg = default_joint_config(fidelity, channels=channels, M=M)
+        assert (cfg.train_scout, cfg.scout_init_code, cfg.scout_input) == (True, None, "output")
+        d = config_to_dict(cfg)
+        assert (d["train_scout"], d["scout_init_code"]) == (True, None)
+    if M < 7:
+        with pytest.raises(ValueError, match="scout='hamming' decodes Hamming"):
+            default_joint_config(fidelity, M=M, scout="hamming")
+    else:
+        hs = default_joint_config(fidelity, channels=bn, M=M, scout="hamming")
+        assert (hs.train_scout, hs.scout_input) == (False, "llr")
+        assert hs.scout_init_code == ("hamming-hc" if M == 7 else "extended-hamming-hc")
+    with pytest.raises(ValueError, match="scout must be one of learning, hamming"):
+        default_joint_config(fidelity, scout="fixed")
+
+
+def test_an_older_run_s_false_scout_init_code_reads_as_none():
+    from effcomm.train.guided_robot import config_from_dict, config_to_dict
+
+    d = config_to_dict(_small_joint())
+    d["scout_init_code"] = False
+    assert config_from_dict(d).scout_init_code is None
+    assert config_from_dict(d) == _small_joint()
 
 
 def test_ml_fitted_scout_decodes_awgn_outputs_about_as_well_as_ml():
@@ -395,17 +430,16 @@ def test_ml_fit_needs_a_channel_with_a_likelihood():
 def test_scout_input_defaults_and_configs_round_trip_through_json():
     from effcomm.train.guided_robot import config_from_dict, config_to_dict, default_joint_config
 
-    bn = default_joint_config("default", channels=(ChannelSpec("bn", snr_db=5.0, p_b=0.1),))
-    awgn = default_joint_config("default", channels=(ChannelSpec("awgn", snr_db=5.0),))
+    hs = {"scout": "hamming"}
+    bn = default_joint_config("default", channels=(ChannelSpec("bn", snr_db=5.0, p_b=0.1),), **hs)
+    awgn = default_joint_config("default", channels=(ChannelSpec("awgn", snr_db=5.0),), **hs)
     assert (bn.scout_input, awgn.scout_input) == ("llr", "output")
     # the LLR of BPSK inputs: a REAL guide over bursty noise keeps the raw output
-    assert default_joint_config("default", guide="real", channels=bn.channels).scout_input == (
-        "output"
-    )
-    # a noiseless low state has no finite LLR: the default falls back to the output
-    assert default_joint_config("default", channels=(ChannelSpec("bn", p_b=0.1),)).scout_input == (
-        "output"
-    )
+    assert default_joint_config("default", guide="real", channels=bn.channels,
+                                **hs).scout_input == "output"  # fmt: skip
+    # a noiseless low state has no finite LLR: the Hamming scout falls back to the output
+    bn_inf = (ChannelSpec("bn", p_b=0.1),)
+    assert default_joint_config("default", channels=bn_inf, **hs).scout_input == "output"
     assert config_to_dict(bn)["scout_input"] == "llr"
     assert config_from_dict(config_to_dict(bn)) == bn
     assert config_from_dict(config_to_dict(awgn)) == awgn
@@ -481,3 +515,29 @@ def test_llr_scout_decodes_bursty_outputs_better_than_hard_decisions():
     se = math.sqrt(2 * hard * (1 - hard) / 20_000)
     assert rates["llr"] < hard - 4 * se
     assert rates["output"] > hard + 4 * se
+
+
+@pytest.mark.parametrize("scout", ["learning", "hamming"])
+def test_the_scout_learns_in_the_paper_s_recipe_and_not_in_the_hamming_scout_s(scout, tmp_path):
+    """Both agents learn in the paper's recipe: the scout's weights move from their random
+    start, and the run folder says so; the opt-in Hamming scout keeps its fitted weights."""
+    from effcomm.seeding import sub_seed
+    from effcomm.train.guided_robot.joint import JointLearners
+    from effcomm.train.guided_robot.loop import run_training
+
+    cfg = _small_joint(scout=scout, scout_delay_episodes=0, episodes=10**9, env_steps=32 * 60,
+                       channels=(ChannelSpec("bsc", p_e=0.1),))  # fmt: skip
+    gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
+    learners = JointLearners(cfg, gen)
+    start = [p.detach().clone() for p in learners.scout.q.parameters()]
+    trained = run_training(cfg, learners, gen)
+    assert trained.updates > 0
+    after = list(learners.scout.q.parameters())
+    moved = [not torch.equal(a, b) for a, b in zip(start, after, strict=True)]
+    assert all(moved) if scout == "learning" else not any(moved)
+    train = json.loads((save_joint(tmp_path / "run", trained, {}) / "config.json").read_text())
+    train = train["train"]
+    if scout == "learning":
+        assert (train["train_scout"], train["scout_init_code"]) == (True, None)
+    else:
+        assert (train["train_scout"], train["scout_init_code"]) == (False, "hamming-hc")

@@ -37,8 +37,9 @@ HAMMING_CODES = (
     "extended-hamming-ml",
     "extended-hamming-hc-ml",
 )
-#: every accepted ``scout_init_code`` (False: a random network, the paper).
-INITIAL_CODES = (False, True, "balanced", *HAMMING_CODES)
+#: every accepted ``scout_init_code`` (None, or its older spelling False: a random network, the
+#: paper).
+INITIAL_CODES = (None, False, True, "balanced", *HAMMING_CODES)
 
 
 def decode_words(kind: str, words: Tensor) -> Tensor:

@@ -1,4 +1,5 @@
-"""Trained guided-robot columns: joint learning (BINARY, REAL, REAL (MAX TARGET)), separate
+"""Trained guided-robot columns: joint learning (BINARY, REAL and their opt-in HAMMING SCOUT
+recipes, REAL (MAX TARGET, HAMMING SCOUT)), separate
 learning (HAMMING (HC), HAMMING (RC)) and the training curves of mdp_convergence.
 
 Every row of a CSV is one member of one ensemble, trained together
@@ -68,7 +69,7 @@ def _seed(task: Task, *parts: object) -> int:
 
 
 def joint_config(task: Task) -> gr.JointConfig:
-    """The joint-learning config of a BINARY / REAL / REAL (MAX TARGET) task (its rows as
+    """The joint-learning config of a task of a :data:`JOINT_KINDS` column (its rows as
     ensemble members) or of an mdp_convergence team."""
     if task.column.name in CONVERGENCE_TEAMS:
         guide, spec = CONVERGENCE_TEAMS[task.column.name]
@@ -77,9 +78,10 @@ def joint_config(task: Task) -> gr.JointConfig:
             seed=_seed(task, task.csv.file, task.column.name),
         )  # fmt: skip
     csv, rows = task.csv, task.rows
-    guide, recipe = JOINT_KINDS[task.column.kind]
+    guide, recipe, scout = JOINT_KINDS[task.column.kind]
     # a split column's rows are separate tasks: each its own seed, not the same one
-    where = (csv.file, task.column.name, *(rows if task.column.split_rows else ()))
+    name = task.column.seed_name or task.column.name
+    where = (csv.file, name, *(rows if task.column.split_rows else ()))
     return gr.default_joint_config(
         task.fidelity,
         channels=tuple(channel_spec(csv, r) for r in rows),
@@ -88,6 +90,7 @@ def joint_config(task: Task) -> gr.JointConfig:
         M=csv.M,
         seed=_seed(task, *where),
         real_recipe=recipe,
+        scout=scout,
     )
 
 

@@ -21,7 +21,9 @@ __all__ = ["plot_figure"]
 _STYLE = {  # kind -> (colour, linestyle, marker)
     "BINARY": ("tab:blue", "-", "o"),
     "REAL": ("tab:red", "-", "s"),
-    "REAL_MAX": ("tab:purple", "-", "P"),
+    "BINARY_HS": ("tab:blue", "-.", "o"),  # a recipe column: its paper column's colour
+    "REAL_HS": ("tab:red", "-.", "s"),
+    "REAL_MAX": ("tab:purple", "-.", "P"),
     "HAMMING_DQN": (None, "--", "^"),
     "OPT": (None, ":", "D"),
     "LB": ("dimgray", "-", "x"),

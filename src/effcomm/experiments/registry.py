@@ -39,6 +39,9 @@ class ColumnSpec:
             one-member ensemble, rather than all rows as one: ``--jobs`` workers and Ray nodes
             then share the column, and an interrupted run keeps the rows it finished.
         label: the legend text, as in the paper.
+        seed_name: the column whose name seeds this one's training, where it differs from
+            ``name``: a recipe column shares the seed of the paper's column it varies (common
+            random numbers), and a renamed column keeps its archived points' seeds.
     """
 
     name: str
@@ -49,6 +52,7 @@ class ColumnSpec:
     extra: bool = False
     opt_in: bool = False
     split_rows: bool = False
+    seed_name: str | None = None
 
 
 @dataclass(frozen=True)
@@ -114,7 +118,8 @@ def _learned(name: str, label: str, delta: float | None = None) -> ColumnSpec:
 
 _JOINT_BIN = "Joint learning and communication (BPSK, $M=7$)"
 _JOINT_REAL = "Joint learning and communication (Real, $M=7$)"
-_JOINT_REAL_MAX = "Joint learning and communication (Real, $M=7$): max target, 256-256 critic"
+_HAMMING_SCOUT = ": fixed Hamming scout"
+_JOINT_REAL_MAX = f"{_JOINT_REAL}: max target, 256-256 critic{_HAMMING_SCOUT}"
 _SEP = "Separate learning and communication / {}"
 _OPT = "Optimal actions with Hamming code / {}"
 _LB = "Optimal actions without noise"
@@ -123,23 +128,45 @@ _LB = "Optimal actions without noise"
 ROW_KINDS = frozenset({"LB", "OPT", "HAMMING", "HAMMING_SOFT", "SP59", "NORMAL_APPROX"})
 #: Kinds that are computed exactly (no Monte Carlo, so no ``_CI95`` column).
 EXACT_KINDS = frozenset({"LB", "SP59", "NORMAL_APPROX"})
-#: column kind -> (guide, ``REAL_RECIPES`` key) of the joint-learning columns.
-JOINT_KINDS: dict[str, tuple[str, str]] = {
-    "BINARY": ("binary", "paper-ddpg"),
-    "REAL": ("real", "paper-ddpg"),
-    "REAL_MAX": ("real", "max-target"),
+#: column kind -> (guide, ``REAL_RECIPES`` key, ``SCOUT_RECIPES`` key) of the joint-learning
+#: columns. The paper's (BINARY, REAL) train both agents; the ``_HS`` kinds and REAL_MAX keep
+#: the scout a fixed Hamming decoder (opt-in, beyond the paper; docs/design.md).
+JOINT_KINDS: dict[str, tuple[str, str, str]] = {
+    "BINARY": ("binary", "paper-ddpg", "learning"),
+    "REAL": ("real", "paper-ddpg", "learning"),
+    "BINARY_HS": ("binary", "paper-ddpg", "hamming"),
+    "REAL_HS": ("real", "paper-ddpg", "hamming"),
+    "REAL_MAX": ("real", "max-target", "hamming"),
 }
+
+
+def _hamming_scout(col: ColumnSpec) -> ColumnSpec:
+    """The opt-in ``NAME (HAMMING SCOUT)`` column of a paper joint column: the same guide, a
+    fixed Hamming-decoding scout, seeded as the paper's column."""
+    return replace(col, name=f"{col.name} (HAMMING SCOUT)", kind=f"{col.kind}_HS",
+                   label=col.label + _HAMMING_SCOUT, extra=True, opt_in=True,
+                   seed_name=col.name)  # fmt: skip
+
+
+def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
+                   real_max: bool = False) -> list[ColumnSpec]:  # fmt: skip
+    """The paper's joint columns, then their opt-in HAMMING SCOUT columns (and, with
+    ``real_max``, the opt-in REAL (MAX TARGET, HAMMING SCOUT))."""
+    paper = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
+    if real:
+        paper.append(_learned("REAL", _JOINT_REAL, delta))
+    cols = [*paper, *map(_hamming_scout, paper)]
+    if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time, a task per SNR
+        cols.append(ColumnSpec("REAL (MAX TARGET, HAMMING SCOUT)", "REAL_MAX", _JOINT_REAL_MAX,
+                               delta=delta, extra=True, opt_in=True, split_rows=True,
+                               seed_name="REAL (MAX TARGET)"))  # fmt: skip
+    return cols
 
 
 def _grid_columns(
     real: bool, lb: bool, delta: float | None = None, suffix: str = "", real_max: bool = False
 ) -> list:
-    cols = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
-    if real:
-        cols.append(_learned("REAL", _JOINT_REAL, delta))
-    if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time, a task per SNR
-        cols.append(ColumnSpec("REAL (MAX TARGET)", "REAL_MAX", _JOINT_REAL_MAX, delta=delta,
-                               extra=True, opt_in=True, split_rows=True))  # fmt: skip
+    cols = _joint_columns(real, delta, suffix, real_max)
     for m in ("HC", "RC"):
         name = f"HAMMING{suffix} ({m})"
         cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta))
@@ -270,7 +297,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     "grid",
                     "awgn",
                     _SNR_GRID,
-                    tuple(c for c in _grid_columns(True, False) if c.kind in ("BINARY", "REAL")),
+                    tuple(_joint_columns(True)),
                     panel="$M=7$",
                 ),
                 CsvSpec(
@@ -281,8 +308,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     _SNR_GRID,
                     tuple(
                         replace(c, label=c.label.replace("$M=7$", "$M=10$"))
-                        for c in _grid_columns(True, False)
-                        if c.kind in ("BINARY", "REAL")
+                        for c in _joint_columns(True)
                     ),
                     M=10,
                     panel="$M=10$",

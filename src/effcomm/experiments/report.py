@@ -238,26 +238,27 @@ def _joint_beats_separate(data: _Data, channel: str, name: str) -> Claim:
     )
 
 
-def _awgn_panels(data: _Data, real: str):
-    """``(panel, xs, table)`` of each awgn_grid_world panel that has BINARY and ``real``."""
+def _awgn_panels(data: _Data, real: str, binary: str = "BINARY"):
+    """``(panel, xs, table)`` of each awgn_grid_world panel that has ``binary`` and ``real``."""
     for file, panel in (("awgn_grid_world.csv", "δ=0"), ("awgn_grid_world_noisy.csv", "δ=0.05")):
         t = data.table(file)
-        if t is not None and "BINARY" in t[1] and real in t[1]:
+        if t is not None and binary in t[1] and real in t[1]:
             yield panel, *t
 
 
-def _real_vs_bpsk(data: _Data, real: str = "REAL") -> list[Claim]:
-    """The paper's two REAL claims for the column ``real`` (REAL, or our opt-in recipe)."""
+def _real_vs_bpsk(data: _Data, real: str = "REAL", binary: str = "BINARY") -> list[Claim]:
+    """The paper's two REAL claims for the column ``real`` against ``binary`` (REAL against
+    BINARY, or an opt-in recipe against the BINARY column of the same scout)."""
     parts, ok, low_parts, low_ok = [], [], [], []
-    for panel, xs, table in _awgn_panels(data, real):
-        gain = _mean_diff(table["BINARY"], table[real])
+    for panel, xs, table in _awgn_panels(data, real, binary):
+        gain = _mean_diff(table[binary], table[real])
         if not math.isfinite(gain):
             continue
         parts.append(f"{panel}: BPSK − {real} = {gain:+.2f} steps")
         ok.append(gain > 0)
         half = len(xs) // 2
-        lo = _mean_diff(table["BINARY"], table[real], range(half))
-        hi = _mean_diff(table["BINARY"], table[real], range(half, len(xs)))
+        lo = _mean_diff(table[binary], table[real], range(half))
+        hi = _mean_diff(table[binary], table[real], range(half, len(xs)))
         low_parts.append(f"{panel}: gain {_fmt(lo)} at SNR ≤ {xs[half - 1]:g} dB, {_fmt(hi)} above")
         low_ok.append(lo > hi if math.isfinite(lo) and math.isfinite(hi) else None)
     src = "awgn_grid_world.csv, awgn_grid_world_noisy.csv"
@@ -266,7 +267,7 @@ def _real_vs_bpsk(data: _Data, real: str = "REAL") -> list[Claim]:
             f"{real} channel inputs beat BPSK (joint learning, AWGN)",
             src,
             "; ".join(parts) or "not run",
-            f"{real} below BINARY",
+            f"{real} below {binary}",
             _verdict(ok),
         ),
         Claim(
@@ -280,16 +281,18 @@ def _real_vs_bpsk(data: _Data, real: str = "REAL") -> list[Claim]:
 
 
 def _real_max_vs_bpsk(data: _Data) -> list[Claim]:
-    """The issue's "REAL no worse than BINARY at every SNR" for the opt-in ``REAL (MAX TARGET)``
-    column, within the 95% intervals (it was measured level with BINARY at the full budget, so a
-    strict "below" would be a coin flip), and the paper's low-SNR claim; only where it was run."""
-    real, parts, ok = "REAL (MAX TARGET)", [], []
-    for panel, xs, table in _awgn_panels(data, real):
+    """The issue's "REAL no worse than BINARY at every SNR" for the opt-in ``REAL (MAX TARGET,
+    HAMMING SCOUT)`` column against ``BINARY (HAMMING SCOUT)`` (the same fixed scout), within
+    the 95% intervals (it was measured level with it at the full budget, so a strict "below"
+    would be a coin flip), and the paper's low-SNR claim; only where both were run."""
+    real, binary = "REAL (MAX TARGET, HAMMING SCOUT)", "BINARY (HAMMING SCOUT)"
+    parts, ok = [], []
+    for panel, xs, table in _awgn_panels(data, real, binary):
         zero = [0.0] * len(xs)
-        ci_r, ci_b = table.get(real + "_CI95", zero), table.get("BINARY_CI95", zero)
+        ci_r, ci_b = table.get(real + "_CI95", zero), table.get(binary + "_CI95", zero)
         worse = []
         for i, x in enumerate(xs):
-            r, b = table[real][i], table["BINARY"][i]
+            r, b = table[real][i], table[binary][i]
             if not (math.isfinite(r) and math.isfinite(b)):
                 continue
             margin = math.hypot(ci_r[i], ci_b[i]) if math.isfinite(ci_r[i] + ci_b[i]) else 0.0
@@ -299,10 +302,10 @@ def _real_max_vs_bpsk(data: _Data) -> list[Claim]:
         parts.append(f"{panel}: worse at " + ", ".join(worse) if worse else f"{panel}: no worse")
     if not ok:
         return []
-    low = _real_vs_bpsk(data, real)[1]
+    low = _real_vs_bpsk(data, real, binary)[1]
     return [
         Claim(
-            f"{real} is no worse than BPSK at every SNR (joint learning, AWGN)",
+            f"{real} is no worse than {binary} at every SNR (AWGN)",
             "awgn_grid_world.csv, awgn_grid_world_noisy.csv",
             "; ".join(parts) + " (REAL − BINARY within the 95% half-width of the difference)",
             "(beyond the paper)",

@@ -43,7 +43,7 @@ from effcomm.train.guided_robot.trained import TrainedJoint, TrainedNoiseless
 #: Raise a trainer's revision in the change that alters what it computes (its numbers), and
 #: only then: the revision, not the config, is part of a sweep point's cache key, so archived
 #: points stay valid across unrelated changes (tests/train/test_revisions.py guards it).
-JOINT_REVISION = 1
+JOINT_REVISION = 2
 NOISELESS_REVISION = 1
 
 __all__ = [

@@ -129,6 +129,7 @@ class JointConfig(TrainingSchedule):
     #: False: the scout keeps its initial code for the whole training and only the guide learns
     #: (to act, and to choose its channel inputs for that receiver and the channel).
     train_scout: bool = True
+    #: None: the scout starts from its random network (the paper). True / ``"balanced"``:
     #: start the scout from a random *balanced* code: before training its Q network is fitted
     #: (``scout_init_steps`` Adam steps) so that its greedy move over the 2^M BPSK words is a
     #: random assignment using every move equally often. A random network uses only 2-10 of the
@@ -142,7 +143,7 @@ class JointConfig(TrainingSchedule):
     #: every channel use counts; at M = 7 they equal ``"hamming"`` / ``"hamming-hc"``.
     #: ``"extended-hamming-ml"`` / ``"extended-hamming-hc-ml"``: also fitted, on outputs of each
     #: member's own channel, to maximum-likelihood decoding of that code (AWGN and BN channels).
-    scout_init_code: bool | str = False
+    scout_init_code: bool | str | None = None
     scout_init_steps: int = 300
     #: what the scout observes: ``"output"``, the channel output ``y`` (the paper); ``"llr"``,
     #: each use's LLR scaled so that ``+-1`` map to ``+-1`` (:meth:`Channel.scaled_llr`: ``y``
@@ -154,13 +155,15 @@ class JointConfig(TrainingSchedule):
         super().__post_init__()
         check_int("scout_delay_episodes", self.scout_delay_episodes, 0)
         check_int("scout_init_steps", self.scout_init_steps, 0)
+        if self.scout_init_code is False:  # the older spelling of None, as stored in run folders
+            object.__setattr__(self, "scout_init_code", None)
         if self.guide not in ("binary", "real"):
             raise ValueError(f"guide must be 'binary' or 'real', got {self.guide!r}")
         if self.scout_target not in ("own", "guide"):
             raise ValueError(f"scout_target must be 'own' or 'guide', got {self.scout_target!r}")
         if self.scout_init_code not in INITIAL_CODES:
             raise ValueError(
-                "scout_init_code must be False, True/'balanced' or one of "
+                "scout_init_code must be None, True/'balanced' or one of "
                 f"{', '.join(map(repr, HAMMING_CODES))}, got {self.scout_init_code!r}"
             )
         if str(self.scout_init_code).endswith("-ml") and any(

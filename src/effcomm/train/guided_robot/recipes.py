@@ -20,15 +20,23 @@ from effcomm.channels.spec import ChannelSpec
 from effcomm.fidelity import Fidelity, JointBudget, NoiselessBudget, get_fidelity
 from effcomm.train.guided_robot.config import JointConfig, NoiselessConfig
 
-__all__ = ["REAL_RECIPES", "default_joint_config", "default_noiseless_config"]
+__all__ = ["REAL_RECIPES", "SCOUT_RECIPES", "default_joint_config", "default_noiseless_config"]
 
 _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
-#: With M >= 7 the scout of large-batch budgets is a Hamming(7,4) decoder with the HC mapping
-#: that stays fixed while the guide learns (``train_scout=False``), and the learning rates decay
-#: to 0.1x. Measured at the ``default`` budget (studies/README.md, "Joint-learning variants"): a
-#: learning scout, even at this 10x lower rate (used when M < 7), degrades the code at
-#: p_e > 0 (3.68 / 10.4 steps at p_e = 0.1 / 0.2 against 2.89 / 4.48 with the fixed scout).
-_FAST_SCOUT = replace(_FAST_DQN, lr=1e-4)
+
+#: The scout recipes of the joint columns (``default_joint_config(scout=...)``):
+#:
+#: - "learning": the paper's. Both agents learn from the team reward, the scout from a random
+#:   network (no code fitted in), on the raw channel output. Its network waits for the
+#:   fidelity's ``scout_delay_episodes`` (a warm-up in which the guide learns first; the
+#:   deadlock it breaks is in studies/README.md) and then learns for the rest of the run.
+#: - "hamming": the opt-in ``(HAMMING SCOUT)`` columns, beyond the paper. The scout is fitted to
+#:   syndrome decoding of Hamming(7,4) with the HC mapping (nearest-codeword decoding of the
+#:   (10,4,4) extension at M = 10) and frozen, and over bursty noise it reads each use's LLR, so
+#:   only the guide learns: its best response to a hand-designed receiver that knows the
+#:   channel's statistics (studies/README.md, "Joint-learning variants at the `default`
+#:   budget": 2.893 / 4.481 steps at p_e = 0.1 / 0.2, level with separation).
+SCOUT_RECIPES = ("learning", "hamming")
 
 #: The REAL guide's recipes over the fidelity's DDPG (``default_joint_config(real_recipe=...)``):
 #: "paper-ddpg", the paper's networks and targets; "max-target", a 256-256 critic bootstrapped
@@ -59,6 +67,21 @@ def _bursty_with_finite_llr(channels: tuple[ChannelSpec, ...]) -> bool:
     return bool(bursty) and all(math.isfinite(ch.snr_db) for ch in bursty)
 
 
+def _hamming_scout(channels: tuple[ChannelSpec, ...], guide: str, M: int) -> dict[str, Any]:
+    """The fields of the "hamming" scout recipe (:data:`SCOUT_RECIPES`)."""
+    return {
+        "scout_init_code": "extended-hamming-hc" if M > 7 else "hamming-hc",
+        "scout_init_steps": 1000,
+        "train_scout": False,
+        # over AWGN the scaled LLR is y itself; over bursts it keeps the fixed scout's soft
+        # decoding at least as good as hard decisions (studies/scout_decoders.py). The LLR is
+        # that of BPSK inputs: a REAL guide's other amplitudes would be squashed as bursts.
+        "scout_input": "llr"
+        if guide == "binary" and _bursty_with_finite_llr(channels)
+        else "output",
+    }
+
+
 def default_joint_config(
     fidelity: str | Fidelity,
     channels: tuple[ChannelSpec, ...] = (ChannelSpec("bsc", p_e=0.0),),
@@ -67,14 +90,21 @@ def default_joint_config(
     M: int = 7,
     seed: int = 0,
     real_recipe: str = "paper-ddpg",
+    scout: str = "learning",
     **overrides: Any,
 ) -> JointConfig:
     """The joint-learning config of a fidelity (its :attr:`~effcomm.fidelity.Fidelity.joint`
     budget): "paper" is the paper's algorithm (500K episodes, one at a time); "quick" and
-    "default" train in large batches. ``real_recipe`` (a key of :data:`REAL_RECIPES`) sets the
-    REAL guide's DDPG options on top; ``overrides`` come last, and may not replace
-    ``guide_ddpg`` under another recipe than "paper-ddpg" (it would drop it)."""
+    "default" train in large batches. ``scout`` (one of :data:`SCOUT_RECIPES`) is the scout's
+    recipe: "learning", the paper's, at every fidelity; "hamming", the opt-in fixed Hamming
+    decoder. ``real_recipe`` (a key of :data:`REAL_RECIPES`) sets the REAL guide's DDPG options
+    on top; ``overrides`` come last, and may not replace ``guide_ddpg`` under another recipe
+    than "paper-ddpg" (it would drop it)."""
     budget = get_fidelity(fidelity).joint
+    if scout not in SCOUT_RECIPES:
+        raise ValueError(f"scout must be one of {', '.join(SCOUT_RECIPES)}, got {scout!r}")
+    if scout == "hamming" and M < 7:
+        raise ValueError(f"scout='hamming' decodes Hamming(7,4): M must be >= 7, got {M}")
     if real_recipe not in REAL_RECIPES:
         raise ValueError(
             f"real_recipe must be one of {', '.join(REAL_RECIPES)}, got {real_recipe!r}"
@@ -94,29 +124,23 @@ def default_joint_config(
         scout_delay_episodes=budget.scout_delay_episodes,
         **_schedule(budget),
     )
+    hamming = _hamming_scout(base.channels, guide, M) if scout == "hamming" else {}
     recipe = REAL_RECIPES[real_recipe]
     if not budget.large_batch:
-        base = replace(base, guide_ddpg=replace(base.guide_ddpg, **recipe))
+        base = replace(base, guide_ddpg=replace(base.guide_ddpg, **recipe), **hamming)
         return replace(base, **overrides)
-    hamming = M >= 7
     cfg = replace(
         base,
         guide_dqn=_FAST_DQN,
-        scout=_FAST_SCOUT,
-        scout_init_code=("extended-hamming-hc" if M > 7 else "hamming-hc")
-        if hamming
-        else "balanced",
-        train_scout=not hamming,
-        # over AWGN the scaled LLR is y itself; over bursts it keeps the fixed scout's soft
-        # decoding at least as good as hard decisions (studies/scout_decoders.py). The LLR is
-        # that of BPSK inputs: a REAL guide's other amplitudes would be squashed as bursts.
-        scout_input="llr" if guide == "binary" and _bursty_with_finite_llr(channels) else "output",
+        # the frozen Hamming scout's rate is never used; it keeps the value its archived points
+        # were trained with
+        scout=replace(_FAST_DQN, lr=1e-4) if hamming else _FAST_DQN,
         lr_final_ratio=0.1,
-        scout_init_steps=1000,
         guide_ddpg=DDPGConfig(init_std=None, batch_size=256, **recipe),
         learning_starts=1024,
         # in episodes: about 2,000 / (mean episode length) curve points over the budget
         history_every=max(budget.env_steps // 2_000, 1),
+        **hamming,
     )
     return replace(cfg, **overrides)
 

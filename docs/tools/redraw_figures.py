@@ -1,0 +1,57 @@
+"""Redraw the figures of docs/figures from the CSVs of docs/data (no training, no Monte Carlo).
+
+The figures were drawn by ``effcomm reproduce`` when their CSVs were written; this draws them
+again with today's registry (its legends and styles) from the same numbers, for example after a
+column was renamed. Each figure names its registry figure and, per registry CSV, the file of
+docs/data that holds it.
+
+    MPLBACKEND=Agg python docs/tools/redraw_figures.py
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from effcomm.experiments.csvio import read_table
+from effcomm.experiments.plots import plot_figure
+from effcomm.experiments.registry import REGISTRY
+
+DOCS = Path(__file__).resolve().parents[1]
+
+#: docs/figures/<png> -> (registry figure, {registry CSV file: docs/data file})
+FIGURES = {
+    "bsc_grid_world_default.png": ("bsc_grid_world", {
+        "bsc_grid_world.csv": "bsc_grid_world_default.csv"}),
+    "awgn_grid_world_default.png": ("awgn_grid_world", {
+        "awgn_grid_world.csv": "awgn_grid_world_default.csv"}),
+    "awgn_grid_world_both_default.png": ("awgn_grid_world", {
+        "awgn_grid_world.csv": "awgn_grid_world_default.csv",
+        "awgn_grid_world_noisy.csv": "awgn_grid_world_noisy_default.csv"}),
+    "awgn_grid_world_max_target_default.png": ("awgn_grid_world", {
+        "awgn_grid_world.csv": "awgn_grid_world_max_target_default.csv",
+        "awgn_grid_world_noisy.csv": "awgn_grid_world_noisy_max_target_default.csv"}),
+    "bn_grid_world_p01_default.png": ("bn_grid_world", {
+        "bn_grid_world_p01.csv": "bn_grid_world_p01_default.csv",
+        "bn_grid_world_noisy_p01.csv": "bn_grid_world_noisy_p01_default.csv"}),
+    "bn_grid_world_p02_default.png": ("bn_grid_world", {
+        "bn_grid_world_p02.csv": "bn_grid_world_p02_default.csv",
+        "bn_grid_world_noisy_p02.csv": "bn_grid_world_noisy_p02_default.csv"}),
+    "bw_affec_default.png": ("bw_affec", {
+        "awgn_grid_world.csv": "awgn_grid_world_default.csv",
+        "awgn_grid_world_m10.csv": "awgn_grid_world_m10_default.csv"}),
+}  # fmt: skip
+
+
+def redraw(png: str) -> Path:
+    """Draw ``docs/figures/<png>`` from its docs/data CSVs."""
+    name, files = FIGURES[png]
+    fig = REGISTRY[name]
+    fig = replace(fig, csvs=tuple(c for c in fig.csvs if c.file in files))
+    tables = {csv: read_table(DOCS / "data" / data) for csv, data in files.items()}
+    return plot_figure(fig, tables, DOCS / "figures" / png)
+
+
+if __name__ == "__main__":
+    for png in FIGURES:
+        print(redraw(png).relative_to(DOCS.parent))
