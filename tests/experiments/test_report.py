@@ -201,3 +201,33 @@ def test_the_opt_in_real_column_gets_its_own_claims_only_where_it_was_run(tmp_pa
     claims = claims_with([8.0, 5.5, 4.1, 3.2])
     (mine,) = [c for c in claims if c.claim.startswith(f"{REAL_MAX} is no worse")]
     assert mine.status == "FAIL" and "worse at 9 dB (+0.20 > 0.14)" in mine.ours
+
+
+def test_issue_21_targets_pass_fail_and_name_the_failing_points(tmp_path):
+    """Each target checks its own rows, with its own tolerance, and says NOT RUN without data."""
+    pe = [0.0, 0.05, 0.1, 0.15, 0.2, 0.25]
+    ci = [0.05] * len(pe)  # the difference's half-width: 0.0707
+    cols = {
+        "LB": [2.375] * len(pe),
+        "BINARY": [2.40, 2.52, 2.86, 3.30, 4.30, 9.0],  # 2.40 / 2.375: +1.1%
+        "HAMMING (RC)": [2.38, 2.53, 2.89, 3.60, 4.69, 6.5],
+        "HAMMING (HC)": [2.38, 2.52, 2.85, 3.49, 4.47, 6.2],
+        "OPT (HC)": [2.38, 2.52, 2.83, 3.44, 4.38, 6.0],
+    }
+    cols.update({f"{c}_CI95": ci for c in ("BINARY", "HAMMING (RC)", "HAMMING (HC)", "OPT (HC)")})
+    write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe, cols)
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    lb = claims["BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB"]
+    assert lb.status == "PASS" and lb.beyond and "BSC: +1.1% on average" in lb.ours
+    assert claims["BINARY no worse than HAMMING (RC) at p_e 0.05-0.2"].status == "PASS"
+    assert claims["BINARY within 3% of HAMMING (HC) at p_e 0.05-0.2"].status == "PASS"
+    # 3.30 and 4.30 are below OPT (HC) by more than 0.0707, but 9.0 at p_e = 0.25 is not
+    opt = claims["BINARY below OPT (HC) at p_e >= 0.15"]
+    assert opt.status == "FAIL" and "fails at 0.25" in opt.ours
+    assert claims["BINARY below HAMMING (HC) at 0 and 3 dB (AWGN)"].status == "NOT RUN"
+    assert claims["REAL no worse than BINARY at 0 and 3 dB"].ours == "not run"
+    # 2.6 at p_e = 0 is 9.5% above LB
+    write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe,
+                {**cols, "BINARY": [2.6, *cols["BINARY"][1:]]})  # fmt: skip
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    assert claims["BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB"].status == "FAIL"

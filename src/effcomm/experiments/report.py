@@ -572,6 +572,88 @@ def _grid_beyond(data: _Data) -> list[Claim]:
     return out
 
 
+# ------------------------------------------------- issue 21's targets for the joint learners
+#: "within 2% of LB" and "within 3% of HAMMING (HC)": issue 21's tolerances.
+LB_WITHIN, HC_WITHIN = 0.02, 0.03
+
+
+def _rows(xs: list[float], keep: Callable[[float], bool]) -> list[int]:
+    return [i for i, x in enumerate(xs) if keep(x)]
+
+
+def _pairs(data: _Data, file: str, a: str, b: str, keep: Callable[[float], bool],
+           other: str | None = None):  # fmt: skip
+    """``(x, a, b, half-width of a - b)`` at the rows ``keep`` where both are finite; column
+    ``b`` is read from ``other`` (a second CSV of the same x grid) when given. None if a CSV or
+    column is missing."""
+    ta, tb = data.table(file), data.table(other or file)
+    if ta is None or tb is None or a not in ta[1] or b not in tb[1] or ta[0] != tb[0]:
+        return None
+    xs, ca, cb = ta[0], ta[1], tb[1]
+    zero = [0.0] * len(xs)
+    ha, hb = ca.get(a + "_CI95", zero), cb.get(b + "_CI95", zero)
+    out = []
+    for i in _rows(xs, keep):
+        va, vb = ca[a][i], cb[b][i]
+        if math.isfinite(va) and math.isfinite(vb):
+            h = math.hypot(ha[i], hb[i]) if math.isfinite(ha[i] + hb[i]) else 0.0
+            out.append((xs[i], va, vb, h))
+    return out
+
+
+def _target(name: str, files: str, checks: list[tuple[str, list | None]], test,
+            rule: str) -> Claim:  # fmt: skip
+    """One issue-21 target: ``test(a, b, h) -> bool`` at every pair of every check that ran;
+    the failing x values are named."""
+    parts, ok = [], []
+    for panel, pairs in checks:
+        if not pairs:
+            continue
+        bad = [f"{x:g}" for x, a, b, h in pairs if not test(a, b, h)]
+        ok.extend(test(a, b, h) for _, a, b, h in pairs)
+        mean = sum(a / b - 1 for _, a, b, _ in pairs) / len(pairs)
+        parts.append(f"{panel}: {100 * mean:+.1f}% on average"
+                     + (f", fails at {', '.join(bad)}" if bad else ""))  # fmt: skip
+    return Claim(name, files, "; ".join(parts) + f" ({rule})" if parts else "not run",
+                 "(issue 21 target, beyond the paper)", _verdict(ok), True)  # fmt: skip
+
+
+def _joint_targets(data: _Data) -> list[Claim]:
+    """Issue 21's targets for the joint columns at ``default`` (both agents learning)."""
+    bsc, awgn, awgn_n = "bsc_grid_world.csv", "awgn_grid_world.csv", "awgn_grid_world_noisy.csv"
+    bn = [f"bn_grid_world{n}_{p}.csv" for p in ("p01", "p02") for n in ("", "_noisy")]
+    low = lambda x: x in (0.0, 3.0)  # noqa: E731
+    mid = lambda x: 0.05 <= x <= 0.2 + 1e-9  # noqa: E731
+    return [
+        _target("BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB", f"{bsc}, {awgn}",
+                [("BSC", _pairs(data, bsc, "BINARY", "LB", lambda x: x == 0.0)),
+                 ("AWGN", _pairs(data, awgn, "BINARY", "LB", lambda x: x >= 15.0))],
+                lambda a, b, h: a <= (1 + LB_WITHIN) * b, "BINARY / LB - 1 <= 2%"),
+        _target("BINARY no worse than HAMMING (RC) at p_e 0.05-0.2", bsc,
+                [("δ=0", _pairs(data, bsc, "BINARY", "HAMMING (RC)", mid))],
+                lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
+        _target("BINARY within 3% of HAMMING (HC) at p_e 0.05-0.2", bsc,
+                [("δ=0", _pairs(data, bsc, "BINARY", "HAMMING (HC)", mid))],
+                lambda a, b, h: a <= (1 + HC_WITHIN) * b, "BINARY / HAMMING (HC) - 1 <= 3%"),
+        _target("BINARY below OPT (HC) at p_e >= 0.15", bsc,
+                [("δ=0", _pairs(data, bsc, "BINARY", "OPT (HC)", lambda x: x >= 0.15 - 1e-9))],
+                lambda a, b, h: b - a > h, "below beyond the 95% half-width of the difference"),
+        _target("BINARY below HAMMING (HC) at 0 and 3 dB (AWGN)", f"{awgn}, {awgn_n}",
+                [(f, _pairs(data, f, "BINARY", "HAMMING (HC)", low)) for f in (awgn, awgn_n)],
+                lambda a, b, h: b - a > h, "below beyond the 95% half-width of the difference"),
+        _target("BINARY no worse than HAMMING (HC) at every SNR (bursty noise)", ", ".join(bn),
+                [(f, _pairs(data, f, "BINARY", "HAMMING (HC)", lambda x: True)) for f in bn],
+                lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
+        _target("BINARY with M = 10 below M = 7 at 0 and 3 dB", f"awgn_grid_world_m10.csv, {awgn}",
+                [("M=10 vs M=7", _pairs(data, "awgn_grid_world_m10.csv", "BINARY", "BINARY",
+                                        low, other=awgn))],
+                lambda a, b, h: b - a > h, "below beyond the 95% half-width of the difference"),
+        _target("REAL no worse than BINARY at 0 and 3 dB", f"{awgn}, {awgn_n}",
+                [(f, _pairs(data, f, "REAL", "BINARY", low)) for f in (awgn, awgn_n)],
+                lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
+    ]  # fmt: skip
+
+
 def evaluate_claims(out: str | Path, on_note: Callable[[str], None] | None = None) -> list[Claim]:
     """Check the paper's claims (and ours) against the CSVs of ``out``; a CSV that is there
     but unreadable (garbage, truncated) is reported with ``on_note(line)`` and counts as not
@@ -591,6 +673,7 @@ def evaluate_claims(out: str | Path, on_note: Callable[[str], None] | None = Non
         lambda: [_timing(out)],
         lambda: _beyond(data),
         lambda: _grid_beyond(data),
+        lambda: _joint_targets(data),
     ]
     return [c for check in checks for c in check()]
 
