@@ -30,14 +30,18 @@ from effcomm.experiments.columns import compute_task
 from effcomm.experiments.store import (
     RESULT_FILE,
     RUNNING_FILE,
+    CorruptPointError,
     check_shared_runs,
     clear_markers,
     mark_running,
+    read_result,
     task_folder,
+    task_label,
     write_error,
     write_result,
     write_task,
 )
+from effcomm.experiments.task_lock import claim_task
 from effcomm.experiments.tasks import Task, TaskResult
 from effcomm.io import atomic_write
 
@@ -71,6 +75,9 @@ class Outcome:
     error: str | None = None
     seconds: float = 0.0
     files: dict[str, bytes] | None = None
+    #: the result was computed by another process on the same output folder while this one
+    #: waited for the task's lock, and read back (:mod:`effcomm.experiments.task_lock`).
+    reused: bool = False
 
 
 def task_key(task: Task) -> str:
@@ -82,13 +89,35 @@ def execute(task: Task) -> Outcome:
     """Run ``task`` and record it in its point folder: ``task.json`` and ``running.json`` first,
     then ``task_result.json`` (last, atomically), or ``error.txt`` when it raises.
 
+    The task runs under its folder's lock (:func:`~effcomm.experiments.task_lock.claim_task`):
+    when another process on the same output folder holds it, this one waits, and reuses the
+    result that process wrote (``Outcome.reused``) or, if it wrote none, computes it.
+
     Exceptions become a failed :class:`Outcome`; ``KeyboardInterrupt`` propagates (the folder
     keeps ``running.json`` and counts as interrupted).
     """
     t0 = time.perf_counter()
     folder = task_folder(task)
+
+    def waiting() -> None:
+        print(f"note: {task_label(task)}: another run is computing it; waiting for its result",
+              file=sys.stderr)  # fmt: skip
+
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        with claim_task(folder, on_wait=waiting):
+            try:
+                done = read_result(task)
+            except CorruptPointError:
+                done = None
+            if done is not None:
+                return Outcome(done, None, time.perf_counter() - t0, reused=True)
+            return _compute(task, folder, t0)
+    except Exception as e:
+        return _failed(folder, e, t0)
+
+
+def _compute(task: Task, folder: Path, t0: float) -> Outcome:
+    try:
         write_task(task, folder)
         mark_running(folder)
         for note in check_shared_runs(task):
@@ -97,12 +126,16 @@ def execute(task: Task) -> Outcome:
         write_result(task, result, folder)
         clear_markers(folder)
     except Exception as e:
-        try:
-            error = write_error(folder, e)
-        except OSError:  # e.g. the disk is full: report what we can
-            error = f"{type(e).__name__}: {e}"
-        return Outcome(None, error, time.perf_counter() - t0)
+        return _failed(folder, e, t0)
     return Outcome(result, None, time.perf_counter() - t0)
+
+
+def _failed(folder: Path, e: Exception, t0: float) -> Outcome:
+    try:
+        error = write_error(folder, e)
+    except OSError:  # e.g. the disk is full: report what we can
+        error = f"{type(e).__name__}: {e}"
+    return Outcome(None, error, time.perf_counter() - t0)
 
 
 def execute_remote(task: Task, threads: int = 1) -> Outcome:

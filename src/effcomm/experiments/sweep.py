@@ -272,7 +272,10 @@ def run_sweep(
     def on_done(task: Task, out: Outcome) -> None:
         if out.result is not None:
             run.results[task_key(task)] = out.result
-            run.computed += 1
+            if out.reused:  # another run on this OUT computed it while we waited
+                run.cached += 1
+            else:
+                run.computed += 1
         else:
             fail = Failure(task_label(task), task_folder(task), out.error or "unknown error")
             run.failures.append(fail)
