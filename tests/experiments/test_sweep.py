@@ -579,3 +579,13 @@ def test_without_a_terminal_progress_is_a_few_plain_lines(tmp_path, monkeypatch,
         "fig: 2/2 points, running 0, failed 0",
         "fig: 2/2 points, running 0, failed 0",
     ]
+
+
+def test_a_failure_without_its_error_file_says_so(tmp_path):
+    """After a full disk the error.txt a FAILED line would point at may not exist."""
+    from effcomm.experiments.sweep import Failure
+
+    fail = Failure("bsc_grid_world.csv LB row 2 seed 0", tmp_path, "OSError: No space left")
+    assert str(fail).endswith(f"({tmp_path / 'error.txt'} could not be written)")
+    (tmp_path / "error.txt").write_text("Traceback ...\n")
+    assert str(fail).endswith(f"(see {tmp_path / 'error.txt'})")

@@ -26,6 +26,7 @@ from tqdm import tqdm
 
 from effcomm.experiments.backends import BACKENDS, Outcome, run_local, run_ray, task_key
 from effcomm.experiments.store import (
+    ERROR_FILE,
     RESULT_FILE,
     CorruptPointError,
     read_result,
@@ -64,7 +65,10 @@ class Failure:
     error: str
 
     def __str__(self) -> str:
-        return f"FAILED {self.label}: {self.error} (see {self.folder / 'error.txt'})"
+        path = self.folder / ERROR_FILE
+        # after a full disk or a folder that cannot be written there is no error.txt to point at
+        where = f"see {path}" if path.is_file() else f"{path} could not be written"
+        return f"FAILED {self.label}: {self.error} ({where})"
 
 
 @dataclass
