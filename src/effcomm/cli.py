@@ -53,7 +53,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "--threads",
         type=int,
         default=None,
-        help="torch threads of this process (default: torch's; workers of --jobs use 1)",
+        help="torch threads of this process outside its tasks (default: torch's); every task "
+        "computes with one thread, so the same seed gives the same CSV whatever --jobs, "
+        "--threads or --backend",
     )
     rep.add_argument(
         "--seeds",

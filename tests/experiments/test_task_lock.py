@@ -75,3 +75,24 @@ def test_a_killed_holder_leaves_no_stale_lock(tmp_path):
 def _hold(folder, waited: list) -> None:
     with claim_task(folder, on_wait=lambda: waited.append(True)):
         pass
+
+
+def test_a_task_computes_with_one_torch_thread_and_restores_the_process_s(tmp_path, monkeypatch):
+    """One thread per task whatever the process has, so the same seed trains to the same
+    numbers under any --jobs, --threads or --backend."""
+    import torch
+
+    seen = []
+
+    def record(t):
+        seen.append(torch.get_num_threads())
+        return backends.TaskResult([Estimate(3.0, 0.1, 100)], [{}])
+
+    monkeypatch.setattr(backends, "compute_task", record)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        assert backends.execute(_task(tmp_path)).result is not None
+        assert seen == [1] and torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(threads)

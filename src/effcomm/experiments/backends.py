@@ -117,6 +117,20 @@ def execute(task: Task) -> Outcome:
 
 
 def _compute(task: Task, folder: Path, t0: float) -> Outcome:
+    import torch
+
+    # One torch thread for every task, whichever backend, --jobs or --threads runs it: the
+    # thread count changes the order of floating-point sums, so the same seed would otherwise
+    # train to other numbers (and small batched nets are fastest on one thread anyway).
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        return _compute_here(task, folder, t0)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _compute_here(task: Task, folder: Path, t0: float) -> Outcome:
     try:
         write_task(task, folder)
         mark_running(folder)
