@@ -589,3 +589,23 @@ def test_a_failure_without_its_error_file_says_so(tmp_path):
     assert str(fail).endswith(f"({tmp_path / 'error.txt'} could not be written)")
     (tmp_path / "error.txt").write_text("Traceback ...\n")
     assert str(fail).endswith(f"(see {tmp_path / 'error.txt'})")
+
+
+def test_status_shows_a_corrupt_shared_noiseless_dqn(tmp_path):
+    """A truncated checkpoint of the shared noiseless DQN is seen by ``status`` even though
+    every point that used it is done (issue 24)."""
+    import torch
+
+    from effcomm.experiments.status import SweepStatus, format_status
+    from effcomm.experiments.store import corrupt_shared_runs
+    from effcomm.runs import save_run
+
+    folder = tmp_path / "runs" / "noiseless_dqn" / "quick-s0-delta0"
+    save_run(folder, {"kind": "noiseless"}, {"w": torch.zeros(3)}, {"mean_steps": 2.4})
+    assert corrupt_shared_runs(tmp_path) == []
+    ckpt = folder / "checkpoint.pt"
+    ckpt.write_bytes(ckpt.read_bytes()[:20])
+    (line,) = corrupt_shared_runs(tmp_path)
+    assert line.startswith("runs/noiseless_dqn/quick-s0-delta0: ")
+    text = format_status(SweepStatus(tmp_path, corrupt_shared=[line]))
+    assert f"CORRUPT SHARED {line} (the HAMMING (HC/RC) points" in text

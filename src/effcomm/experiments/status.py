@@ -6,7 +6,7 @@ import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from effcomm.experiments.store import PointState, point_state
+from effcomm.experiments.store import PointState, corrupt_shared_runs, point_state
 from effcomm.experiments.sweep import SWEEP_FILE, load_sweep
 
 __all__ = ["STATES", "SweepStatus", "format_status", "sweep_status"]
@@ -23,11 +23,13 @@ class SweepStatus:
         out: the sweep folder.
         points: ``(key, label, rows, state)`` per task; ``key`` is its folder under ``out``.
         commands: the commands that planned the sweep's tasks.
+        corrupt_shared: one line per shared run folder (a noiseless DQN) that does not load.
     """
 
     out: Path
     points: list[tuple[str, str, int, PointState]] = field(default_factory=list)
     commands: list[list[str]] = field(default_factory=list)
+    corrupt_shared: list[str] = field(default_factory=list)
 
     def count(self, state: str) -> int:
         """Points (rows of tasks) in ``state``."""
@@ -63,6 +65,7 @@ def sweep_status(out: str | Path) -> SweepStatus:
             raise UsageError(f"{where} has a bad rows count {entry.get('rows')!r}") from None
         state = point_state(out / key, entry["config_hash"])
         status.points.append((key, str(entry.get("label", key)), rows, state))
+    status.corrupt_shared = corrupt_shared_runs(out)
     return status
 
 
@@ -93,4 +96,7 @@ def format_status(status: SweepStatus, verbose: bool = False) -> str:
             lines.append(f"{state.upper():<12} {label} [{key}]{detail}")
         if len(listed) > len(shown):
             lines.append(f"  ... and {len(listed) - len(shown)} more {state} (use --verbose)")
+    for line in status.corrupt_shared:
+        lines.append(f"CORRUPT SHARED {line} (the HAMMING (HC/RC) points that use it are done; "
+                     "their next run trains it again)")  # fmt: skip
     return "\n".join(lines)

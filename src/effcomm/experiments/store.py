@@ -49,6 +49,7 @@ __all__ = [
     "PointState",
     "check_shared_runs",
     "clear_markers",
+    "corrupt_shared_runs",
     "decode_result",
     "encode_result",
     "mark_running",
@@ -351,6 +352,20 @@ def check_shared_runs(task: Task) -> list[str]:
             os.replace(folder / RESULT, folder / (RESULT + ".corrupt"))
             notes.append(f"{e}: it will be trained again")
     return notes
+
+
+def corrupt_shared_runs(out: Path) -> list[str]:
+    """One line per finished shared run folder of ``out`` (the noiseless DQNs of
+    ``runs/noiseless_dqn/``) whose files do not load, e.g. a truncated ``checkpoint.pt``: the
+    points that use it are done, but their next run trains it again
+    (:func:`check_shared_runs`)."""
+    lines = []
+    for result in sorted((Path(out) / "runs" / "noiseless_dqn").glob(f"*/{RESULT}")):
+        try:
+            load_run(result.parent)
+        except RunError as e:
+            lines.append(f"{result.parent.relative_to(out).as_posix()}: {e}")
+    return lines
 
 
 def clear_markers(folder: Path) -> None:
