@@ -13,6 +13,9 @@ PE = [0.0, 0.1, 0.2]
 SNR = [0.0, 3.0, 6.0, 9.0]
 
 
+REAL_MAX = "REAL (MAX TARGET, HAMMING SCOUT)"
+
+
 def _status(claims, start: str) -> str:
     (c,) = [c for c in claims if c.claim.startswith(start)]
     return c.status
@@ -180,24 +183,54 @@ def test_grid_beyond_rows_check_baselines_and_lb(tmp_path):
 def test_the_opt_in_real_column_gets_its_own_claims_only_where_it_was_run(tmp_path):
     out = _out(tmp_path)
     names = [c.claim for c in evaluate_claims(out)]
-    assert not any(n.startswith("REAL (MAX TARGET)") for n in names)
+    assert not any(n.startswith("REAL (MAX TARGET") for n in names)
     binary, ci = [9.0, 6.0, 4.0, 3.0], [0.1, 0.1, 0.1, 0.1]  # the difference's half-width 0.14
 
     def claims_with(real_max):
         write_table(out / "Data" / "awgn_grid_world.csv", "SNR", SNR,
-                    {"BINARY": binary, "REAL (MAX TARGET)": real_max,
-                     "BINARY_CI95": ci, "REAL (MAX TARGET)_CI95": ci})  # fmt: skip
+                    {"BINARY (HAMMING SCOUT)": binary, REAL_MAX: real_max,
+                     "BINARY (HAMMING SCOUT)_CI95": ci, REAL_MAX + "_CI95": ci})  # fmt: skip
         return evaluate_claims(out)
 
     # better at 0-3 dB, above BINARY by 0.1 at 6 dB (inside 0.14) and level at 9 dB: PASS
     claims = claims_with([8.0, 5.5, 4.1, 3.0])
-    (mine,) = [c for c in claims if c.claim.startswith("REAL (MAX TARGET) is no worse")]
+    (mine,) = [c for c in claims if c.claim.startswith(f"{REAL_MAX} is no worse")]
     assert mine.status == "PASS" and mine.beyond and "δ=0: no worse" in mine.ours
-    assert _status(claims, "REAL (MAX TARGET)'s gain over BPSK is largest at low SNR") == "PASS"
+    assert _status(claims, f"{REAL_MAX}'s gain over BPSK is largest at low SNR") == "PASS"
     # 0.2 above BINARY at 9 dB, outside the interval: FAIL, and the point is named
     claims = claims_with([8.0, 5.5, 4.1, 3.2])
-    (mine,) = [c for c in claims if c.claim.startswith("REAL (MAX TARGET) is no worse")]
+    (mine,) = [c for c in claims if c.claim.startswith(f"{REAL_MAX} is no worse")]
     assert mine.status == "FAIL" and "worse at 9 dB (+0.20 > 0.14)" in mine.ours
+
+
+def test_issue_21_targets_pass_fail_and_name_the_failing_points(tmp_path):
+    """Each target checks its own rows, with its own tolerance, and says NOT RUN without data."""
+    pe = [0.0, 0.05, 0.1, 0.15, 0.2, 0.25]
+    ci = [0.05] * len(pe)  # the difference's half-width: 0.0707
+    cols = {
+        "LB": [2.375] * len(pe),
+        "BINARY": [2.40, 2.52, 2.86, 3.30, 4.30, 9.0],  # 2.40 / 2.375: +1.1%
+        "HAMMING (RC)": [2.38, 2.53, 2.89, 3.60, 4.69, 6.5],
+        "HAMMING (HC)": [2.38, 2.52, 2.85, 3.49, 4.47, 6.2],
+        "OPT (HC)": [2.38, 2.52, 2.83, 3.44, 4.38, 6.0],
+    }
+    cols.update({f"{c}_CI95": ci for c in ("BINARY", "HAMMING (RC)", "HAMMING (HC)", "OPT (HC)")})
+    write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe, cols)
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    lb = claims["BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB"]
+    assert lb.status == "PASS" and lb.beyond and "BSC: +1.1% on average" in lb.ours
+    assert claims["BINARY no worse than HAMMING (RC) at p_e 0.05-0.2"].status == "PASS"
+    assert claims["BINARY within 3% of HAMMING (HC) at p_e 0.05-0.2"].status == "PASS"
+    # 3.30 and 4.30 are below OPT (HC) by more than 0.0707, but 9.0 at p_e = 0.25 is not
+    opt = claims["BINARY below OPT (HC) at p_e >= 0.15"]
+    assert opt.status == "FAIL" and "fails at 0.25" in opt.ours
+    assert claims["BINARY below HAMMING (HC) at 0 and 3 dB (AWGN)"].status == "NOT RUN"
+    assert claims["REAL no worse than BINARY at 0 and 3 dB"].ours == "not run"
+    # 2.6 at p_e = 0 is 9.5% above LB
+    write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe,
+                {**cols, "BINARY": [2.6, *cols["BINARY"][1:]]})  # fmt: skip
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    assert claims["BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB"].status == "FAIL"
 
 
 def _coding_out(tmp_path: Path) -> Path:

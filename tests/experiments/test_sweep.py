@@ -27,6 +27,9 @@ from effcomm.experiments.tasks import Task, TaskResult
 GRID_COLS = ["OPT (HC)", "OPT (RC)", "LB"]
 
 
+REAL_MAX = "REAL (MAX TARGET, HAMMING SCOUT)"
+
+
 def _args(out: Path, *extra: str, cols: list[str] = GRID_COLS) -> list[str]:
     """``effcomm reproduce bsc_grid_world`` of ``cols`` into ``out``: the arguments."""
     return [
@@ -425,8 +428,10 @@ def test_every_task_of_the_registry_has_a_hash():
     from effcomm.experiments.store import task_hash
     from effcomm.fidelity import FIDELITIES
     from effcomm.train.guided_robot import REAL_RECIPES
+    from effcomm.train.guided_robot.recipes import SCOUT_RECIPES
 
-    assert {recipe for _, recipe in JOINT_KINDS.values()} <= set(REAL_RECIPES)
+    assert {recipe for _, recipe, _ in JOINT_KINDS.values()} <= set(REAL_RECIPES)
+    assert {scout for _, _, scout in JOINT_KINDS.values()} == set(SCOUT_RECIPES)
     hashes = {
         task_hash(t)
         for fig in REGISTRY.values()
@@ -450,7 +455,7 @@ def test_a_split_column_is_a_task_per_row_in_its_own_folder():
     csv = REGISTRY["awgn_grid_world"].csvs[0]
     cols = {c.name: c for c in csv.columns}
     for name, rows in (("quick", (0, 8)), ("default", tuple(range(len(csv.points))))):
-        tasks = columns.make_tasks(csv, cols["REAL (MAX TARGET)"], 0, FIDELITIES[name], "cpu")
+        tasks = columns.make_tasks(csv, cols[REAL_MAX], 0, FIDELITIES[name], "cpu")
         assert tuple(r for t in tasks for r in t.rows) == rows
         assert all(len(t.rows) == 1 for t in tasks)
         assert (
@@ -574,3 +579,33 @@ def test_without_a_terminal_progress_is_a_few_plain_lines(tmp_path, monkeypatch,
         "fig: 2/2 points, running 0, failed 0",
         "fig: 2/2 points, running 0, failed 0",
     ]
+
+
+def test_a_failure_without_its_error_file_says_so(tmp_path):
+    """After a full disk the error.txt a FAILED line would point at may not exist."""
+    from effcomm.experiments.sweep import Failure
+
+    fail = Failure("bsc_grid_world.csv LB row 2 seed 0", tmp_path, "OSError: No space left")
+    assert str(fail).endswith(f"({tmp_path / 'error.txt'} could not be written)")
+    (tmp_path / "error.txt").write_text("Traceback ...\n")
+    assert str(fail).endswith(f"(see {tmp_path / 'error.txt'})")
+
+
+def test_status_shows_a_corrupt_shared_noiseless_dqn(tmp_path):
+    """A truncated checkpoint of the shared noiseless DQN is seen by ``status`` even though
+    every point that used it is done (issue 24)."""
+    import torch
+
+    from effcomm.experiments.status import SweepStatus, format_status
+    from effcomm.experiments.store import corrupt_shared_runs
+    from effcomm.runs import save_run
+
+    folder = tmp_path / "runs" / "noiseless_dqn" / "quick-s0-delta0"
+    save_run(folder, {"kind": "noiseless"}, {"w": torch.zeros(3)}, {"mean_steps": 2.4})
+    assert corrupt_shared_runs(tmp_path) == []
+    ckpt = folder / "checkpoint.pt"
+    ckpt.write_bytes(ckpt.read_bytes()[:20])
+    (line,) = corrupt_shared_runs(tmp_path)
+    assert line.startswith("runs/noiseless_dqn/quick-s0-delta0: ")
+    text = format_status(SweepStatus(tmp_path, corrupt_shared=[line]))
+    assert f"CORRUPT SHARED {line} (the HAMMING (HC/RC) points" in text
