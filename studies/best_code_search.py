@@ -29,7 +29,7 @@ the rest, the dimension of the rest). Every code's distance profile
 1e-2 (:func:`effcomm.baselines.bounds.sp59_bler`) beside.
 The result of the run below is in studies/README.md ("The best 16-point code in R^7").
 
-    OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python studies/best_code_search.py   # ~5 CPU-minutes
+    OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python studies/best_code_search.py   # ~3 CPU-minutes
 """
 
 from __future__ import annotations
