@@ -8,8 +8,11 @@ import warnings
 import numpy as np
 import pytest
 import torch
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
 from pettingzoo.classic import rps_v2
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test
+from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from effcomm.channels import AWGN, BSC, BurstNoise, Erasure, MultipleAccessAWGN, Noiseless, bpsk
 from effcomm.comm import resolve_topology, with_noisy_comm, with_noisy_comm_aec
@@ -72,8 +75,8 @@ def test_aec_input_is_converted():
     assert set(obs) == {"player_0", "player_1"}
 
 
-def _sl(num_speakers=1, **kw):
-    return speaker_listener_v0.parallel_env(num_speakers=num_speakers, max_cycles=5, **kw)
+def _sl(num_speakers=1, max_cycles=5, **kw):
+    return speaker_listener_v0.parallel_env(num_speakers=num_speakers, max_cycles=max_cycles, **kw)
 
 
 def test_messages_arrive_one_step_late_and_silence_before():
@@ -244,3 +247,126 @@ def test_speaker_listener_rewards_and_validation():
         speaker_listener_v0.parallel_env(num_targets=1)
     with pytest.raises(ValueError, match="4096"):
         speaker_listener_v0.parallel_env(num_speakers=7, num_targets=4)
+
+
+class _Relay(ParallelEnv):
+    """A sender ``a`` that leaves after ``a_steps`` steps and a receiver ``b`` that stays for
+    ``steps``; with a global state, its space, ``max_cycles``, ``render`` and one more attribute."""
+
+    metadata = {"name": "relay", "is_parallelizable": True}  # noqa: RUF012
+    possible_agents = ["a", "b"]  # noqa: RUF012
+
+    def __init__(self, steps=3, a_steps=1):
+        self.max_cycles, self.a_steps = steps, a_steps
+        self.state_space = spaces.Box(0.0, 100.0, (1,), np.float32)
+        self.colour = "blue"
+        self._obs = spaces.Box(0.0, 1.0, (1,), np.float32)
+        self._act = spaces.Discrete(2)
+
+    def observation_space(self, agent):
+        return self._obs
+
+    def action_space(self, agent):
+        return self._act
+
+    def state(self):
+        return np.array([self.t], np.float32)
+
+    def render(self):
+        return f"frame {self.t}"
+
+    def reset(self, seed=None, options=None):
+        self.t, self.agents = 0, ["a", "b"]
+        return {a: np.zeros(1, np.float32) for a in self.agents}, {a: {} for a in self.agents}
+
+    def step(self, actions):
+        self.t += 1
+        obs = {a: np.zeros(1, np.float32) for a in self.agents}
+        done = {a: (a == "a" and self.t >= self.a_steps) or self.t >= self.max_cycles
+                for a in self.agents}  # fmt: skip
+        rew, info = {a: 0.0 for a in self.agents}, {a: {} for a in self.agents}
+        self.agents = [a for a in self.agents if not done[a]]
+        return obs, rew, done, dict.fromkeys(done, False), info
+
+
+def test_pettingzoo_wrapper_passes_the_env_through():
+    base = _Relay(steps=3)
+    env = with_noisy_comm(base, Noiseless(), M=2, topology=[("a", "b")])
+    assert isinstance(env, BaseParallelWrapper) and env.unwrapped is base
+    assert env.observation_spaces == {a: env.observation_space(a) for a in "ab"}
+    assert all(env.observation_spaces[a] is env.observation_space(a) for a in "ab")
+    assert all(env.action_spaces[a] is env.action_space(a) for a in "ab")
+    assert "message" in env.action_spaces["a"].spaces
+    assert env.state_space is base.state_space and env.max_cycles == 3
+    assert env.colour == "blue"
+    env.reset(seed=0)
+    env.step({"a": {"action": 0, "message": [0, 1]}, "b": {"action": 1}})
+    assert env.state().tolist() == [1.0] and env.render() == "frame 1"
+    with pytest.raises(AttributeError):
+        env.no_such_attribute  # noqa: B018
+
+
+def test_max_cycles_of_an_aec_env_passes_through():
+    # rps is an AEC env with max_cycles on its unwrapped env, not on aec_to_parallel's wrapper.
+    env = with_noisy_comm(rps_v2.env(max_cycles=17), BSC(0.1), M=2)
+    assert env.max_cycles == 17
+
+
+def _noise(channel_seed, reset_seed, steps=30):
+    """``speaker_0``'s all-zero-bits message over BSC(0.5), as the listener hears it ``[steps,
+    M]``: with p_e = 0.5 every symbol is a fair coin."""
+    env = with_noisy_comm(_sl(max_cycles=steps), BSC(0.5, seed=channel_seed), M=8)
+    env.reset(seed=reset_seed)
+    act = {"speaker_0": {"action": 0, "message": np.zeros(8, np.int64)},
+           "listener_0": {"action": 0, "message": np.zeros(8, np.int64)}}  # fmt: skip
+    return np.stack([env.step(act)[0]["listener_0"]["received"][0] for _ in range(steps)])
+
+
+def test_a_channel_seed_is_honoured():
+    # Each comparison is of 240 fair coins: equal by chance with probability 2^-240.
+    assert np.array_equal(_noise(1, 5), _noise(1, 5))
+    assert not np.array_equal(_noise(1, 5), _noise(2, 5))  # the channel's seed counts
+    assert not np.array_equal(_noise(1, 5), _noise(1, 6))  # so does the env's
+    assert not np.array_equal(_noise(None, 5), _noise(1, 5))
+    assert np.array_equal(_noise(1, None), _noise(1, None))  # no reset seed: the channel's
+
+
+def test_erasure_over_a_binary_channel_refuses_real_signals():
+    with pytest.raises(ValueError, match=r"signal='real'.*Erasure.* over BSC"):
+        with_noisy_comm(_sl(), Erasure(0.1, inner=BSC(0.1)), M=2, signal="real")
+    with_noisy_comm(_sl(), Erasure(0.1, inner=AWGN(5.0)), M=2, signal="real")  # real: fine
+
+
+def test_mask_tells_a_gone_sender_from_an_erasure():
+    def run(channel):
+        env = with_noisy_comm(_Relay(steps=3, a_steps=1), channel, M=2, topology=[("a", "b")],
+                              mask=True)  # fmt: skip
+        obs, _ = env.reset(seed=0)
+        seen = [obs["b"]]
+        obs, *_ = env.step({"a": {"action": 0, "message": [0, 1]}, "b": {"action": 0}})
+        seen.append(obs["b"])  # a sent, then left
+        obs, *_ = env.step({"b": {"action": 0}})
+        return [*seen, obs["b"]]  # a is gone: nothing sent
+
+    zeros = np.zeros((1, 2), np.float32)
+    clean, erased = run(Noiseless()), run(Erasure(1.0))
+    assert [o["heard"].tolist() for o in clean] == [[0], [1], [0]]
+    assert [o["heard"].tolist() for o in erased] == [[0], [1], [0]]
+    assert np.array_equal(clean[1]["received"], [[1.0, -1.0]])
+    # The erased message and the gone sender deliver the same zeros; only "heard" differs.
+    assert np.array_equal(erased[1]["received"], zeros)
+    assert np.array_equal(erased[2]["received"], zeros)
+    assert erased[1]["heard"][0] != erased[2]["heard"][0]
+    plain = with_noisy_comm(_Relay(), Noiseless(), M=2, topology=[("a", "b")])
+    assert "heard" not in plain.observation_space("b").spaces  # off by default
+
+
+def test_masked_env_conforms():
+    def make():
+        return with_noisy_comm(_sl(num_speakers=2), Erasure(0.3), M=2, mask=True)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        parallel_api_test(make(), num_cycles=30)
+    parallel_seed_test(make, num_cycles=20)
+    assert make().observation_space("listener_0")["heard"].n == 2
