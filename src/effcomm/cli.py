@@ -1,4 +1,5 @@
-"""The ``effcomm`` command line: ``list``, ``reproduce FIGURE|all``, ``status OUT``, ``report OUT``.
+"""The ``effcomm`` command line: ``list``, ``reproduce FIGURE|all``, ``status OUT``, ``report OUT``,
+``train``, ``eval RUN``, ``plot RUN...``.
 
 Bad input exits with status 2 and one line on stderr, without a traceback; a sweep in which some
 points failed exits with status 1 after writing the others; Ctrl-C exits with status 130.
@@ -82,8 +83,13 @@ def _build_parser() -> argparse.ArgumentParser:
         "(writes OUT/bench/encode_decode.json)",
     )
 
-    ev = sub.add_parser("eval", help="re-evaluate a guided-robot run folder (greedy policies)")
-    ev.add_argument("run_dir", help="e.g. results/runs/bsc_grid_world/binary/quick-s0/row2")
+    ev = sub.add_parser(
+        "eval", help="re-evaluate a guided-robot or `effcomm train` run folder (greedy policies)"
+    )
+    ev.add_argument(
+        "run_dir",
+        help="e.g. results/runs/bsc_grid_world/binary/quick-s0/row2, or an `effcomm train` --out",
+    )
     ev.add_argument(
         "--episodes", type=int, default=10_000, help="fresh episodes, 1..10**6 (default 10K)"
     )
@@ -97,9 +103,10 @@ def _build_parser() -> argparse.ArgumentParser:
     cb = sub.add_parser("codebook", help="print and plot the code a channel-coding run learned")
     cb.add_argument("run_dir", help="a run folder, e.g. results/runs/ch_coding_awgn/a2c/quick-s0")
 
-    from effcomm.comm.cli import add_train_parser
+    from effcomm.comm.cli import add_plot_parser, add_train_parser
 
     add_train_parser(sub)
+    add_plot_parser(sub)
     return parser
 
 
@@ -281,6 +288,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise UsageError(str(e)) from None
     if not is_finished(args.run_dir):
         raise RunError(f"{args.run_dir} is not a finished run folder (no readable result.json)")
+    from effcomm.comm.run import is_comm_run
+
+    if is_comm_run(args.run_dir):
+        if args.command == "play":
+            raise RunError(
+                f"{args.run_dir} is an `effcomm train` run; `play` shows guided-robot runs "
+                "(use `effcomm eval` for this one)"
+            )
+        from effcomm.comm.cli import run_eval
+
+        return run_eval(args)
     from effcomm.train.guided_robot import load_trained
 
     run = load_trained(args.run_dir)  # RunError saying what is wrong with the folder
@@ -326,11 +344,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_codebook(args)
         if args.command in ("eval", "play"):
             return _cmd_run(args)
-        if args.command == "train":
-            from effcomm.comm.cli import run_train
+        if args.command in ("train", "plot"):
+            from effcomm.comm.cli import run_plot, run_train
 
             try:
-                return run_train(args)
+                return run_train(args) if args.command == "train" else run_plot(args)
             except ValueError as e:  # bad option values, named by the message
                 raise UsageError(str(e)) from None
         return _cmd_reproduce(args, argv)

@@ -62,7 +62,8 @@ def test_run_folder(tmp_path):
     result = json.loads((tmp_path / "result.json").read_text())
     assert result["eval_episodes"] == 8
     lines = (tmp_path / "metrics.csv").read_text().splitlines()
-    assert lines[0] == "step,return" and len(lines) == 33  # step: the episode, from 1
+    # step: the episode, from 1; return: the mean over agents; then each agent's own.
+    assert lines[0] == "step,return,return/speaker_0,return/listener_0" and len(lines) == 33
     config = json.loads((tmp_path / "config.json").read_text())
     assert config["algo"] == "ddpg" and config["topology"] == [list(LINK[0])]
 

@@ -1,30 +1,42 @@
-"""``effcomm train``: independent learners on any PettingZoo env with noisy communication.
+"""``effcomm train``, ``effcomm eval`` (of train runs) and ``effcomm plot``.
 
 ``effcomm train --env MODULE:FACTORY --channel bsc:0.1|awgn:5|none --algo dqn|ddpg --episodes N
---out DIR``. The lead CLI adds the subcommand with :func:`add_train_parser` and runs it with
-:func:`run_train`; bad input raises ``ValueError`` naming the option.
+--out DIR``: every field of :class:`~effcomm.comm.train.TrainConfig` and
+:class:`~effcomm.comm.learner.LearnerConfig` is a flag (generated from the dataclasses, help from
+their field comments). The lead CLI adds the subcommands with :func:`add_train_parser` and
+:func:`add_plot_parser` and runs them with :func:`run_train`, :func:`run_eval` and
+:func:`run_plot`; bad input raises ``ValueError`` naming the option (the CLI's exit status 2).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib
+import inspect
 import json
-import math
 import os
+import re
+import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from effcomm.channels import Channel, ChannelSpec
 from effcomm.channels.spec import PARSE_HELP
-from effcomm.checks import check_positive, check_seed
+from effcomm.checks import check_seed
 
 __all__ = [
+    "CLI_DEFAULTS",
+    "add_plot_parser",
     "add_train_parser",
+    "config_flags",
     "load_factory",
     "parse_channel",
+    "parse_teams",
     "parse_topology",
+    "run_eval",
+    "run_plot",
     "run_train",
 ]
 
@@ -87,42 +99,202 @@ def _check_out(out: str) -> None:
         raise ValueError(f"--out {out!r} is not a writable directory ({p} is read-only)")
 
 
+def parse_teams(spec: str | None) -> dict[str, list[str]] | None:
+    """``"good=alice_0,bob_0;bad=eve_0"`` -> ``{"good": ["alice_0", "bob_0"], "bad": [...]}``."""
+    if spec is None:
+        return None
+    teams: dict[str, list[str]] = {}
+    for item in str(spec).split(";"):
+        name, sep, members = item.partition("=")
+        agents = [m.strip() for m in members.split(",") if m.strip()]
+        if not sep or not name.strip() or not agents or name.strip() in teams:
+            raise ValueError(
+                f"--teams must be NAME=AGENT,AGENT;NAME=AGENT,... with distinct names, got {spec!r}"
+            )
+        teams[name.strip()] = agents
+    return teams
+
+
+# ---- flags generated from the config dataclasses ------------------------------------------
+#: defaults of the command line that differ from the dataclasses' (checkpoints are on).
+CLI_DEFAULTS: dict[str, Any] = {"checkpoint_every": 500}
+
+
+def _field_docs(cls: type) -> dict[str, str]:
+    """``{field: its "#:" comment}`` from the dataclass's source."""
+    docs: dict[str, str] = {}
+    pending: list[str] = []
+    for line in inspect.getsource(cls).splitlines():
+        line = line.strip()
+        if line.startswith("#:"):
+            pending.append(line[2:].strip())
+            continue
+        m = re.match(r"(\w+)\s*:", line)
+        if m and pending:
+            docs[m.group(1)] = " ".join(pending).replace("``", "")
+        pending = []
+    return docs
+
+
+def _int_tuple(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected integers joined by commas, got {text!r}"
+        ) from None
+
+
+def config_flags() -> list[tuple[str, str, dataclasses.Field]]:
+    """``(flag, owner, field)`` for every field of TrainConfig (owner ``"train"``) and of
+    LearnerConfig (owner ``"learner"``), ``learner`` itself left out."""
+    from effcomm.comm.learner import LearnerConfig
+    from effcomm.comm.train import TrainConfig
+
+    out = []
+    for owner, cls in (("train", TrainConfig), ("learner", LearnerConfig)):
+        for f in dataclasses.fields(cls):
+            if f.name != "learner":
+                out.append(("--" + f.name.replace("_", "-"), owner, f))
+    return out
+
+
+def _add_config_flags(p: argparse.ArgumentParser) -> None:
+    from effcomm.comm.learner import LearnerConfig
+    from effcomm.comm.train import TrainConfig
+
+    docs = {**_field_docs(TrainConfig), **_field_docs(LearnerConfig)}
+    defaults = {**dataclasses.asdict(TrainConfig()), **dataclasses.asdict(LearnerConfig())}
+    group = p.add_argument_group("training settings (TrainConfig and LearnerConfig fields)")
+    for flag, _owner, f in config_flags():
+        default = CLI_DEFAULTS.get(f.name, defaults[f.name])
+        if isinstance(default, tuple):
+            kind: Callable[[str], Any] = _int_tuple
+            shown = ",".join(map(str, default))
+        else:
+            kind, shown = type(default), str(default)
+        group.add_argument(
+            flag,
+            dest=f.name,
+            type=kind,
+            default=default,
+            help=f"{docs.get(f.name, f.name)} (default {shown})",
+        )
+
+
+def _configs(args: argparse.Namespace) -> Any:
+    """The TrainConfig of ``args``; a field's ValueError is re-raised naming its flag."""
+    from effcomm.comm.learner import LearnerConfig
+    from effcomm.comm.train import TrainConfig
+
+    values: dict[str, dict[str, Any]] = {"train": {}, "learner": {}}
+    flags = {}
+    for flag, owner, f in config_flags():
+        values[owner][f.name] = getattr(args, f.name)
+        flags[f.name] = flag
+    try:
+        learner = LearnerConfig(**values["learner"])
+        return TrainConfig(**values["train"], learner=learner)
+    except ValueError as e:
+        msg = str(e)
+        name = re.match(r"\w+", msg)
+        if name and name.group(0) in flags:
+            raise ValueError(flags[name.group(0)] + msg[len(name.group(0)) :]) from None
+        raise ValueError(f"bad training settings: {msg}") from None
+
+
 def add_train_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``train`` subcommand to ``subparsers``; returns its parser."""
     p = subparsers.add_parser(
         "train",
         help="train independent learners on a PettingZoo env with noisy communication",
         description="Wrap MODULE:FACTORY's env with a noisy channel between its agents and train "
-        "one learner per agent (an action head and a message head).",
+        "one learner per agent (an action head and a message head). The run folder --out gets "
+        "config.json, metrics.csv (rewritten at each checkpoint), train_state.pt (the last "
+        "checkpoint, while training), then checkpoint.pt and result.json. Run the same command "
+        "again to resume an interrupted run.",
     )
-    p.add_argument("--env", required=True,
-                   help="MODULE:FACTORY returning a ParallelEnv, e.g. "
-                   "effcomm.envs.speaker_listener_v0:parallel_env")  # fmt: skip
+    p.add_argument(
+        "--env",
+        required=True,
+        help="MODULE:FACTORY returning a ParallelEnv, e.g. "
+        "effcomm.envs.speaker_listener_v0:parallel_env",
+    )
     p.add_argument("--env-kwargs", default="{}", help="JSON keyword arguments of FACTORY")
     p.add_argument("--channel", required=True, help=CHANNEL_HELP)
     p.add_argument("--algo", default="dqn", help="dqn (binary messages) or ddpg (real)")
     p.add_argument("--M", type=int, default=2, help="channel uses per message (default 2)")
-    p.add_argument("--topology", default="broadcast",
-                   help="broadcast (default) or SENDER>RECEIVER,... links")  # fmt: skip
-    p.add_argument("--episodes", type=int, default=2000, help="training episodes (default 2000)")
-    p.add_argument("--num-envs", type=int, default=16, help="parallel env copies (default 16)")
-    p.add_argument("--eval-episodes", type=int, default=500,
-                   help="greedy evaluation episodes (default 500)")  # fmt: skip
-    p.add_argument("--gamma", type=float, default=0.9, help="discount factor (default 0.9)")
-    p.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3)")
-    p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    p.add_argument(
+        "--topology", default="broadcast", help="broadcast (default) or SENDER>RECEIVER,... links"
+    )
+    p.add_argument(
+        "--mask",
+        action="store_true",
+        help="add 'heard' flags to observations (tell a gone sender from an erasure)",
+    )
+    p.add_argument(
+        "--teams",
+        default=None,
+        help="NAME=AGENT,AGENT;NAME=... : report and log each team's return (the "
+        "mean of its members'); every agent's own return is always logged",
+    )
     p.add_argument("--out", default="results/train", help="run folder (default results/train)")
+    p.add_argument(
+        "--force", action="store_true", help="overwrite a finished run in --out (default: refuse)"
+    )
+    p.add_argument("--no-progress", action="store_true", help="print no progress lines")
+    _add_config_flags(p)
     return p
 
 
+class _ProgressPrinter:
+    """Progress of ``effcomm train``: a tqdm bar with the recent return on a terminal, else a
+    plain line at every tenth of the episodes."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.bar: Any = None
+        self.next_line = 0
+
+    def __call__(self, p: Any) -> None:
+        if self.stream.isatty():
+            if self.bar is None:
+                from tqdm import tqdm
+
+                self.bar = tqdm(
+                    total=p.total, initial=p.resumed_from, unit="ep", file=self.stream, desc="train"
+                )
+            self.bar.update(p.episodes - self.bar.n)
+            self.bar.set_postfix(ret=f"{p.recent_return:.3g}", eps=f"{p.epsilon:.2f}")
+            return
+        step = max(1, p.total // 10)
+        if self.next_line == 0:
+            self.next_line = (p.resumed_from // step + 1) * step
+        if p.episodes >= self.next_line or p.episodes == p.total:
+            print(
+                f"episode {p.episodes}/{p.total}: return {p.recent_return:.4g} (mean of the last "
+                f"{min(100, p.episodes)}), epsilon {p.epsilon:.3f}",
+                file=self.stream,
+                flush=True,
+            )
+            while self.next_line <= p.episodes:
+                self.next_line += step
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 def run_train(args: argparse.Namespace) -> int:
-    """Run ``effcomm train`` from parsed ``args``; prints the result, returns the exit status 0.
+    """Run ``effcomm train`` from parsed ``args``; prints the result, returns the exit status
+    (0, or 130 after Ctrl-C with the last checkpoint kept).
 
     Raises:
-        ValueError: naming the bad option.
+        ValueError: naming the bad option, before any training.
     """
-    from effcomm.comm.learner import LearnerConfig
-    from effcomm.comm.train import TrainConfig, train_independent
+    from effcomm.comm.specs import ENV_SPEC_ATTR
+    from effcomm.comm.train import STATE_FILE, train_independent
+    from effcomm.runs import is_finished
 
     factory = load_factory(args.env)
     try:
@@ -134,15 +306,18 @@ def run_train(args: argparse.Namespace) -> int:
     channel = parse_channel(args.channel)
     if args.algo not in ("dqn", "ddpg"):
         raise ValueError(f"--algo must be dqn or ddpg, got {args.algo!r}")
-    for name in ("episodes", "num_envs", "eval_episodes", "M"):
-        if getattr(args, name) < 1:
-            raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if args.M < 1:
+        raise ValueError(f"--M must be >= 1, got {args.M}")
     check_seed("--seed", args.seed)
-    if not (0.0 <= args.gamma <= 1.0) or not math.isfinite(args.gamma):
-        raise ValueError(f"--gamma must be in [0, 1], got {args.gamma}")
-    check_positive("--lr", args.lr)
+    config = _configs(args)
     topology = parse_topology(args.topology)
+    teams = parse_teams(args.teams)
     _check_out(args.out)
+    if is_finished(args.out) and not args.force:
+        raise ValueError(
+            f"--out {args.out!r} holds a finished run; choose another folder, or pass --force "
+            "to overwrite it"
+        )
 
     def env_factory() -> Any:
         try:
@@ -151,20 +326,104 @@ def run_train(args: argparse.Namespace) -> int:
             raise ValueError(f"--env-kwargs do not fit {args.env}: {e}") from None
 
     env_factory.__qualname__ = f"{args.env}(**{env_kwargs})"
-    config = TrainConfig(
-        episodes=args.episodes,
-        num_envs=args.num_envs,
-        eval_episodes=args.eval_episodes,
-        seed=args.seed,
-        learner=LearnerConfig(gamma=args.gamma, lr=args.lr),
-    )
-    result = train_independent(
-        env_factory, channel, args.algo, M=args.M, topology=topology, config=config, out=args.out
-    )
+    setattr(env_factory, ENV_SPEC_ATTR, (args.env, env_kwargs))
+    printer = None if args.no_progress else _ProgressPrinter(sys.stderr)
+    try:
+        result = train_independent(
+            env_factory,
+            channel,
+            args.algo,
+            M=args.M,
+            topology=topology,
+            config=config,
+            out=args.out,
+            teams=teams,
+            mask=args.mask,
+            overwrite=args.force,
+            progress=printer,
+            on_note=lambda line: print(f"note: {line}", file=sys.stderr, flush=True),
+        )
+    except ValueError as e:
+        if "teams" in str(e).split(" ")[0:2] or str(e).startswith("team "):
+            raise ValueError(f"--teams: {e}") from None
+        raise
+    except KeyboardInterrupt:
+        state = Path(args.out) / STATE_FILE
+        kept = (
+            f"the last checkpoint is kept in {state}"
+            if state.exists()
+            else "no checkpoint was reached yet"
+        )
+        print(
+            f"effcomm: interrupted; {kept}: run the same command again to resume", file=sys.stderr
+        )
+        return 130
+    finally:
+        if printer is not None:
+            printer.close()
     est = result.eval_return
     print(
         f"greedy return {est.value:.4g} +- {est.ci95:.2g} over {est.n} episodes "
-        f"({args.channel}, {args.algo}, {args.episodes} training episodes, {result.wall_s:.1f} s)"
+        f"({args.channel}, {args.algo}, {config.episodes} training episodes, "
+        f"{result.wall_s:.1f} s)"
     )
+    for kind, table in (("agent", result.eval_agent_returns), ("team", result.eval_team_returns)):
+        for name, e in table.items():
+            print(f"  {kind} {name}: {e.value:.4g} +- {e.ci95:.2g}")
     print(f"run folder: {args.out}")
+    return 0
+
+
+def run_eval(args: argparse.Namespace) -> int:
+    """``effcomm eval RUN`` for a run of ``effcomm train``: greedy returns of fresh episodes
+    (``args.episodes``, ``args.seed``, validated by the caller)."""
+    from effcomm.comm.run import load_run
+
+    run = load_run(args.run_dir)
+    stats = run.evaluate(args.episodes, args.seed)
+    m = stats.pop("return")
+    print(f"{args.run_dir}: return {m.value:.4g} +- {m.ci95:.2g} (95% CI) over {m.n} episodes")
+    for name, e in stats.items():
+        print(f"  {name}: {e.value:.4g} +- {e.ci95:.2g}")
+    return 0
+
+
+def add_plot_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``plot`` subcommand to ``subparsers``; returns its parser."""
+    p = subparsers.add_parser(
+        "plot",
+        help="learning curves of `effcomm train` runs, 95%% intervals across seeds",
+        description="Draw the learning curves of RUN folders (metrics.csv): runs whose settings "
+        "differ only in --seed are one curve, with the 95%% t-interval across them.",
+    )
+    p.add_argument("runs", nargs="+", metavar="RUN", help="run folders of `effcomm train`")
+    p.add_argument(
+        "--out",
+        default="learning_curves.png",
+        help="the PNG (default learning_curves.png); its data goes beside it as .csv",
+    )
+    p.add_argument(
+        "--metric",
+        default="return",
+        help="a metrics.csv column: return (default), return/AGENT, team/TEAM",
+    )
+    p.add_argument(
+        "--window",
+        type=int,
+        default=None,
+        help="episodes per averaging window (default: the shortest run / 50)",
+    )
+    return p
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    """Run ``effcomm plot``; prints the paths written."""
+    from effcomm.comm.plot import plot_runs
+
+    if args.window is not None and args.window < 1:
+        raise ValueError(f"--window must be an integer >= 1, got {args.window}")
+    _check_out(str(Path(args.out).parent) if str(Path(args.out).parent) else ".")
+    png, data = plot_runs(args.runs, args.out, args.metric, args.window)
+    print(f"PNG: {png}")
+    print(f"CSV: {data}")
     return 0

@@ -33,8 +33,9 @@ from effcomm.agents.dqn import DQN, DQNConfig
 from effcomm.agents.exploration import epsilon_greedy
 from effcomm.agents.noise import GaussianNoise
 from effcomm.agents.replay import ReplayBuffer
-from effcomm.checks import check_learning_config
+from effcomm.checks import check_learning_config, check_positive
 from effcomm.envs.guided_robot import message_index_to_symbols
+from effcomm.runs import capture_state, restore_state
 
 __all__ = ["BoundedDDPG", "IndependentLearner", "Learner", "LearnerConfig", "flatten_obs"]
 
@@ -94,11 +95,16 @@ class LearnerConfig:
     noise_std: float = 0.5
 
     def __post_init__(self) -> None:
-        if not self.lr > 0:
-            raise ValueError(f"lr must be > 0, got {self.lr!r}")
+        check_positive("lr", self.lr)
         check_learning_config(self)
-        if not self.noise_std >= 0:
-            raise ValueError(f"noise_std must be >= 0, got {self.noise_std!r}")
+        check_positive("noise_std", self.noise_std, allow_zero=True)
+        hidden = self.hidden
+        if (
+            not isinstance(hidden, tuple)
+            or not hidden
+            or not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in hidden)
+        ):
+            raise ValueError(f"hidden must be a non-empty tuple of ints >= 1, got {hidden!r}")
 
 
 class Learner(Protocol):
@@ -319,3 +325,39 @@ class IndependentLearner:
     def state_dict(self) -> dict[str, Any]:
         """``{head: state_dict}`` of the networks."""
         return {name: head.state_dict() for name, head in self.heads.items()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Load the networks of :meth:`state_dict` (a run folder's ``checkpoint.pt`` entry).
+
+        Raises:
+            ValueError: when the heads differ (another game, ``M`` or ``algo``).
+        """
+        if set(state) != set(self.heads):
+            raise ValueError(
+                f"state has heads {sorted(state)}, this learner has {sorted(self.heads)}"
+            )
+        for name, head in self.heads.items():
+            try:
+                head.load_state_dict(state[name])
+            except RuntimeError as e:  # shape mismatch
+                raise ValueError(f"head {name!r} does not fit the state ({e})") from None
+
+    def training_state(self) -> dict[str, Any]:
+        """Everything training changes: networks, optimisers and replays (for a checkpoint;
+        loadable with ``torch.load(..., weights_only=True)``)."""
+        heads = {}
+        for name, head in self.heads.items():
+            optims = {k: v.state_dict() for k, v in vars(head).items()
+                      if isinstance(v, torch.optim.Optimizer)}  # fmt: skip
+            heads[name] = {"net": head.state_dict(), "optim": optims}
+        return {"heads": heads, "replays": {k: capture_state(r) for k, r in self.replays.items()}}
+
+    def load_training_state(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`training_state` in place, into a learner built the same way."""
+        for name, entry in state["heads"].items():
+            head = self.heads[name]
+            head.load_state_dict(entry["net"])
+            for k, opt_state in entry["optim"].items():
+                getattr(head, k).load_state_dict(opt_state)
+        for name, entry in state["replays"].items():
+            restore_state(self.replays[name], entry)
