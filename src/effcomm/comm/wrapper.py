@@ -24,7 +24,7 @@ The wrapper is a PettingZoo ``BaseParallelWrapper``: ``state()``, ``state_space`
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import gymnasium
 import numpy as np
@@ -37,6 +37,12 @@ from pettingzoo.utils.wrappers import BaseParallelWrapper
 from effcomm.channels.base import Channel, bpsk, power_normalize
 from effcomm.comm.topology import Topology, TopologySpec, resolve_topology
 from effcomm.seeding import sequence_seed
+
+if TYPE_CHECKING:
+    from effcomm.comm.flat import FlatNoisyCommEnv
+
+if TYPE_CHECKING:
+    from effcomm.comm.flat import FlatNoisyCommEnv
 
 __all__ = ["NoisyCommParallelEnv", "with_noisy_comm", "with_noisy_comm_aec"]
 
@@ -351,11 +357,15 @@ def with_noisy_comm(
     signal: Signal = "binary",
     topology: TopologySpec = "broadcast",
     mask: bool = False,
-) -> NoisyCommParallelEnv:
+    flatten: bool = False,
+) -> NoisyCommParallelEnv | FlatNoisyCommEnv:
     """``env`` with noisy communication between its agents: a :class:`NoisyCommParallelEnv`.
 
     An ``AECEnv`` is first turned into a parallel one with PettingZoo's ``aec_to_parallel``.
-    See :class:`NoisyCommParallelEnv` for the arguments, spaces and timing.
+    See :class:`NoisyCommParallelEnv` for the arguments, spaces and timing. ``flatten=True``
+    wraps the result in a :class:`~effcomm.comm.flat.FlatNoisyCommEnv`: flat ``Box``
+    observations and ``Discrete`` / ``MultiDiscrete`` / ``Box`` actions, which SuperSuit and
+    Stable-Baselines3 take.
 
     Examples:
         >>> from pettingzoo.classic import rps_v2
@@ -369,7 +379,14 @@ def with_noisy_comm(
         env = aec_to_parallel(env)
     if not isinstance(env, ParallelEnv):
         raise ValueError(f"env must be a PettingZoo ParallelEnv or AECEnv, got {env!r}")
-    return NoisyCommParallelEnv(env, channel, M, signal, topology, mask)
+    if not isinstance(flatten, bool):
+        raise ValueError(f"flatten must be True or False, got {flatten!r}")
+    wrapped = NoisyCommParallelEnv(env, channel, M, signal, topology, mask)
+    if flatten:
+        from effcomm.comm.flat import FlatNoisyCommEnv
+
+        return FlatNoisyCommEnv(wrapped)
+    return wrapped
 
 
 def with_noisy_comm_aec(
@@ -379,10 +396,11 @@ def with_noisy_comm_aec(
     signal: Signal = "binary",
     topology: TopologySpec = "broadcast",
     mask: bool = False,
+    flatten: bool = False,
 ) -> AECEnv:
     """The AEC counterpart of :func:`with_noisy_comm`: ``parallel_to_aec`` of its result.
 
     Agents act in turn within a cycle; the environment and the channel advance once all live
     agents have acted, so messages still arrive one cycle late.
     """
-    return parallel_to_aec(with_noisy_comm(env, channel, M, signal, topology, mask))
+    return parallel_to_aec(with_noisy_comm(env, channel, M, signal, topology, mask, flatten))
