@@ -367,3 +367,57 @@ def test_cli_help_lists_generated_flags():
     )
     assert proc.returncode == 0
     assert "--eps-decay-episodes" in proc.stdout and "minibatch size" in proc.stdout
+
+
+def test_ctrl_c_keeps_the_checkpoint_and_says_how_to_resume(tmp_path, capsys, monkeypatch):
+    import effcomm.comm.train as train_module
+
+    def interrupted(*args, out, **kwargs):
+        (Path(out) / "train_state.pt").parent.mkdir(parents=True, exist_ok=True)
+        (Path(out) / "train_state.pt").write_bytes(b"")  # as a checkpoint would be there
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(train_module, "train_independent", interrupted)
+    out = tmp_path / "run"
+    assert main(["train", *ENV, "--channel", "none", "--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert "the last checkpoint is kept in" in err and "run the same command again" in err
+
+
+class _Tty:
+    """A stream that says it is a terminal."""
+
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_progress_bar_on_a_terminal_and_lines_otherwise():
+    from effcomm.comm.cli import _ProgressPrinter
+    from effcomm.comm.train import Progress
+
+    tty = _Tty()
+    bar = _ProgressPrinter(tty)
+    for k in (10, 20):
+        bar(Progress(k, 20, 1.5, 0.3))
+    bar.close()
+    assert "ret=1.5" in tty.text and "20/20" in tty.text
+
+    class Plain(_Tty):
+        def isatty(self):
+            return False
+
+    plain = Plain()
+    lines = _ProgressPrinter(plain)
+    for k in range(1, 101):
+        lines(Progress(k, 100, 2.0, 0.1))
+    # one plain line at every tenth of the episodes, nothing else
+    assert plain.text.count("\n") == 10 and "episode 100/100: return 2" in plain.text
