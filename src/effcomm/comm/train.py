@@ -429,6 +429,9 @@ def train_independent(
         for lr in agents.values()
     )
 
+    if not resumable and cfg.checkpoint_every and out_dir is not None:
+        lacking = sorted(a for a, lr in agents.items() if not hasattr(lr, "training_state"))
+        note(f"no checkpoints: the learners of {lacking} have no training_state()")
     metrics = ckpt = None
     records: list[Record] = []
     first_segment = 0
