@@ -31,8 +31,6 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
-from effcomm.comm.wrapper import NoisyCommParallelEnv
-
 __all__ = ["FlatNoisyCommEnv"]
 
 
@@ -49,14 +47,15 @@ class FlatNoisyCommEnv(BaseParallelWrapper):
     docstring).
 
     Args:
-        env: the wrapped env (``with_noisy_comm(..., flatten=False)``).
+        env: a :class:`~effcomm.comm.wrapper.NoisyCommParallelEnv` (``with_noisy_comm(...,
+            flatten=False)``; not imported here: the wrapper module imports this one).
 
     Raises:
         ValueError: for an action space and message kind without a flat form, naming the agent.
     """
 
-    def __init__(self, env: NoisyCommParallelEnv) -> None:
-        if not isinstance(env, NoisyCommParallelEnv):
+    def __init__(self, env: Any) -> None:
+        if type(env).__name__ != "NoisyCommParallelEnv":
             raise ValueError(f"env must be a NoisyCommParallelEnv, got {env!r}")
         super().__init__(env)
         self.possible_agents = list(env.possible_agents)
