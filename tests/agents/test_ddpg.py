@@ -194,3 +194,39 @@ def test_ddpg_candidate_options_name_themselves():
     ]:
         with pytest.raises(ValueError, match=name):
             DDPGConfig(**kwargs)
+
+
+def _ddpg_member_state(ddpg: DDPG, k: int) -> list[Tensor]:
+    """Member ``k``'s slice of every network (online and target) and of both Adam states."""
+    out = [p[k].detach().clone() for p in ddpg.parameters()]
+    for opt in (ddpg.actor_opt, ddpg.critic_opt):
+        for group in opt.param_groups:
+            for p in group["params"]:
+                st = opt.state[p]
+                out += [st["exp_avg"][k].clone(), st["exp_avg_sq"][k].clone()]
+    return out
+
+
+@pytest.mark.parametrize(
+    "kw", [{}, {"candidates": 4, "max_target": True, "action_layer": 1}], ids=["paper", "options"]
+)
+def test_ddpg_frozen_member_is_bit_identical_while_the_others_learn(kw):
+    gen = torch.Generator().manual_seed(0)
+    ddpg = DDPG(6, 3, DDPGConfig(hidden=(8, 8), **kw), num_models=3, generator=gen)
+
+    def batch():
+        obs = torch.randn(3, 5, 6, generator=gen)
+        m = ddpg.message(obs, noise=torch.randn(3, 5, 3, generator=gen)).detach()
+        return obs, m, torch.randn(3, 5, generator=gen), obs.roll(1, 1), torch.zeros(3, 5) > 0
+
+    for _ in range(3):  # momentum in every member first
+        ddpg.update(*batch(), generator=gen)
+    frozen, moving = _ddpg_member_state(ddpg, 2), _ddpg_member_state(ddpg, 0)
+    for _ in range(3):
+        ddpg.update(*batch(), generator=gen, active=torch.tensor([True, True, False]))
+    assert all(torch.equal(a, b) for a, b in zip(frozen, _ddpg_member_state(ddpg, 2), strict=True))
+    changed = [not torch.equal(a, b) for a, b in zip(moving, _ddpg_member_state(ddpg, 0),
+                                                     strict=True)]  # fmt: skip
+    assert all(changed)
+    assert ddpg.actor_opt.member_steps().tolist() == [6.0, 6.0, 3.0]
+    assert ddpg.critic_opt.member_steps().tolist() == [6.0, 6.0, 3.0]

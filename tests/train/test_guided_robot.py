@@ -10,6 +10,7 @@ import torch
 from torch import Tensor
 
 from effcomm.agents.ddpg import DDPGConfig
+from effcomm.agents.dqn import DQNConfig
 from effcomm.agents.exploration import EpsilonSchedule
 from effcomm.baselines import lower_bound
 from effcomm.channels import ChannelSpec
@@ -30,6 +31,9 @@ from effcomm.train.guided_robot import (
     train_joint,
     train_noiseless_dqn,
 )
+from effcomm.train.guided_robot.joint import JointLearners
+from effcomm.train.guided_robot.loop import run_training
+from effcomm.train.guided_robot.noiseless import NoiselessLearners
 
 torch.set_num_threads(1)
 
@@ -541,3 +545,51 @@ def test_the_scout_learns_in_the_paper_s_recipe_and_not_in_the_hamming_scout_s(s
         assert (train["train_scout"], train["scout_init_code"]) == (True, None)
     else:
         assert (train["train_scout"], train["scout_init_code"]) == (False, "hamming-hc")
+
+
+# ------------------------------------------- the paper's schedule: per-member credit and freeze
+def _paper_schedule(**kw):
+    """The paper's schedule (one env, one update per finished episode) on a tiny grid."""
+    return {"L": 3, "t_max": 30, "num_envs": 1, "learning_starts": 1, "history_every": 10,
+            "updates_per_episode": 1.0, "updates_per_step": 0.0, **kw}  # fmt: skip
+
+
+def test_paper_schedule_gives_each_noiseless_member_its_own_episodes_of_updates():
+    # delta = 0.5 makes member 1's episodes longer: the members finish at different rates.
+    small = DQNConfig(hidden=(16,), batch_size=16)
+    cfg = NoiselessConfig(deltas=(0.0, 0.5), episodes=40, dqn=small, **_paper_schedule())
+    gen = torch.Generator().manual_seed(0)
+    learners = NoiselessLearners(cfg, gen)
+    trained = run_training(cfg, learners, gen)
+    assert learners.dqn.optimizer.member_steps().tolist() == [40.0, 40.0]
+    assert trained.updates > 40  # the members' updates did not all fall on the same steps
+
+
+@pytest.mark.parametrize("guide", ["binary", "real"])
+def test_paper_schedule_freezes_each_joint_member_and_scout_on_its_own_count(guide):
+    kind = "bsc" if guide == "binary" else "awgn"
+    ch = (ChannelSpec(kind, p_e=0.0), ChannelSpec(kind, p_e=0.3)) if guide == "binary" else (
+        ChannelSpec(kind, snr_db=20.0), ChannelSpec(kind, snr_db=-5.0))  # fmt: skip
+    small = DQNConfig(hidden=(16,), batch_size=16)
+    cfg = JointConfig(guide=guide, channels=ch, M=3, episodes=30, scout_delay_episodes=10,
+                      scout_target="guide", guide_dqn=small, scout=small,
+                      guide_ddpg=DDPGConfig(hidden=(16,), batch_size=16),
+                      **_paper_schedule())  # fmt: skip
+    gen = torch.Generator().manual_seed(0)
+    learners = JointLearners(cfg, gen)
+    run_training(cfg, learners, gen)
+    guide_opts = [o for o, _ in learners.optimizers()[:-1]]
+    for opt in guide_opts:
+        assert opt.member_steps().tolist() == [30.0, 30.0]
+    # the scout learns from the update of its member's 10th episode on: 21 updates each
+    assert learners.scout.optimizer.member_steps().tolist() == [21.0, 21.0]
+
+
+def test_interrupted_paper_schedule_resumes_bit_for_bit_with_per_member_credit(tmp_path):
+    # half an update per episode: the members' credits carry fractions across the checkpoint
+    cfg = NoiselessConfig(deltas=(0.0, 0.5), episodes=80,
+                          dqn=DQNConfig(hidden=(16,), batch_size=16),
+                          **_paper_schedule(updates_per_episode=0.5))  # fmt: skip
+    whole, resumed = _interrupted_then_resumed(train_noiseless_dqn, cfg, tmp_path)
+    assert _same_weights(whole.q, resumed.q)
+    assert whole.updates == resumed.updates

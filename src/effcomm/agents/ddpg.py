@@ -24,6 +24,7 @@ import torch
 from torch import Tensor, nn
 
 from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD, EnsembleMLP, soft_update
+from effcomm.agents.optim import EnsembleAdam
 from effcomm.channels.base import bpsk, power_normalize
 from effcomm.checks import check_learning_config
 
@@ -152,8 +153,8 @@ class DDPG(nn.Module):
             critic_params = [*self.critic_obs.parameters(), *self.critic.parameters()]
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.actor_lr, foreach=True)
-        self.critic_opt = torch.optim.Adam(critic_params, lr=c.critic_lr, foreach=True)
+        self.actor_opt = EnsembleAdam(self.actor.parameters(), num_models, lr=c.actor_lr)
+        self.critic_opt = EnsembleAdam(critic_params, num_models, lr=c.critic_lr)
 
     @property
     def num_models(self) -> int:
@@ -244,21 +245,30 @@ class DDPG(nn.Module):
         next_obs: Tensor,
         done: Tensor,
         generator: torch.Generator | None = None,
+        active: Tensor | None = None,
     ) -> tuple[Tensor, Tensor]:
         """One critic step, one actor step (through the updated critic), soft target updates.
 
         With ``config.candidates`` the actor's loss adds, for each sample whose best candidate
         word ``w`` (:meth:`best_words`, drawn from ``generator``) beats its message under the
-        critic, ``mean_i (mu(o)_i - w_i)^2``.
+        critic, ``mean_i (mu(o)_i - w_i)^2``. ``active``: optional ``[K]`` bool; models where it
+        is False are frozen (actor, critic, their targets and Adam states exactly unchanged; the
+        same words are drawn from ``generator`` either way).
 
         Returns:
             ``[K]`` critic and policy losses, detached.
         """
+        if active is not None and bool(active.all()):
+            active = None
+
+        def total(loss: Tensor) -> Tensor:
+            return loss.sum() if active is None else (loss * active).sum()
+
         y = self.td_target(reward, next_obs, done, generator)
         critic_loss = (y - self.value(obs, message)).pow(2).mean(dim=1)
         self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.sum().backward()
-        self.critic_opt.step()
+        total(critic_loss).backward()
+        self.critic_opt.step(active=active)
         # The critic's parameters get gradients from the policy loss too; only the actor steps.
         m = self.message(obs)
         q_m = self.value(obs, m)
@@ -269,10 +279,11 @@ class DDPG(nn.Module):
             better = (q_w > q_m.detach()).float()  # [K, B]
             actor_loss = actor_loss + (better * (m - w).pow(2).mean(-1)).mean(dim=1)
         self.actor_opt.zero_grad(set_to_none=True)
-        actor_loss.sum().backward()
-        self.actor_opt.step()
-        soft_update(self.critic_target, self.critic, self.config.tau)
+        total(actor_loss).backward()
+        self.actor_opt.step(active=active)
+        tau = self.config.tau
+        soft_update(self.critic_target, self.critic, tau, active)
         if self.config.action_layer == 1:
-            soft_update(self.critic_obs_target, self.critic_obs, self.config.tau)
-        soft_update(self.actor_target, self.actor, self.config.tau)
+            soft_update(self.critic_obs_target, self.critic_obs, tau, active)
+        soft_update(self.actor_target, self.actor, tau, active)
         return critic_loss.detach(), policy_loss.detach()

@@ -4,7 +4,9 @@ Every network here is an :class:`~effcomm.agents.nets.EnsembleMLP`: ``K`` indepe
 weights are stacked on a leading model dimension, so a forward pass of all of them is one batched
 matmul per layer (``torch.baddbmm``). ``K = 1`` is one ordinary DQN; ``K > 1`` trains, e.g., every
 point of a channel sweep at once. The losses are summed over models, so each model's gradient (and
-its Adam state, which is elementwise) is exactly what it would get trained alone.
+its Adam state, which is elementwise) is exactly what it would get trained alone. An update can
+leave members out (``active``): their weights, targets and Adam state
+(:class:`~effcomm.agents.optim.EnsembleAdam`) stay exactly as they are.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from torch import Tensor, nn
 
 from effcomm.agents.exploration import epsilon_greedy
 from effcomm.agents.nets import PAPER_HIDDEN, PAPER_INIT_STD, EnsembleMLP, soft_update
+from effcomm.agents.optim import EnsembleAdam
 from effcomm.checks import check_learning_config
 
 __all__ = ["DQN", "DQNConfig"]
@@ -56,7 +59,7 @@ class DQNConfig:
 
 
 class DQN(nn.Module):
-    """``K`` deep Q-networks with target networks and one Adam optimiser.
+    """``K`` deep Q-networks with target networks and one Adam optimiser (per-member steps).
 
     Args:
         obs_dim: observation features.
@@ -81,7 +84,7 @@ class DQN(nn.Module):
             num_models, obs_dim, num_actions, self.config.hidden, self.config.init_std, generator
         )
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
-        self.optimizer = torch.optim.Adam(self.q.parameters(), lr=self.config.lr, foreach=True)
+        self.optimizer = EnsembleAdam(self.q.parameters(), num_models, lr=self.config.lr)
 
     @property
     def num_models(self) -> int:
@@ -147,17 +150,19 @@ class DQN(nn.Module):
         """One gradient step on :meth:`loss` (summed over models), then the soft target update.
 
         Args:
-            active: optional ``[K]`` bool; models where it is False get a zero gradient (a model
-                that has never been active does not move at all: Adam's step is 0/(0 + eps)).
+            active: optional ``[K]`` bool; models where it is False are frozen: their online and
+                target weights and their Adam state are left exactly unchanged.
             target: optional ``[K, B]`` regression target (see :meth:`loss`).
 
         Returns:
             ``[K]`` detached losses before the step.
         """
+        if active is not None and bool(active.all()):
+            active = None
         loss = self.loss(obs, action, reward, next_obs, done, target)
         total = loss.sum() if active is None else (loss * active).sum()
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()
-        self.optimizer.step()
-        soft_update(self.q_target, self.q, self.config.tau)
+        self.optimizer.step(active=active)
+        soft_update(self.q_target, self.q, self.config.tau, active)
         return loss.detach()

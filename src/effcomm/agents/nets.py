@@ -158,6 +158,18 @@ class EnsembleMLP(nn.Module):
 
 
 @torch.no_grad()
-def soft_update(target: nn.Module, online: nn.Module, tau: float) -> None:
-    """Paper eq. target_update: ``theta^- <- tau theta + (1 - tau) theta^-``."""
-    torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), tau)
+def soft_update(
+    target: nn.Module, online: nn.Module, tau: float, active: Tensor | None = None
+) -> None:
+    """Paper eq. target_update: ``theta^- <- tau theta + (1 - tau) theta^-``.
+
+    ``active``: optional ``[K]`` bool over the leading model dimension of ensemble networks;
+    where it is False the target's slice is left exactly as it is.
+    """
+    targets, onlines = list(target.parameters()), list(online.parameters())
+    if active is None or bool(active.all()):
+        torch._foreach_lerp_(targets, onlines, tau)
+        return
+    for t, o in zip(targets, onlines, strict=True):
+        keep = active.to(t.device).view(-1, *([1] * (t.dim() - 1)))  # [K, 1, ...]
+        t.copy_(torch.where(keep, torch.lerp(t, o, tau), t))

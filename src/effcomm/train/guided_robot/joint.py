@@ -182,12 +182,14 @@ class JointLearners:
             len(self.sbuf) >= 1 or not c.train_scout
         )
 
-    def update(self, episodes: Tensor) -> None:
+    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
         c, gen, table = self.c, self.gen, self.obs_table
         b = self.gbuf.sample(self.guide_batch, gen)
         self.guide.update(table[b["q"]], b["action"], b["reward"], table[b["next_q"]],
-                          b["done"], **self.guide_rng)  # fmt: skip
+                          b["done"], **self.guide_rng, active=active)  # fmt: skip
         scout_on = (episodes >= c.scout_delay_episodes) & c.train_scout  # [K], per member
+        if active is not None:
+            scout_on &= active
         if not bool(scout_on.any()):
             return
         s = self.sbuf.sample(c.scout.batch_size, gen)

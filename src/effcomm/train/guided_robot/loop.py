@@ -11,18 +11,29 @@ batched matmul per layer, and there is no Python loop over episodes.
 - **Epsilon** follows the paper's schedule in *finished episodes*: after each vector step a
   member's counter grows by the number of its episodes that ended, and
   ``epsilon = eps_end + (eps_0 - eps_end) exp(-episodes / lambda)`` is per member.
-- **Updates**: a credit grows by ``updates_per_episode`` per finished episode (the mean over the
-  members) plus ``updates_per_step`` per vector step; whenever it reaches 1 every agent of every
-  member takes one gradient step on its own minibatch and soft-updates its target. With
-  ``num_envs = 1, updates_per_episode = 1, updates_per_step = 0`` this is exactly the paper's
-  schedule. Large-batch settings use ``updates_per_step`` (a fixed update-to-data ratio).
+- **Updates, per episode** (``updates_per_episode > 0``, the paper's schedule): each member has
+  its own credit, which grows by ``updates_per_episode`` per episode *it* finished (and by
+  ``updates_per_step`` per vector step) until it has finished ``episodes``. An update step takes
+  every member whose credit reached 1 (one gradient step of each of its agents on its own
+  minibatch, then its soft target update) and leaves the others frozen: their weights, targets
+  and Adam states do not change (:class:`~effcomm.agents.optim.EnsembleAdam`). So each member
+  makes exactly ``updates_per_episode`` updates per episode of its own, and stops learning at
+  its own ``episodes``: its env keeps stepping with the others (they step together), but
+  nothing it plays then changes it. With ``num_envs = 1, updates_per_episode = 1,
+  updates_per_step = 0`` this is the paper's schedule for every member: one update per its
+  own episode, 500K episodes of its own.
+- **Updates, per step** (``updates_per_episode = 0``, the large-batch budgets): one credit grows
+  by ``updates_per_step`` per vector step (a fixed update-to-data ratio); whenever it reaches 1
+  every member updates. The members step and update together until the budget is spent.
 - **Learning rates** follow a cosine from their configured value to ``lr_final_ratio`` times it
   over the budget (1: constant, the paper).
 - **Budget**: training stops once every member has finished ``episodes`` episodes, or has made
   ``env_steps`` env steps (all members step together, so they all make the same number), or
-  after ``max_seconds``.
+  after ``max_seconds``. The learning-rate cosine and the ``budget_used`` metric follow the
+  members' mean.
 - **Checkpoints**: the whole state (the learners', the envs', the generator, the loop's
-  counters) is saved periodically and resumed bit for bit on CPU.
+  counters, the members' credits among them) is saved periodically and resumed bit for bit on
+  CPU.
 
 A trainer supplies its agents as a :class:`Learners`; :func:`run_training` is the loop.
 """
@@ -112,8 +123,9 @@ class Learners(Protocol):
     def ready(self) -> bool:
         """Whether the replays hold enough to update."""
 
-    def update(self, episodes: Tensor) -> None:
-        """One gradient step of every agent of every member."""
+    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
+        """One gradient step of every agent of the members where ``active: [K]`` (bool) is True
+        (None: every member); the others are left exactly as they are."""
 
     def state(self) -> dict[str, Any]:
         """The learners' training state (networks, optimisers, replays, noise)."""
@@ -156,6 +168,20 @@ def _budget_spent(c: TrainingSchedule, rec: Recorder, env_steps: int, elapsed: f
     return c.max_seconds is not None and elapsed >= c.max_seconds
 
 
+def _per_member_credit(
+    c: TrainingSchedule, credit: Tensor, before: Tensor, after: Tensor
+) -> tuple[Tensor, int]:
+    """Grow the members' ``credit: [K]`` (float64, in place) by the episodes each finished
+    within its budget (``before``, ``after``: ``[K]`` finished episodes around the vector
+    step), take its whole updates out: ``([K] updates per member, their max)``."""
+    learning = before < c.episodes  # [K], members that had not yet finished their episodes
+    counted = after.clamp(max=c.episodes) - before.clamp(max=c.episodes)
+    credit += c.updates_per_episode * counted.double() + c.updates_per_step * learning.double()
+    n_up = credit.floor()
+    credit -= n_up
+    return n_up, int(n_up.max())
+
+
 def run_training(
     c: TrainingSchedule,
     learners: Learners,
@@ -181,7 +207,10 @@ def run_training(
     """
     K, N = len(learners.envs), c.num_envs
     rec = Recorder(K, c.history_every)
-    credit, updates, steps = 0.0, 0, 0
+    per_member = c.updates_per_episode > 0
+    # per member ([K], float64) under the paper's schedule; one float under updates_per_step
+    credit: Tensor | float = torch.zeros(K, dtype=torch.float64) if per_member else 0.0
+    updates, steps = 0, 0
     start = time.perf_counter()
 
     def snapshot(seconds: float) -> Any:
@@ -206,23 +235,34 @@ def run_training(
         if metrics is not None and saved["metrics"] is not None:
             metrics.load_state(saved["metrics"])
         credit, updates, steps = saved["credit"], saved["updates"], saved["steps"]
+        if per_member:  # a float from before per-member credit: every member had it
+            credit = torch.as_tensor(credit, dtype=torch.float64).expand(K).clone()
         start -= saved["seconds"]
     opts = learners.optimizers()
     while True:
         eps = c.epsilon(rec.total)  # [K]
         ep_len = learners.step(eps, rec.total)  # [K, N]
         steps += 1
-        finished = rec.add(ep_len)
-        credit += c.updates_per_step + c.updates_per_episode * float(finished.double().mean())
-        n_up = int(credit)
-        credit -= n_up
+        before = rec.total.clone()
+        rec.add(ep_len)
+        member_up = None
+        if isinstance(credit, Tensor):
+            member_up, n_up = _per_member_credit(c, credit, before, rec.total)
+        else:
+            credit += c.updates_per_step
+            n_up = int(credit)
+            credit -= n_up
         frac = budget_fraction(
             c, float(rec.total.double().mean()), time.perf_counter() - start, steps * N
         )
         _set_lr(opts, c.lr_final_ratio, frac)
         if learners.ready():
-            for _ in range(n_up):
-                learners.update(rec.total)
+            for j in range(n_up):
+                if member_up is None:
+                    learners.update(rec.total)
+                else:
+                    active = member_up > j  # [K]
+                    learners.update(rec.total, None if bool(active.all()) else active)
                 updates += 1
         mean_total = float(rec.total.double().mean())
         recorded = rec.maybe_record(mean_total)

@@ -65,10 +65,10 @@ class NoiselessLearners:
     def ready(self) -> bool:
         return len(self.buf) >= max(self.c.learning_starts, 1)
 
-    def update(self, episodes: Tensor) -> None:
+    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
         b = self.buf.sample(self.c.dqn.batch_size, self.gen)
         t = self.obs_table
-        self.dqn.update(t[b["q"]], b["action"], b["reward"], t[b["next_q"]], b["done"])
+        self.dqn.update(t[b["q"]], b["action"], b["reward"], t[b["next_q"]], b["done"], active)
 
     def state(self) -> dict[str, Any]:
         return {"dqn": self.dqn.state_dict(), "optimizer": self.dqn.optimizer.state_dict(),
