@@ -1,0 +1,62 @@
+"""The paper's weight initialisation, N(0, 10^-2), read two ways: standard deviation 0.01
+(``PAPER_INIT_STD``, the library's default) or variance 0.01 (standard deviation 0.1). Trains
+the `paper`-fidelity BINARY team (the paper's algorithm: one episode at a time, one update per
+episode, lambda = 1000) for a bounded number of episodes under each reading, guide and scout
+alike, and prints the greedy mean steps on 5,000 episodes, with the mean length of the last
+1,000 training episodes.
+
+    nice -n 10 .venv/bin/python studies/paper_init.py --episodes 20000
+    nice -n 10 .venv/bin/python studies/paper_init.py --episodes 2000 --seconds 1200 --std 0.1
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+import torch
+
+import effcomm.train.guided_robot as gr
+from effcomm.channels import ChannelSpec
+from effcomm.evaluation import episode_lengths
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--episodes", type=int, default=20_000, help="training episodes per member")
+    ap.add_argument("--p-e", default="0.0", help="comma-separated BSC members")
+    ap.add_argument("--std", default="0.01,0.1", help="comma-separated init standard deviations")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seconds", type=float, default=None, help="also stop after this long")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    points = tuple(float(x) for x in args.p_e.split(","))
+    channels = tuple(ChannelSpec("bsc", p_e=p) for p in points)
+    for std in (float(x) for x in args.std.split(",")):
+        cfg = gr.default_joint_config("paper", channels=channels, seed=args.seed)
+        cfg = replace(
+            cfg,
+            episodes=args.episodes,
+            max_seconds=args.seconds,
+            guide_dqn=replace(cfg.guide_dqn, init_std=std),
+            scout=replace(cfg.scout, init_std=std),
+        )
+        tj = gr.train_joint(cfg)
+        _, curve = tj.history.as_arrays()  # [P, K], a point per 1,000 episodes
+        cells = []
+        for k, p in enumerate(points):
+            st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
+            last = f"{curve[-1, k]:.1f}" if len(curve) else "-"
+            cells.append(
+                f"p_e={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} ({st.truncated} trunc), "
+                f"training {last}"
+            )
+        # one update per finished episode (K = 1): the updates count the episodes trained, which
+        # is fewer than --episodes where --seconds binds
+        print(f"init_std {std:g} seed {args.seed}: {tj.updates} updates (episodes), "
+              f"{tj.env_steps} env steps, {tj.wall_seconds:.0f}s | " + " | ".join(cells),
+              flush=True)  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
