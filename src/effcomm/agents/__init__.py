@@ -2,8 +2,8 @@
 
 One home per part: networks and target updates in :mod:`effcomm.agents.nets`, Adam with
 per-member steps (an ensemble member can be frozen) in :mod:`effcomm.agents.optim`, the replay
-buffer in :mod:`effcomm.agents.replay`, exploration noise in :mod:`effcomm.agents.noise`, the epsilon
-schedule in :mod:`effcomm.agents.exploration`.
+buffer in :mod:`effcomm.agents.replay`, exploration noise in :mod:`effcomm.agents.noise`, the
+epsilon schedule in :mod:`effcomm.agents.exploration`.
 
 Three learner interfaces serve three training loops; they differ in who owns the env:
 
