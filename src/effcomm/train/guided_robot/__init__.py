@@ -43,8 +43,11 @@ from effcomm.train.guided_robot.trained import TrainedJoint, TrainedNoiseless
 #: Raise a trainer's revision in the change that alters what it computes (its numbers), and
 #: only then: the revision, not the config, is part of a sweep point's cache key, so archived
 #: points stay valid across unrelated changes (tests/train/test_revisions.py guards it).
+#: 2 (2026-12-17): the paper's joint columns train the scout (issue 21), and at `paper` each
+#: member updates once per its own episode and stops at its own budget, with a real freeze
+#: (:class:`effcomm.agents.optim.EnsembleAdam`) of the members not updating.
 JOINT_REVISION = 2
-NOISELESS_REVISION = 1
+NOISELESS_REVISION = 2
 
 __all__ = [
     "JOINT_REVISION",
