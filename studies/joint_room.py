@@ -1,5 +1,5 @@
-"""How much room a joint design has over OPT when the scout decodes Hamming(7,4): exact values
-over a BSC (value iteration, L = 8, delta = 0, no Monte Carlo).
+"""How much room a joint design has over OPT when the scout decodes Hamming(7,4), and with a free
+decoder: exact values over a BSC (value iteration, L = 8, no Monte Carlo).
 
 Per p_e it prints the expected steps of
     OPT (HC), OPT (RC)   the noiseless-optimal moves sent as Hamming codewords, ties broken for
@@ -8,8 +8,15 @@ Per p_e it prints the expected steps of
                          moves by HC / RC: any of the 128 words in every state
     WORD (SEARCHED)      the same after a local search over the move-to-message mapping
                          (pairwise swaps from HC until none helps, or --search-seconds)
+    JOINT OPT            guide and scout designed together, the scout's decoder any map from
+                         the 128 received words to the 16 moves: the best of
+                         effcomm.baselines.joint_opt's descent from OPT (HC), from the
+                         WORD (SEARCHED) mapping and from --n-random random balanced decoders;
+                         the start it came from in brackets
 
-    .venv/bin/python studies/joint_room.py
+Then one line per p_e with every start's final value and the seconds it took.
+
+    .venv/bin/python studies/joint_room.py [--delta 0,0.05]
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from effcomm.baselines.grid_optimal import (
     hamming_word_confusion,
     word_optimal_policy,
 )
+from effcomm.baselines.joint_opt import hamming_decoder, joint_optimum
 from effcomm.codes import hc_mapping, rc_mapping
 
 L = 8
@@ -37,46 +45,82 @@ def mean_steps(steps: np.ndarray) -> float:
     return float(steps.sum() / (C * (C - 1)))
 
 
-def word_value(p: float, m2m: np.ndarray) -> float:
-    return mean_steps(word_optimal_policy(L, 0.0, hamming_word_confusion(p, m2m)).steps)
+def word_value(p: float, m2m: np.ndarray, delta: float = 0.0) -> float:
+    return mean_steps(word_optimal_policy(L, delta, hamming_word_confusion(p, m2m)).steps)
 
 
-def searched(p: float, m2m: np.ndarray, seconds: float) -> tuple[float, int]:
-    """Best value of pairwise-swap local search from ``m2m``, and the swaps taken."""
-    best, m2m, swaps, start = word_value(p, m2m), m2m.copy(), 0, time.perf_counter()
+def searched(
+    p: float, m2m: np.ndarray, seconds: float, delta: float = 0.0
+) -> tuple[float, int, np.ndarray]:
+    """Best value of pairwise-swap local search from ``m2m``, the swaps taken, the mapping."""
+    best, m2m, swaps, start = word_value(p, m2m, delta), m2m.copy(), 0, time.perf_counter()
     improved = True
     while improved and time.perf_counter() - start < seconds:
         improved = False
         for i, j in itertools.combinations(range(16), 2):
             trial = m2m.copy()
             trial[[i, j]] = trial[[j, i]]
-            v = word_value(p, trial)
+            v = word_value(p, trial, delta)
             if v < best - 1e-9:
                 best, m2m, swaps, improved = v, trial, swaps + 1, True
-    return best, swaps
+    return best, swaps, m2m
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--p-e", default="0.05,0.1,0.15,0.2,0.3", help="comma-separated p_e")
-    ap.add_argument("--search-seconds", type=float, default=120.0)
+    ap.add_argument("--delta", default="0", help="comma-separated transition-noise delta")
+    ap.add_argument(
+        "--search-seconds", type=float, default=120.0,
+        help="wall-time cap of the WORD (SEARCHED) swap search; 0 skips it (and its JOINT start)",
+    )  # fmt: skip
+    ap.add_argument("--n-random", type=int, default=2, help="random decoders JOINT OPT starts from")
+    ap.add_argument("--max-rounds", type=int, default=200, help="JOINT OPT rounds per start")
     args = ap.parse_args()
     hc = hc_mapping().move_to_message.numpy()
     rc = rc_mapping(0).move_to_message.numpy()
-    print("| p_e | OPT (HC) | OPT (RC) | WORD (HC) | WORD (RC) | WORD (SEARCHED) | vs OPT (HC) |")
-    print("|---:|---:|---:|---:|---:|---:|---:|")
-    for p in (float(x) for x in args.p_e.split(",")):
-        opt = [
-            mean_steps(channel_aware_optimal_policy(L, 0.0, hamming_confusion(p, m)).steps)
-            for m in (hc, rc)
-        ]
-        word = [word_value(p, m) for m in (hc, rc)]
-        best, swaps = searched(p, hc, args.search_seconds)
-        print(
-            f"| {p:g} | {opt[0]:.3f} | {opt[1]:.3f} | {word[0]:.3f} | {word[1]:.3f} "
-            f"| {best:.3f} ({swaps} swaps) | {100 * (best / opt[0] - 1):+.1f}% |",
-            flush=True,
-        )
+    lines = []
+    print(
+        "| delta | p_e | OPT (HC) | OPT (RC) | WORD (HC) | WORD (RC) | WORD (SEARCHED) "
+        "| JOINT OPT (start) | WORD (SEARCHED) vs OPT (HC) | JOINT OPT vs OPT (HC) |"
+    )
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for delta in (float(x) for x in args.delta.split(",")):
+        for p in (float(x) for x in args.p_e.split(",")):
+            opt = [
+                mean_steps(channel_aware_optimal_policy(L, delta, hamming_confusion(p, m)).steps)
+                for m in (hc, rc)
+            ]
+            word = [word_value(p, m, delta) for m in (hc, rc)]
+            if args.search_seconds > 0:
+                best, swaps, m2m = searched(p, hc, args.search_seconds, delta)
+                cell, extra = (
+                    f"{best:.3f} ({swaps} swaps)",
+                    {"WORD (SEARCHED)": hamming_decoder(m2m)},
+                )
+                gain = f"{100 * (best / opt[0] - 1):+.1f}%"
+            else:
+                cell, extra, gain = "not run", {}, ""
+            t0 = time.perf_counter()
+            joint = joint_optimum(
+                p, delta, L, n_random=args.n_random, extra_starts=extra,
+                max_rounds=args.max_rounds,
+            )  # fmt: skip
+            seconds = time.perf_counter() - t0
+            j = joint.best.mean_steps
+            print(
+                f"| {delta:g} | {p:g} | {opt[0]:.3f} | {opt[1]:.3f} | {word[0]:.3f} "
+                f"| {word[1]:.3f} | {cell} | {j:.3f} ({joint.best.start}) "
+                f"| {gain} | {100 * (j / opt[0] - 1):+.1f}% |",
+                flush=True,
+            )
+            finals = ", ".join(
+                f"{r.start} {r.mean_steps:.4f} ({r.rounds} rounds, {r.changes} words)"
+                for r in joint.runs
+            )
+            lines.append(f"delta {delta:g}, p_e {p:g}: {finals}; {seconds:.0f} s")
+    print()
+    print("\n".join(lines))
 
 
 if __name__ == "__main__":
