@@ -7,7 +7,9 @@ Per p_e it prints the expected steps of
     WORD (HC), WORD (RC) the best guide for a scout that syndrome-decodes and maps messages to
                          moves by HC / RC: any of the 128 words in every state
     WORD (SEARCHED)      the same after a local search over the move-to-message mapping
-                         (pairwise swaps from HC until none helps, or --search-seconds)
+                         (pairwise swaps from HC until none helps, or --search-seconds; with
+                         --relabel-search, joint_opt's exact relabelling search instead: no
+                         time cap, faster)
     JOINT OPT            guide and scout designed together, the scout's decoder any map from
                          the 128 received words to the 16 moves: the best of
                          effcomm.baselines.joint_opt's descent from OPT (HC), from the
@@ -33,7 +35,7 @@ from effcomm.baselines.grid_optimal import (
     hamming_word_confusion,
     word_optimal_policy,
 )
-from effcomm.baselines.joint_opt import hamming_decoder, joint_optimum
+from effcomm.baselines.joint_opt import hamming_decoder, joint_descent, joint_optimum, opt_hc_words
 from effcomm.codes import hc_mapping, rc_mapping
 
 L = 8
@@ -76,6 +78,13 @@ def main() -> None:
     )  # fmt: skip
     ap.add_argument("--n-random", type=int, default=2, help="random decoders JOINT OPT starts from")
     ap.add_argument("--max-rounds", type=int, default=200, help="JOINT OPT rounds per start")
+    ap.add_argument(
+        "--no-hc-start", action="store_true", help="JOINT OPT without the OPT (HC) start"
+    )
+    ap.add_argument(
+        "--relabel-search", action="store_true",
+        help="WORD (SEARCHED) by joint_descent's exact relabelling search (no time cap, faster)",
+    )  # fmt: skip
     args = ap.parse_args()
     hc = hc_mapping().move_to_message.numpy()
     rc = rc_mapping(0).move_to_message.numpy()
@@ -92,7 +101,15 @@ def main() -> None:
                 for m in (hc, rc)
             ]
             word = [word_value(p, m, delta) for m in (hc, rc)]
-            if args.search_seconds > 0:
+            if args.relabel_search:
+                sol = joint_descent(
+                    hamming_decoder(), p, delta, L, opt_hc_words(p, delta, L), "relabel",
+                    top_k=0, scout_steps=False,
+                )  # fmt: skip
+                best, swaps = sol.mean_steps, sol.rounds - 1
+                cell, extra = f"{best:.3f} ({swaps} swaps)", {"WORD (SEARCHED)": sol.decoder}
+                gain = f"{100 * (best / opt[0] - 1):+.1f}%"
+            elif args.search_seconds > 0:
                 best, swaps, m2m = searched(p, hc, args.search_seconds, delta)
                 cell, extra = (
                     f"{best:.3f} ({swaps} swaps)",
@@ -104,7 +121,7 @@ def main() -> None:
             t0 = time.perf_counter()
             joint = joint_optimum(
                 p, delta, L, n_random=args.n_random, extra_starts=extra,
-                max_rounds=args.max_rounds,
+                max_rounds=args.max_rounds, hc_start=not args.no_hc_start,
             )  # fmt: skip
             seconds = time.perf_counter() - t0
             j = joint.best.mean_steps

@@ -164,6 +164,8 @@ def test_decoder_and_policy_checks():
         evaluate_joint(np.full((64, 64), 128), hamming_decoder(), 0.1)
     with pytest.raises(ValueError, match="extra_starts"):
         joint_optimum(0.1, n_random=0, extra_starts={"short": np.zeros(16, dtype=np.int64)})
+    with pytest.raises(ValueError, match="n_random must be >= 1"):
+        joint_optimum(0.1, n_random=0, hc_start=False)
     with pytest.raises(ValueError, match="move_to_message"):
         hamming_decoder(np.zeros(16, dtype=np.int64))
     with pytest.raises(ValueError, match="max_rounds"):

@@ -14,9 +14,9 @@ The search is alternating best responses (a coordinate descent on the expected s
 
 - **guide**, for a fixed decoder: exact. The scout executes move ``m`` w.p.
   ``conf[w, m] = sum_y P(y | w) [decoder[y] = m]``, and the guide's problem is the MDP whose
-  actions are the words: value iteration (:func:`grid_optimal.word_optimal_policy`), then policy
-  iteration with exact policy evaluation until no word changes, so the result is the exact
-  optimum, not one within the iteration's tolerance.
+  actions are the words: policy iteration with exact policy evaluation from the current guide
+  (from value iteration's, :func:`grid_optimal.word_optimal_policy`, when there is no proper
+  one) until no word changes, so the result is the exact optimum, not one within a tolerance.
 - **scout**, for a fixed guide: local. With the exact values ``V`` of the pair and the
   undiscounted occupancy ``d(s)`` (the expected number of visits to non-goal state ``s`` from the
   start distribution, whose sum is the objective), the first-order cost of answering word ``y``
@@ -26,12 +26,18 @@ The search is alternating best responses (a coordinate descent on the expected s
   the predicted gain, and a change is kept only if the exact evaluation of the new pair has fewer
   expected steps. It stops when no predicted improvement survives the exact check.
 
-The two alternate until the scout changes nothing (the guide is then a best response to the
-decoder). :func:`joint_optimum` runs this from OPT (HC) (the noiseless-optimal moves sent as
-Hamming codewords under the HC mapping, a scout that syndrome-decodes and maps by HC; its first
-guide response is WORD (HC)) and from seeded random balanced decoders, and returns the best. It
-is a local optimum of the joint problem, so an upper bound on the joint optimum's expected steps
-(and, being exact, a target a learned joint team can be held to), not a proof of optimality.
+- **joint move**, when the scout's improvement stalls: a decoder change valued after the guide's
+  exact response (policy iteration from the current guide): the 120 relabellings that swap the
+  words of two moves, then the ``top_k`` single-word changes with the best first-order score;
+  the first that lowers the expected steps is kept.
+
+They alternate until neither the scout nor a joint move changes anything (the guide is then a
+best response to the decoder). :func:`joint_optimum` runs this from OPT (HC) (the
+noiseless-optimal moves sent as Hamming codewords under the HC mapping, a scout that
+syndrome-decodes and maps by HC; its first guide response is WORD (HC)), from any extra start
+decoders and from seeded random balanced decoders, and returns the best. It is a local optimum
+of the joint problem, so an upper bound on the joint optimum's expected steps (and, being exact,
+a target a learned joint team can be held to), not a proof of optimality.
 
 Exact evaluation solves, per treasure cell, the ``C x C`` linear system ``(I - P) V = 1`` of the
 pair's Markov chain (``C = L^2``); a pair from which some state never reaches the treasure is
@@ -400,6 +406,7 @@ def joint_descent(
     max_rounds: int = 200,
     joint_moves: bool = True,
     top_k: int = 32,
+    scout_steps: bool = True,
 ) -> JointSolution:
     """Descend from ``decoder`` (``[2^M]`` moves) and, if given, the guide ``policy`` (``[C, C]``
     words; otherwise the first step is the guide's best response to ``decoder``).
@@ -408,7 +415,10 @@ def joint_descent(
     (module docstring). When the scout changes nothing and ``joint_moves`` is on, one joint move
     (:meth:`_Model.joint_move`: a relabelling of two moves or one of the ``top_k`` most promising
     single-word changes, kept if it helps after the guide's exact response) is tried; the search
-    ends when that finds nothing too, or after ``max_rounds`` rounds. Every step lowers the exact
+    ends when that finds nothing too, or after ``max_rounds`` rounds. ``scout_steps=False`` leaves
+    out the scout's improvement for a fixed guide; with ``top_k = 0`` too the search is over
+    relabellings alone (from :func:`hamming_decoder`: over the move-to-message mapping, the best
+    guide for each, as WORD (SEARCHED) in ``studies/joint_room.py``). Every step lowers the exact
     expected steps or leaves them, so the result is never worse than the start (or than the
     guide's best response to the start decoder).
     """
@@ -427,7 +437,9 @@ def joint_descent(
         policy, V = model.guide_response(decoder, policy)
         rounds += 1
         history.append(model.mean(V))
-        decoder, V, n = model.scout_improvement(policy, decoder, V)
+        n = 0
+        if scout_steps:
+            decoder, V, n = model.scout_improvement(policy, decoder, V)
         if n == 0 and joint_moves:
             policy, decoder, V, n = model.joint_move(policy, decoder, V, top_k)
         if n == 0:
@@ -451,6 +463,7 @@ def joint_optimum(
     max_rounds: int = 200,
     joint_moves: bool = True,
     top_k: int = 32,
+    hc_start: bool = True,
 ) -> JointOptimum:
     """JOINT OPT: the best :func:`joint_descent` over the starts.
 
@@ -458,13 +471,14 @@ def joint_optimum(
     with the HC Hamming-decoding scout, :func:`hamming_decoder`), then ``extra_starts`` (name ->
     decoder ``[2^M]``, the guide being its best response), then ``n_random`` random balanced
     decoders with seeds ``seed .. seed + n_random - 1`` (``"random <seed>"``). Ties between starts
-    go to the first run. ``max_rounds``, ``joint_moves`` and ``top_k`` are passed on.
+    go to the first run. ``max_rounds``, ``joint_moves`` and ``top_k`` are passed on;
+    ``hc_start=False`` leaves out the OPT (HC) start.
     """
     p_e, delta, L, M = _check_problem(p_e, delta, L, M)
     n_random = check_int("n_random", n_random, 0)
     seed = check_seed("seed", seed, max(n_random, 1))
     starts: dict[str, tuple[np.ndarray, np.ndarray | None]] = {}
-    if M == 7:
+    if M == 7 and hc_start:
         starts["OPT (HC)"] = (hamming_decoder(), opt_hc_words(p_e, delta, L))
     for name, decoder in (extra_starts or {}).items():
         decoder, M_start = _check_decoder(decoder)
@@ -474,7 +488,10 @@ def joint_optimum(
     for k in range(seed, seed + n_random):
         starts[f"random {k}"] = (random_decoder(k, M), None)
     if not starts:
-        raise ValueError("n_random must be >= 1 when M != 7 and there are no extra_starts")
+        raise ValueError(
+            "n_random must be >= 1 when there is no OPT (HC) start (M != 7 or hc_start=False) "
+            "and no extra_starts"
+        )
     runs = [
         joint_descent(decoder, p_e, delta, L, policy, name, max_rounds, joint_moves, top_k)
         for name, (decoder, policy) in starts.items()
