@@ -20,7 +20,8 @@ import numpy as np
 import torch
 
 from effcomm.agents.nets import EnsembleMLP
-from effcomm.baselines.grid_optimal import word_optimal_policy
+from effcomm.baselines.grid_optimal import next_cell_table, word_optimal_policy
+from effcomm.envs.moves import MOVE_LIST
 from effcomm.envs.guided_robot import message_index_to_symbols
 
 L, M, A = 8, 7, 16
@@ -77,6 +78,26 @@ def word_confusion(p: float, moves_of_word: np.ndarray, symbols: np.ndarray) -> 
     return channel @ np.eye(A)[moves_of_word]
 
 
+def reachable_steps(moves_used: np.ndarray) -> tuple[float, float]:
+    """The best guide at p_e = 0 for a scout with only these moves: (share of the start pairs
+    whose treasure is unreachable, mean shortest path over the reachable ones); BFS."""
+    C = L * L
+    nxt = next_cell_table(L, np.array(MOVE_LIST)[moves_used])  # [C, m]
+    dist = np.full((C, C), np.inf)  # [treasure, scout]
+    for g in range(C):
+        dist[g, g] = 0.0
+        frontier, d = [g], 0
+        # reverse BFS: cells from which one move reaches a cell at distance d
+        while frontier:
+            d += 1
+            hit = np.isin(nxt, frontier).any(1) & ~np.isfinite(dist[g])
+            frontier = list(np.flatnonzero(hit))
+            dist[g, frontier] = d
+    off = ~np.eye(C, dtype=bool)
+    reach = np.isfinite(dist) & off
+    return float(1 - reach.sum() / off.sum()), float(dist[reach].mean())
+
+
 def mean_steps(steps: np.ndarray) -> float:
     C = steps.shape[0]
     return float(steps.sum() / (C * (C - 1)))
@@ -93,11 +114,12 @@ def main() -> None:
     sym = message_index_to_symbols(torch.arange(2**M), M)  # [128, 7] +-1
     sym_np = sym.numpy()
     ps = [float(x) for x in args.p_e.split(",") if x]
-    print("| init | moves used (mean, min-max) | entropy (bits) | "
+    print("| init | moves used (mean, min-max) | entropy (bits) | all pairs reachable | "
+          "unreachable pairs | p_e = 0 best guide (reachable pairs; LB 2.375) | "
           + " | ".join(f"WORD p_e={p:g} (mean, min-max)" for p in ps) + " |")  # fmt: skip
-    print("|---|---|---|" + "---|" * len(ps))
+    print("|---|---|---|---|---|---|" + "---|" * len(ps))
     for kind in args.inits.split(","):
-        used, ent, vals = [], [], []
+        used, ent, vals, unreach, lb0 = [], [], [], [], []
         for s in range(args.seeds):
             gen = torch.Generator().manual_seed(1000 + s)
             net = EnsembleMLP(1, M, A, (64, 64), None, gen)
@@ -108,14 +130,21 @@ def main() -> None:
             used.append(int((counts > 0).sum()))
             f = counts[counts > 0] / counts.sum()
             ent.append(float(-(f * np.log2(f)).sum()))
+            u, s0 = reachable_steps(np.flatnonzero(counts))
+            unreach.append(u)
+            lb0.append(s0)
+            if u > 0:
+                continue  # WORD is infinite
             vals.append([
                 mean_steps(word_optimal_policy(L, 0.0, word_confusion(p, moves, sym_np)).steps)
                 for p in ps
             ])  # fmt: skip
-        v = np.array(vals)
+        v = np.array(vals).reshape(-1, max(len(ps), 1))
         cells = [f"{v[:, j].mean():.2f} ({v[:, j].min():.2f}-{v[:, j].max():.2f})"
-                 for j in range(len(ps))]  # fmt: skip
+                 if len(v) else "-" for j in range(len(ps))]  # fmt: skip
+        ok = sum(u == 0 for u in unreach)
         print(f"| {kind} | {np.mean(used):.1f} ({min(used)}-{max(used)}) | {np.mean(ent):.2f} | "
+              f"{ok} of {args.seeds} | {100 * np.mean(unreach):.1f}% | {np.mean(lb0):.3f} | "
               + " | ".join(cells) + " |", flush=True)  # fmt: skip
 
 
