@@ -44,16 +44,20 @@ def reinit(net: EnsembleMLP, kind: str, gen: torch.Generator) -> None:
         if kind == "zerooutbias":
             bs[n - 1].zero_()
             return
-        if kind.startswith("ortho"):  # orthogonal weights (gain sqrt 2 hidden, g last), zero b
-            g_out = float(kind[5:] or 1.0)
+        if kind.startswith("ortho"):  # orthogonal weights (gain sqrt 2 hidden, g last), zero b;
+            # "orthoB<s>": hidden biases N(0, s^2) instead of 0
+            spec, _, bstd = kind[5:].partition("B")
+            g_out = float(spec or 1.0)
             for i, w in enumerate(ws):
                 for k in range(w.shape[0]):
                     t = torch.empty(w.shape[2], w.shape[1])
                     gain = g_out if i == n - 1 else math.sqrt(2.0)
                     torch.nn.init.orthogonal_(t, gain=gain, generator=gen)
                     w[k].copy_(t.T)
-            for b in bs:
+            for i, b in enumerate(bs):
                 b.zero_()
+                if bstd and i < n - 1:
+                    b.normal_(0.0, float(bstd), generator=gen)
             return
         if kind.startswith("he"):  # "heX": N(0, 2/fan_in) weights, last layer x X, zero biases
             scale = float(kind[2:] or 1.0)
