@@ -35,6 +35,8 @@ import time
 from dataclasses import replace
 
 import torch
+from studies.joint_variants import variant_overrides
+from studies.scout_coverage import reinit
 from torch import Tensor
 
 import effcomm.train.guided_robot as gr
@@ -47,8 +49,6 @@ from effcomm.train.guided_robot.joint import JointLearners
 from effcomm.train.guided_robot.loop import run_training
 from effcomm.train.guided_robot.observations import pair_ids, pair_ids_of_obs, scout_view
 from effcomm.train.guided_robot.trained import TrainedJoint
-from studies.joint_variants import variant_overrides
-from studies.scout_coverage import reinit
 
 SCHEDULE_PREFIXES = ("abr", "flush", "peps", "curr", "si", "pl")
 

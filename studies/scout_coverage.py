@@ -21,8 +21,8 @@ import torch
 
 from effcomm.agents.nets import EnsembleMLP
 from effcomm.baselines.grid_optimal import next_cell_table, word_optimal_policy
-from effcomm.envs.moves import MOVE_LIST
 from effcomm.envs.guided_robot import message_index_to_symbols
+from effcomm.envs.moves import MOVE_LIST
 
 L, M, A = 8, 7, 16
 
