@@ -79,7 +79,8 @@ def noiseless():
 
 @pytest.fixture(scope="module")
 def joint():
-    # L = 3 keeps this at about 20 s; see test_joint_binary_noiseless_channel_near_lb.
+    # L = 3 keeps this at about 30 s on one idle core (both agents learning); see
+    # test_joint_binary_noiseless_channel_near_lb.
     return train_joint(_small_joint(L=3, episodes=30_000, scout_delay_episodes=3_000))
 
 
@@ -94,10 +95,11 @@ def test_noiseless_dqn_near_lb(noiseless):
 
 @pytest.mark.slow
 def test_joint_binary_noiseless_channel_near_lb(joint):
-    # L = 3, BSC(0): LB = 1.222; a scout that ignores the guide needs about 10x that. The joint
-    # DQNs reach about 1.8 after 8K updates (measured 1.79 +- 0.02 on 4000 episodes): the
-    # guide is limited to the moves of the scout's initial code (studies/README.md).
-    # The bound below is that measurement plus margin, not "near LB".
+    # L = 3, BSC(0): LB = 1.222; a scout that ignores the guide needs about 10x that. Both
+    # agents learning, the scout from a random network, reach 1.618 after 7.6K updates
+    # (2026-12-17, 4000 episodes; 12K episodes instead of 30K: 5.27, deadlocked): the guide is
+    # limited to the moves of the scout's initial code (studies/README.md). The bound below is
+    # that measurement plus margin, not "near LB".
     lb = lower_bound(3, 0.0)
     m = joint[0]
     stats = episode_lengths(m.make_env(4000, seed=3), m.act)
