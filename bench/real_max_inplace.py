@@ -32,7 +32,7 @@ def _allocating_tail(self, z, start, inplace=False):
 def _train(env_steps: int) -> tuple[float, torch.Tensor]:
     cfg = gr.default_joint_config("default", channels=(ChannelSpec("awgn", snr_db=6.0),),
                                   guide="real", env_steps=env_steps, seed=0,
-                                  scout="hamming")  # fmt: skip
+                                  scout_recipe="hamming")  # fmt: skip
     cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **gr.REAL_RECIPES["max-target"]))
     start = time.perf_counter()
     team = gr.train_joint(cfg)

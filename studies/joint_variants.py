@@ -49,6 +49,10 @@ def variant_overrides(variant: str) -> dict:
         "epsilon": EpsilonSchedule(decay_episodes=20_000.0),
         "scout_init_code": False,
         "scout": _FAST_DQN,
+        # PyTorch's default init, as every variant here was measured (the `quick` config draws
+        # the learning scout orthogonal since 2026-12-17; joint_schedules.py's `si` parts
+        # re-draw it)
+        "scout_init": "network",
     }
     for part in variant.split("+"):
         if part == "hamming":

@@ -61,7 +61,7 @@ def main() -> None:
     channels = (ChannelSpec("awgn", snr_db=args.snr_db),)
     cfg = gr.default_joint_config("default", channels=channels,
                                   guide="binary" if binary else "real",
-                                  env_steps=args.env_steps, scout="hamming")  # fmt: skip
+                                  env_steps=args.env_steps, scout_recipe="hamming")  # fmt: skip
     if not binary:
         cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **VARIANTS[args.variant]))
     start = time.perf_counter()

@@ -68,7 +68,7 @@ def main() -> None:
         cfg = gr.default_joint_config("default", channels=channels,
                                       guide="binary" if ddpg is None else "real",
                                       env_steps=args.env_steps, seed=args.seed,
-                                      scout="hamming")  # fmt: skip
+                                      scout_recipe="hamming")  # fmt: skip
         if ddpg is not None:
             cfg = replace(cfg, guide_ddpg=replace(cfg.guide_ddpg, **ddpg))
         start = time.perf_counter()

@@ -96,10 +96,10 @@ def test_noiseless_dqn_near_lb(noiseless):
 @pytest.mark.slow
 def test_joint_binary_noiseless_channel_near_lb(joint):
     # L = 3, BSC(0): LB = 1.222; a scout that ignores the guide needs about 10x that. Both
-    # agents learning, the scout from a random network, reach 1.618 after 7.6K updates
-    # (2026-12-17, 4000 episodes; 12K episodes instead of 30K: 5.27, deadlocked): the guide is
-    # limited to the moves of the scout's initial code (studies/README.md). The bound below is
-    # that measurement plus margin, not "near LB".
+    # agents learning, the scout from a random orthogonal network, reach 1.575 after 6.2K
+    # updates (2026-12-17, 4000 episodes; 1.618 from PyTorch's default init, 5.27 with 12K
+    # episodes instead of 30K): the guide is limited to the moves of the scout's initial code
+    # (studies/README.md). The bound below is that measurement plus margin, not "near LB".
     lb = lower_bound(3, 0.0)
     m = joint[0]
     stats = episode_lengths(m.make_env(4000, seed=3), m.act)
@@ -364,8 +364,9 @@ def test_extended_hamming_equals_hamming_at_m7_and_is_the_default_above():
         _initial_code("extended-hamming-hc", words, 1, 16, gen),
         _initial_code("hamming-hc", words, 1, 16, gen),
     )
-    assert default_joint_config("quick", M=7, scout="hamming").scout_init_code == "hamming-hc"
-    m10 = default_joint_config("default", M=10, scout="hamming")
+    m7 = default_joint_config("quick", M=7, scout_recipe="hamming")
+    assert m7.scout_init_code == "hamming-hc"
+    m10 = default_joint_config("default", M=10, scout_recipe="hamming")
     assert m10.scout_init_code == "extended-hamming-hc"
 
 
@@ -381,17 +382,19 @@ def test_the_paper_s_scout_learns_from_a_random_network_on_the_raw_output(fideli
     for channels in ((ChannelSpec("bsc", p_e=0.1),), bn):
         cfg = default_joint_config(fidelity, channels=channels, M=M)
         assert (cfg.train_scout, cfg.scout_init_code, cfg.scout_input) == (True, None, "output")
+        # a random network either way: the paper's init at `paper`, orthogonal in large batches
+        assert cfg.scout_init == ("network" if fidelity == "paper" else "orthogonal")
         d = config_to_dict(cfg)
         assert (d["train_scout"], d["scout_init_code"]) == (True, None)
     if M < 7:
-        with pytest.raises(ValueError, match="scout='hamming' decodes Hamming"):
-            default_joint_config(fidelity, M=M, scout="hamming")
+        with pytest.raises(ValueError, match="scout_recipe='hamming' decodes Hamming"):
+            default_joint_config(fidelity, M=M, scout_recipe="hamming")
     else:
-        hs = default_joint_config(fidelity, channels=bn, M=M, scout="hamming")
+        hs = default_joint_config(fidelity, channels=bn, M=M, scout_recipe="hamming")
         assert (hs.train_scout, hs.scout_input) == (False, "llr")
         assert hs.scout_init_code == ("hamming-hc" if M == 7 else "extended-hamming-hc")
-    with pytest.raises(ValueError, match="scout must be one of learning, hamming"):
-        default_joint_config(fidelity, scout="fixed")
+    with pytest.raises(ValueError, match="scout_recipe must be one of learning, hamming"):
+        default_joint_config(fidelity, scout_recipe="fixed")
 
 
 def test_an_older_run_s_false_scout_init_code_reads_as_none():
@@ -436,7 +439,7 @@ def test_ml_fit_needs_a_channel_with_a_likelihood():
 def test_scout_input_defaults_and_configs_round_trip_through_json():
     from effcomm.train.guided_robot import config_from_dict, config_to_dict, default_joint_config
 
-    hs = {"scout": "hamming"}
+    hs = {"scout_recipe": "hamming"}
     bn = default_joint_config("default", channels=(ChannelSpec("bn", snr_db=5.0, p_b=0.1),), **hs)
     awgn = default_joint_config("default", channels=(ChannelSpec("awgn", snr_db=5.0),), **hs)
     assert (bn.scout_input, awgn.scout_input) == ("llr", "output")
@@ -531,8 +534,8 @@ def test_the_scout_learns_in_the_paper_s_recipe_and_not_in_the_hamming_scout_s(s
     from effcomm.train.guided_robot.joint import JointLearners
     from effcomm.train.guided_robot.loop import run_training
 
-    cfg = _small_joint(scout=scout, scout_delay_episodes=0, episodes=10**9, env_steps=32 * 60,
-                       channels=(ChannelSpec("bsc", p_e=0.1),))  # fmt: skip
+    cfg = _small_joint(scout_recipe=scout, scout_delay_episodes=0, episodes=10**9,
+                       env_steps=32 * 60, channels=(ChannelSpec("bsc", p_e=0.1),))  # fmt: skip
     gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
     learners = JointLearners(cfg, gen)
     start = [p.detach().clone() for p in learners.scout.q.parameters()]
@@ -595,3 +598,30 @@ def test_interrupted_paper_schedule_resumes_bit_for_bit_with_per_member_credit(t
     whole, resumed = _interrupted_then_resumed(train_noiseless_dqn, cfg, tmp_path)
     assert _same_weights(whole.q, resumed.q)
     assert whole.updates == resumed.updates
+
+
+def test_an_orthogonal_scout_init_is_random_orthogonal_and_checked():
+    """``scout_init="orthogonal"``: every member's weights orthogonal, biases zero, the target
+    a copy; its greedy decoder uses more moves than PyTorch's default init on average (studies/
+    README.md: 9.9 against 6.7 of 16 over 50 networks; these 20 members: 9.3 against 6.95)."""
+    from effcomm.seeding import sub_seed
+    from effcomm.train.guided_robot.joint import JointLearners
+
+    def moves(cfg):
+        gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
+        learners = JointLearners(cfg, gen)
+        return learners, learners.scout.q(learners.symbols.expand(20, -1, -1)).argmax(-1)
+
+    channels = (ChannelSpec("bsc", p_e=0.1),) * 20
+    ortho, m_ortho = moves(_small_joint(scout_init="orthogonal", channels=channels))
+    _, m_default = moves(_small_joint(scout_init="network", channels=channels))
+    q = ortho.scout.q
+    w = q.weights[0][3]  # [7, 64]: 7 orthonormal rows of norm sqrt(2)
+    assert torch.allclose(w @ w.T, 2.0 * torch.eye(7), atol=1e-5)
+    assert all(bool((b == 0).all()) for b in q.biases)
+    assert all(torch.equal(a, b) for a, b in zip(q.parameters(), ortho.scout.q_target.parameters(),
+                                                  strict=True))  # fmt: skip
+    used = [sum(len(set(row)) for row in m.tolist()) for m in (m_ortho, m_default)]  # [K, 128]
+    assert used[0] > used[1]
+    with pytest.raises(ValueError, match="scout_init must be 'network' or 'orthogonal'"):
+        _small_joint(scout_init="he")

@@ -18,7 +18,14 @@ from collections.abc import Sequence
 import torch
 from torch import Tensor, nn
 
-__all__ = ["PAPER_HIDDEN", "PAPER_INIT_STD", "EnsembleMLP", "mlp", "soft_update"]
+__all__ = [
+    "PAPER_HIDDEN",
+    "PAPER_INIT_STD",
+    "EnsembleMLP",
+    "mlp",
+    "orthogonal_init_",
+    "soft_update",
+]
 
 PAPER_HIDDEN: tuple[int, ...] = (64, 64)
 PAPER_INIT_STD = 0.01
@@ -155,6 +162,26 @@ class EnsembleMLP(nn.Module):
             for p_out, p_in in zip(out.parameters(), self.parameters(), strict=True):
                 p_out.data = p_in.data[k : k + 1].clone()
         return out
+
+
+@torch.no_grad()
+def orthogonal_init_(net: EnsembleMLP, generator: torch.Generator, out_gain: float = 1.0) -> None:
+    """Re-draw ``net``'s weights in place: each member's layers orthogonal (gain sqrt(2) on the
+    ReLU layers, ``out_gain`` on the output layer), every bias zero.
+
+    A DQN scout on the channel output starts from it (``JointConfig.scout_init``): with
+    PyTorch's default init the output biases dominate and the greedy decoder of a fresh network
+    maps the 2^M words to a few of the 16 moves (studies/README.md, "Both agents learning").
+    """
+    n = len(net.weights)
+    for i, w in enumerate(net.weights):
+        gain = out_gain if i == n - 1 else math.sqrt(2.0)
+        for k in range(w.shape[0]):
+            t = torch.empty(w.shape[2], w.shape[1])  # [out, in], as nn.init expects
+            torch.nn.init.orthogonal_(t, gain=gain, generator=generator)
+            w[k].copy_(t.T)
+    for b in net.biases:
+        b.zero_()
 
 
 @torch.no_grad()

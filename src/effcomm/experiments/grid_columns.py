@@ -90,7 +90,7 @@ def joint_config(task: Task) -> gr.JointConfig:
         M=csv.M,
         seed=_seed(task, *where),
         real_recipe=recipe,
-        scout=scout,
+        scout_recipe=scout,
     )
 
 

@@ -27,6 +27,7 @@ from effcomm.train.guided_robot.noiseless import train_noiseless_dqn
 from effcomm.train.guided_robot.observations import guide_observation_table
 from effcomm.train.guided_robot.recipes import (
     REAL_RECIPES,
+    SCOUT_RECIPES,
     default_joint_config,
     default_noiseless_config,
 )
@@ -53,6 +54,7 @@ __all__ = [
     "JOINT_REVISION",
     "NOISELESS_REVISION",
     "REAL_RECIPES",
+    "SCOUT_RECIPES",
     "History",
     "JointConfig",
     "LoadedRun",

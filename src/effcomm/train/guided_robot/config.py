@@ -145,6 +145,12 @@ class JointConfig(TrainingSchedule):
     #: member's own channel, to maximum-likelihood decoding of that code (AWGN and BN channels).
     scout_init_code: bool | str | None = None
     scout_init_steps: int = 300
+    #: the scout network's random initialisation: ``"network"``, its DQN config's
+    #: (``scout.init_std``); ``"orthogonal"``, orthogonal weights and zero biases
+    #: (:func:`effcomm.agents.nets.orthogonal_init_`), whose greedy decoder of a fresh network
+    #: uses more of the 16 moves (studies/README.md, "Both agents learning"). Either is random;
+    #: a ``scout_init_code`` is fitted into the network drawn.
+    scout_init: str = "network"
     #: what the scout observes: ``"output"``, the channel output ``y`` (the paper); ``"llr"``,
     #: each use's LLR scaled so that ``+-1`` map to ``+-1`` (:meth:`Channel.scaled_llr`: ``y``
     #: itself over AWGN, BSC and the noiseless channel, a burst's large outputs squashed over
@@ -159,6 +165,10 @@ class JointConfig(TrainingSchedule):
             object.__setattr__(self, "scout_init_code", None)
         if self.guide not in ("binary", "real"):
             raise ValueError(f"guide must be 'binary' or 'real', got {self.guide!r}")
+        if self.scout_init not in ("network", "orthogonal"):
+            raise ValueError(
+                f"scout_init must be 'network' or 'orthogonal', got {self.scout_init!r}"
+            )
         if self.scout_target not in ("own", "guide"):
             raise ValueError(f"scout_target must be 'own' or 'guide', got {self.scout_target!r}")
         if self.scout_init_code not in INITIAL_CODES:

@@ -26,6 +26,7 @@ from torch import Tensor
 from effcomm.agents.ddpg import DDPG
 from effcomm.agents.dqn import DQN
 from effcomm.agents.fit import fit_q_to_moves
+from effcomm.agents.nets import orthogonal_init_
 from effcomm.agents.noise import OUNoise
 from effcomm.agents.replay import ReplayBuffer
 from effcomm.channels.base import Channel, bpsk
@@ -102,6 +103,9 @@ class JointLearners:
             d = c.guide_ddpg
             self.ou = OUNoise((K, N, M), d.ou_theta, d.ou_sigma, generator=gen)
         self.scout = DQN(M, GuidedRobotVecEnv.num_moves, c.scout, K, gen)
+        if c.scout_init == "orthogonal":  # before a code is fitted into it, if one is
+            orthogonal_init_(self.scout.q, gen)
+            self.scout.q_target.load_state_dict(self.scout.q.state_dict())
         self.views = [spec.build() for spec in c.channels]  # the scouts' front ends
         if c.scout_init_code:
             _fit_initial_code(self.scout, self.symbols, c, gen, self.views)

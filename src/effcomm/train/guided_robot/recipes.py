@@ -24,12 +24,17 @@ __all__ = ["REAL_RECIPES", "SCOUT_RECIPES", "default_joint_config", "default_noi
 
 _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
 
-#: The scout recipes of the joint columns (``default_joint_config(scout=...)``):
+#: The scout recipes of the joint columns (``default_joint_config(scout_recipe=...)``):
 #:
 #: - "learning": the paper's. Both agents learn from the team reward, the scout from a random
 #:   network (no code fitted in), on the raw channel output. Its network waits for the
 #:   fidelity's ``scout_delay_episodes`` (a warm-up in which the guide learns first; the
-#:   deadlock it breaks is in studies/README.md) and then learns for the rest of the run.
+#:   deadlock it breaks is in studies/README.md) and then learns for the rest of the run. In
+#:   large batches the scout's random network is orthogonal with zero biases
+#:   (``scout_init="orthogonal"``; the `paper` fidelity keeps the paper's N(0, 0.01^2)): measured
+#:   at the `default` budget (studies/README.md, "Both agents learning: recipes"), PyTorch's
+#:   default init deadlocks at p_e = 0.2 (60.4 steps, 985 of 5,000 episodes at t_max; 4.697 at
+#:   p_e = 0.1) and the orthogonal one does not (7.760 / 3.895, none at t_max).
 #: - "hamming": the opt-in ``(HAMMING SCOUT)`` columns, beyond the paper. The scout is fitted to
 #:   syndrome decoding of Hamming(7,4) with the HC mapping (nearest-codeword decoding of the
 #:   (10,4,4) extension at M = 10) and frozen, and over bursty noise it reads each use's LLR, so
@@ -90,21 +95,23 @@ def default_joint_config(
     M: int = 7,
     seed: int = 0,
     real_recipe: str = "paper-ddpg",
-    scout: str = "learning",
+    scout_recipe: str = "learning",
     **overrides: Any,
 ) -> JointConfig:
     """The joint-learning config of a fidelity (its :attr:`~effcomm.fidelity.Fidelity.joint`
     budget): "paper" is the paper's algorithm (500K episodes, one at a time); "quick" and
-    "default" train in large batches. ``scout`` (one of :data:`SCOUT_RECIPES`) is the scout's
-    recipe: "learning", the paper's, at every fidelity; "hamming", the opt-in fixed Hamming
+    "default" train in large batches. ``scout_recipe`` (one of :data:`SCOUT_RECIPES`) is the
+    scout's recipe: "learning", the paper's, at every fidelity; "hamming", the opt-in fixed Hamming
     decoder. ``real_recipe`` (a key of :data:`REAL_RECIPES`) sets the REAL guide's DDPG options
     on top; ``overrides`` come last, and may not replace ``guide_ddpg`` under another recipe
     than "paper-ddpg" (it would drop it)."""
     budget = get_fidelity(fidelity).joint
-    if scout not in SCOUT_RECIPES:
-        raise ValueError(f"scout must be one of {', '.join(SCOUT_RECIPES)}, got {scout!r}")
-    if scout == "hamming" and M < 7:
-        raise ValueError(f"scout='hamming' decodes Hamming(7,4): M must be >= 7, got {M}")
+    if scout_recipe not in SCOUT_RECIPES:
+        raise ValueError(
+            f"scout_recipe must be one of {', '.join(SCOUT_RECIPES)}, got {scout_recipe!r}"
+        )
+    if scout_recipe == "hamming" and M < 7:
+        raise ValueError(f"scout_recipe='hamming' decodes Hamming(7,4): M must be >= 7, got {M}")
     if real_recipe not in REAL_RECIPES:
         raise ValueError(
             f"real_recipe must be one of {', '.join(REAL_RECIPES)}, got {real_recipe!r}"
@@ -124,13 +131,16 @@ def default_joint_config(
         scout_delay_episodes=budget.scout_delay_episodes,
         **_schedule(budget),
     )
-    hamming = _hamming_scout(base.channels, guide, M) if scout == "hamming" else {}
+    hamming = _hamming_scout(base.channels, guide, M) if scout_recipe == "hamming" else {}
     recipe = REAL_RECIPES[real_recipe]
     if not budget.large_batch:
         base = replace(base, guide_ddpg=replace(base.guide_ddpg, **recipe), **hamming)
         return replace(base, **overrides)
     cfg = replace(
         base,
+        # the learning scout's random network: orthogonal, zero biases (PyTorch's default init
+        # lets the output biases pick a few moves for every word, and the team deadlocks)
+        scout_init="network" if hamming else "orthogonal",
         guide_dqn=_FAST_DQN,
         # the frozen Hamming scout's rate is never used; it keeps the value its archived points
         # were trained with
