@@ -421,3 +421,15 @@ def test_progress_bar_on_a_terminal_and_lines_otherwise():
         lines(Progress(k, 100, 2.0, 0.1))
     # one plain line at every tenth of the episodes, nothing else
     assert plain.text.count("\n") == 10 and "episode 100/100: return 2" in plain.text
+
+
+def test_an_env_factory_that_returns_no_parallel_env_is_a_usage_error(tmp_path, capsys):
+    """``--env MODULE:FACTORY`` may call any callable: its result is checked before use."""
+    from effcomm.cli import main
+
+    argv = ["train", "--env", "collections:OrderedDict", "--channel", "none", "--M", "2",
+            "--topology", "a>b", "--episodes", "4", "--out", str(tmp_path / "run")]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["effcomm: error: --env collections:OrderedDict returned a OrderedDict, not a "
+                   "PettingZoo ParallelEnv"]  # fmt: skip

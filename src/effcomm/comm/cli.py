@@ -320,10 +320,17 @@ def run_train(args: argparse.Namespace) -> int:
         )
 
     def env_factory() -> Any:
+        from pettingzoo.utils.env import ParallelEnv
+
         try:
-            return factory(**env_kwargs)
+            env = factory(**env_kwargs)
         except TypeError as e:
             raise ValueError(f"--env-kwargs do not fit {args.env}: {e}") from None
+        if not isinstance(env, ParallelEnv):  # checked before anything uses it
+            raise ValueError(
+                f"--env {args.env} returned a {type(env).__name__}, not a PettingZoo ParallelEnv"
+            )
+        return env
 
     env_factory.__qualname__ = f"{args.env}(**{env_kwargs})"
     setattr(env_factory, ENV_SPEC_ATTR, (args.env, env_kwargs))
