@@ -34,7 +34,7 @@ _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
 #:   (``scout_init="orthogonal"``; the `paper` fidelity keeps the paper's N(0, 0.01^2)): measured
 #:   at the `default` budget (studies/README.md, "Both agents learning: recipes"), PyTorch's
 #:   default init deadlocks at p_e = 0.2 (60.4 steps, 985 of 5,000 episodes at t_max; 4.697 at
-#:   p_e = 0.1) and the orthogonal one does not (7.760 / 3.895, none at t_max).
+#:   p_e = 0.1) and the orthogonal one does not (6.330 / 3.626 with this recipe, none at t_max).
 #: - "hamming": the opt-in ``(HAMMING SCOUT)`` columns, beyond the paper. The scout is fitted to
 #:   syndrome decoding of Hamming(7,4) with the HC mapping (nearest-codeword decoding of the
 #:   (10,4,4) extension at M = 10) and frozen, and over bursty noise it reads each use's LLR, so
