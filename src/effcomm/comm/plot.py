@@ -163,9 +163,11 @@ def plot_runs(
     """Draw the learning curves of ``run_dirs`` to the PNG ``out``, and their data beside it.
 
     Args:
-        run_dirs, metric, window: as :func:`learning_curves`.
+        run_dirs: as :func:`learning_curves`.
         out: the PNG; its data goes to the same name with ``.csv`` (columns ``curve``,
             ``episode``, ``mean``, ``ci95``, ``seeds``). Both are written atomically.
+        metric: as :func:`learning_curves`.
+        window: as :func:`learning_curves`.
 
     Returns:
         ``(png, csv)`` paths.
