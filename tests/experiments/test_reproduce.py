@@ -186,7 +186,9 @@ def test_a_default_selection_notes_the_opt_in_columns_it_leaves_out():
     ]
     assert notes["bsc_grid_world"] == [
         "bsc_grid_world: opt-in columns not computed (name them in --columns): "
-        "BINARY (HAMMING SCOUT), BINARY_NOISY (HAMMING SCOUT)"
+        "BINARY (HAMMING SCOUT), BINARY (CTDE), BINARY (CTDE, NOISE CURRICULUM), "
+        "BINARY_NOISY (HAMMING SCOUT), BINARY_NOISY (CTDE), BINARY_NOISY (CTDE, NOISE "
+        "CURRICULUM)"
     ]
 
 

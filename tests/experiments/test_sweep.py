@@ -430,8 +430,8 @@ def test_every_task_of_the_registry_has_a_hash():
     from effcomm.train.guided_robot import REAL_RECIPES
     from effcomm.train.guided_robot.recipes import SCOUT_RECIPES
 
-    assert {recipe for _, recipe, _ in JOINT_KINDS.values()} <= set(REAL_RECIPES)
-    assert {scout for _, _, scout in JOINT_KINDS.values()} == set(SCOUT_RECIPES)
+    assert {k.real_recipe for k in JOINT_KINDS.values()} <= set(REAL_RECIPES)
+    assert {k.scout_recipe for k in JOINT_KINDS.values()} == set(SCOUT_RECIPES)
     hashes = {
         task_hash(t)
         for fig in REGISTRY.values()

@@ -552,6 +552,47 @@ def test_the_scout_learns_in_the_paper_s_recipe_and_not_in_the_hamming_scout_s(s
         assert (train["train_scout"], train["scout_init_code"]) == (False, "hamming-hc")
 
 
+def test_a_noise_curriculum_ramps_each_member_s_channel_from_noiseless_to_its_own():
+    """``noise_curriculum = 0.5``: at budget fraction f each member's BSC p_e (AWGN noise
+    variance) is its own times min(f / 0.5, 1); off (0), the channels are never touched."""
+    from effcomm.train.guided_robot.joint import JointLearners
+
+    for kind, level in (("bsc", "p_e"), ("awgn", "noise_var")):
+        ch = ((ChannelSpec("bsc", p_e=0.2), ChannelSpec("bsc", p_e=0.1)) if kind == "bsc"
+              else (ChannelSpec("awgn", snr_db=0.0), ChannelSpec("awgn", snr_db=10.0)))  # fmt: skip
+        own = [0.2, 0.1] if kind == "bsc" else [1.0, 0.1]
+        learners = JointLearners(_small_joint(channels=ch, noise_curriculum=0.5),
+                                 torch.Generator().manual_seed(0))  # fmt: skip
+        for f, ramp in ((0.0, 0.0), (0.25, 0.5), (0.5, 1.0), (0.9, 1.0), (0.1, 0.2)):
+            learners.anneal(f)
+            got = [getattr(e.channel, level) for e in learners.envs]
+            assert got == pytest.approx([o * ramp for o in own], rel=1e-12), (kind, f)
+        fixed = JointLearners(_small_joint(channels=ch), torch.Generator().manual_seed(0))
+        fixed.anneal(0.0)
+        assert [getattr(e.channel, level) for e in fixed.envs] == pytest.approx(own)
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"noise_curriculum": 1.5}, r"noise_curriculum must be in \[0, 1\], got 1.5"),
+        ({"noise_curriculum": -0.1}, r"noise_curriculum must be in \[0, 1\]"),
+        ({"noise_curriculum": 0.5, "channels": (ChannelSpec("bn", snr_db=10.0, p_b=0.1),)},
+         "noise_curriculum ramps .* channels must be 'bsc' or 'awgn', got \\['bn'\\]"),
+    ],
+)  # fmt: skip
+def test_a_bad_noise_curriculum_raises_naming_it(kw, match):
+    with pytest.raises(ValueError, match=match):
+        _small_joint(**kw)
+
+
+def test_the_ctde_scout_recipe_is_the_paper_s_with_a_centralised_target():
+    for fidelity in ("quick", "default", "paper"):
+        paper = default_joint_config(fidelity)
+        ctde = default_joint_config(fidelity, scout_recipe="ctde")
+        assert ctde == replace(paper, scout_target="guide") and paper.scout_target == "own"
+
+
 # ------------------------------------------- the paper's schedule: per-member credit and freeze
 def _paper_schedule(**kw):
     """The paper's schedule (one env, one update per finished episode) on a tiny grid."""

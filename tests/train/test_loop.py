@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
 import torch
 from torch import Tensor
 
@@ -24,9 +25,13 @@ class _Clockwork:
         self.finished: list[Tensor] = []  # per vector step, [K]
         self.updated: list[Tensor] = []  # per vector step, [K] updates
         self.masks: list[Tensor | None] = []
+        self.fractions: list[float] = []  # anneal's argument, before each vector step
 
     def optimizers(self) -> list:
         return []
+
+    def anneal(self, budget_used: float) -> None:
+        self.fractions.append(budget_used)
 
     def step(self, epsilon: Tensor, episodes: Tensor) -> Tensor:
         self.t += 1
@@ -99,3 +104,14 @@ def test_per_step_schedule_updates_every_member_together_until_the_slowest_is_do
     assert T == 48  # member 1 needs 48 steps for its 12 episodes
     assert all(m is None for m in learners.masks) and calls == T // 2
     assert updated.sum(0).tolist() == [T // 2, T // 2]  # member 0 kept learning past its 12
+
+
+def test_the_learners_anneal_on_the_budget_used_before_each_step():
+    """``anneal`` gets 0 before the first vector step, then the fraction of the budget used by
+    the steps before it (here episodes: the members' mean over ``E``), never decreasing."""
+    E = 20
+    learners, finished, _, _ = _run([[1], [2]], episodes=E)
+    assert len(learners.fractions) == len(finished)
+    mean_before = (finished.cumsum(0) - finished).double().mean(1) / E  # [T]
+    assert learners.fractions == pytest.approx(mean_before.clamp(max=1.0).tolist())
+    assert learners.fractions[0] == 0.0

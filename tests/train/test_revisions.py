@@ -125,6 +125,26 @@ def test_the_key_holds_the_revision_not_the_config(monkeypatch):
     assert task_hash(tasks["BINARY"]) == before
 
 
+def test_the_ctde_columns_vary_only_the_scout_s_target_and_the_training_channel():
+    """BINARY (CTDE) is BINARY with a centrally trained scout, and BINARY (CTDE, NOISE
+    CURRICULUM) adds the curriculum over half the budget: the same seed, nothing else."""
+    csv = REGISTRY["bsc_grid_world"].csvs[0]
+    cols = {c.name: c for c in csv.columns}
+    quick = FIDELITIES["quick"]
+    cfg = {n: grid_columns.joint_config(columns.make_tasks(csv, cols[n], 0, quick, "cpu")[0])
+           for n in ("BINARY", "BINARY (CTDE)", "BINARY (CTDE, NOISE CURRICULUM)",
+                     "BINARY_NOISY", "BINARY_NOISY (CTDE)")}  # fmt: skip
+    paper = cfg["BINARY"]
+    assert (paper.scout_target, paper.noise_curriculum) == ("own", 0.0)
+    assert cfg["BINARY (CTDE)"] == dataclasses.replace(paper, scout_target="guide")
+    assert cfg["BINARY (CTDE, NOISE CURRICULUM)"] == dataclasses.replace(
+        paper, scout_target="guide", noise_curriculum=0.5
+    )
+    assert cfg["BINARY_NOISY (CTDE)"] == dataclasses.replace(cfg["BINARY_NOISY"],
+                                                             scout_target="guide")  # fmt: skip
+    assert all(cols[n].opt_in for n in cfg if "CTDE" in n)
+
+
 if __name__ == "__main__" and sys.argv[1:] == ["--update"]:
     RECORD.write_text(json.dumps(_current(), indent=2, sort_keys=True) + "\n")
     print(f"wrote {RECORD}")

@@ -78,7 +78,7 @@ def joint_config(task: Task) -> gr.JointConfig:
             seed=_seed(task, task.csv.file, task.column.name),
         )  # fmt: skip
     csv, rows = task.csv, task.rows
-    guide, recipe, scout = JOINT_KINDS[task.column.kind]
+    kind = JOINT_KINDS[task.column.kind]
     # a split column's rows are separate tasks: each its own seed, not the same one
     name = task.column.seed_name or task.column.name
     where = (csv.file, name, *(rows if task.column.split_rows else ()))
@@ -86,11 +86,12 @@ def joint_config(task: Task) -> gr.JointConfig:
         task.fidelity,
         channels=tuple(channel_spec(csv, r) for r in rows),
         deltas=(task.delta,),
-        guide=guide,
+        guide=kind.guide,
         M=csv.M,
         seed=_seed(task, *where),
-        real_recipe=recipe,
-        scout_recipe=scout,
+        real_recipe=kind.real_recipe,
+        scout_recipe=kind.scout_recipe,
+        noise_curriculum=kind.noise_curriculum,
     )
 
 

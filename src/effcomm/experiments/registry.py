@@ -8,6 +8,7 @@ column names (the x column first, extra columns of our own after the paper's, 95
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,6 +20,7 @@ __all__ = [
     "ColumnSpec",
     "CsvSpec",
     "FigureSpec",
+    "JointKind",
 ]
 
 
@@ -119,6 +121,8 @@ def _learned(name: str, label: str, delta: float | None = None) -> ColumnSpec:
 _JOINT_BIN = "Joint learning and communication (BPSK, $M=7$)"
 _JOINT_REAL = "Joint learning and communication (Real, $M=7$)"
 _HAMMING_SCOUT = ": fixed Hamming scout"
+_CTDE = ": centrally trained scout"
+_CURRICULUM = ", noise curriculum"
 _JOINT_REAL_MAX = f"{_JOINT_REAL}: max target, 256-256 critic{_HAMMING_SCOUT}"
 _SEP = "Separate learning and communication / {}"
 _OPT = "Optimal actions with Hamming code / {}"
@@ -128,15 +132,31 @@ _LB = "Optimal actions without noise"
 ROW_KINDS = frozenset({"LB", "OPT", "HAMMING", "HAMMING_SOFT", "SP59", "NORMAL_APPROX"})
 #: Kinds that are computed exactly (no Monte Carlo, so no ``_CI95`` column).
 EXACT_KINDS = frozenset({"LB", "SP59", "NORMAL_APPROX"})
-#: column kind -> (guide, ``REAL_RECIPES`` key, ``SCOUT_RECIPES`` key) of the joint-learning
-#: columns. The paper's (BINARY, REAL) train both agents; the ``_HS`` kinds and REAL_MAX keep
-#: the scout a fixed Hamming decoder (opt-in, beyond the paper; docs/design.md).
-JOINT_KINDS: dict[str, tuple[str, str, str]] = {
-    "BINARY": ("binary", "paper-ddpg", "learning"),
-    "REAL": ("real", "paper-ddpg", "learning"),
-    "BINARY_HS": ("binary", "paper-ddpg", "hamming"),
-    "REAL_HS": ("real", "paper-ddpg", "hamming"),
-    "REAL_MAX": ("real", "max-target", "hamming"),
+class JointKind(NamedTuple):
+    """How a joint-learning column trains: ``default_joint_config``'s arguments."""
+
+    guide: str
+    #: a ``REAL_RECIPES`` key.
+    real_recipe: str
+    #: a ``SCOUT_RECIPES`` key.
+    scout_recipe: str
+    #: ``JointConfig.noise_curriculum`` (0: the paper's fixed channel).
+    noise_curriculum: float = 0.0
+
+
+#: column kind -> :class:`JointKind` of the joint-learning columns. The paper's (BINARY, REAL)
+#: train both agents as the paper does; the others are opt-in, beyond the paper
+#: (docs/design.md): the ``_HS`` kinds and REAL_MAX keep the scout a fixed Hamming decoder, and
+#: the ``_CTDE`` kinds train the scout centrally, one of them on a noise curriculum.
+JOINT_KINDS: dict[str, JointKind] = {
+    "BINARY": JointKind("binary", "paper-ddpg", "learning"),
+    "REAL": JointKind("real", "paper-ddpg", "learning"),
+    "BINARY_HS": JointKind("binary", "paper-ddpg", "hamming"),
+    "REAL_HS": JointKind("real", "paper-ddpg", "hamming"),
+    "REAL_MAX": JointKind("real", "max-target", "hamming"),
+    "BINARY_CTDE": JointKind("binary", "paper-ddpg", "ctde"),
+    # the curriculum's half of the budget, as measured (studies/joint_schedules.py curr0.5)
+    "BINARY_CTDE_CURR": JointKind("binary", "paper-ddpg", "ctde", noise_curriculum=0.5),
 }
 
 
@@ -148,14 +168,27 @@ def _hamming_scout(col: ColumnSpec) -> ColumnSpec:
                    seed_name=col.name)  # fmt: skip
 
 
+def _ctde(col: ColumnSpec, curriculum: bool) -> ColumnSpec:
+    """An opt-in centrally trained scout's column of the paper's BINARY column ``col``:
+    ``NAME (CTDE)``, or ``NAME (CTDE, NOISE CURRICULUM)``; seeded as ``col``."""
+    what, kind, label = ("CTDE", "_CTDE", _CTDE)
+    if curriculum:
+        what, kind, label = f"{what}, NOISE CURRICULUM", f"{kind}_CURR", label + _CURRICULUM
+    return replace(col, name=f"{col.name} ({what})", kind=col.kind + kind,
+                   label=col.label + label, extra=True, opt_in=True,
+                   seed_name=col.name)  # fmt: skip
+
+
 def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
-                   real_max: bool = False) -> list[ColumnSpec]:  # fmt: skip
-    """The paper's joint columns, then their opt-in HAMMING SCOUT columns (and, with
-    ``real_max``, the opt-in REAL (MAX TARGET, HAMMING SCOUT))."""
+                   real_max: bool = False, ctde: bool = False) -> list[ColumnSpec]:  # fmt: skip
+    """The paper's joint columns, then their opt-in HAMMING SCOUT columns (with ``real_max``,
+    the opt-in REAL (MAX TARGET, HAMMING SCOUT); with ``ctde``, BINARY's opt-in CTDE ones)."""
     paper = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
     if real:
         paper.append(_learned("REAL", _JOINT_REAL, delta))
     cols = [*paper, *map(_hamming_scout, paper)]
+    if ctde:
+        cols += [_ctde(paper[0], curriculum=False), _ctde(paper[0], curriculum=True)]
     if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time, a task per SNR
         cols.append(ColumnSpec("REAL (MAX TARGET, HAMMING SCOUT)", "REAL_MAX", _JOINT_REAL_MAX,
                                delta=delta, extra=True, opt_in=True, split_rows=True,
@@ -164,9 +197,10 @@ def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
 
 
 def _grid_columns(
-    real: bool, lb: bool, delta: float | None = None, suffix: str = "", real_max: bool = False
-) -> list:
-    cols = _joint_columns(real, delta, suffix, real_max)
+    real: bool, lb: bool, delta: float | None = None, suffix: str = "", real_max: bool = False,
+    ctde: bool = False,
+) -> list:  # fmt: skip
+    cols = _joint_columns(real, delta, suffix, real_max, ctde)
     for m in ("HC", "RC"):
         name = f"HAMMING{suffix} ({m})"
         cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta))
@@ -178,8 +212,8 @@ def _grid_columns(
 
 
 def _bsc_columns() -> tuple[ColumnSpec, ...]:
-    cols = _grid_columns(real=False, lb=True)
-    noisy = _grid_columns(real=False, lb=False, delta=_NOISY, suffix="_NOISY")
+    cols = _grid_columns(real=False, lb=True, ctde=True)
+    noisy = _grid_columns(real=False, lb=False, delta=_NOISY, suffix="_NOISY", ctde=True)
     lb_noisy = ColumnSpec("LB_NOISY", "LB", _LB, delta=_NOISY, extra=True)
     return (*cols, *noisy, lb_noisy)
 

@@ -156,10 +156,24 @@ class JointConfig(TrainingSchedule):
     #: itself over AWGN, BSC and the noiseless channel, a burst's large outputs squashed over
     #: bursty noise), a fixed front end of a receiver that knows its channel's statistics.
     scout_input: str = "output"
+    #: a noise curriculum (0: none, the paper): over the first ``noise_curriculum`` fraction of
+    #: the budget each member's training channel ramps linearly from noiseless to its own (BSC:
+    #: ``p_e``; AWGN: the noise variance), then stays there. It changes the channel the agents
+    #: learn on, so it is an opt-in column's recipe (``BINARY (CTDE, NOISE CURRICULUM)``), never
+    #: the paper's.
+    noise_curriculum: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
         check_int("scout_delay_episodes", self.scout_delay_episodes, 0)
+        if not 0.0 <= self.noise_curriculum <= 1.0:
+            raise ValueError(f"noise_curriculum must be in [0, 1], got {self.noise_curriculum!r}")
+        if self.noise_curriculum > 0 and any(c.kind not in ("bsc", "awgn") for c in self.channels):
+            raise ValueError(
+                "noise_curriculum ramps a 'bsc' channel's p_e or an 'awgn' channel's noise "
+                f"variance: channels must be 'bsc' or 'awgn', got "
+                f"{sorted({c.kind for c in self.channels})}"
+            )
         check_int("scout_init_steps", self.scout_init_steps, 0)
         if self.scout_init_code is False:  # the older spelling of None, as stored in run folders
             object.__setattr__(self, "scout_init_code", None)

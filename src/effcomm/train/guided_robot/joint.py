@@ -30,6 +30,7 @@ from effcomm.agents.nets import orthogonal_init_
 from effcomm.agents.noise import OUNoise
 from effcomm.agents.replay import ReplayBuffer
 from effcomm.channels.base import Channel, bpsk
+from effcomm.channels.bsc import BSC
 from effcomm.codes.hamming import extended_hamming_codebook
 from effcomm.codes.initial_codes import (
     HAMMING_CODES,
@@ -79,6 +80,18 @@ def _fit_initial_code(
     fit_q_to_moves(scout, words.expand(K, -1, -1), code, c.scout_init_steps, extra)
 
 
+def _noise_level(channel: Channel) -> float:
+    """The noise parameter a curriculum ramps: a BSC's ``p_e``, an AWGN channel's variance."""
+    return channel.p_e if isinstance(channel, BSC) else channel.noise_var
+
+
+def _set_noise_level(channel: Channel, level: float) -> None:
+    if isinstance(channel, BSC):
+        channel.p_e = level
+    else:
+        channel.noise_var = level
+
+
 class JointLearners:
     """The ``K`` guide/scout teams of a :class:`JointConfig`, with their envs and replays."""
 
@@ -125,6 +138,10 @@ class JointLearners:
         )  # fmt: skip
         self.guide_rng = {} if self.binary else {"generator": gen}  # DDPG's candidate words
         self.pending: tuple[Tensor, Tensor, Tensor, Tensor] | None = None
+        # each member's channel noise at the end of a noise curriculum (its own channel's)
+        self.noise_targets = (
+            [_noise_level(e.channel) for e in self.envs] if c.noise_curriculum else []
+        )
         for env in self.envs:
             env.reset()
 
@@ -138,6 +155,17 @@ class JointLearners:
                 (self.guide.critic_opt, c.guide_ddpg.critic_lr),
             ]
         return [*opts, (self.scout.optimizer, c.scout.lr)]
+
+    def anneal(self, budget_used: float) -> None:
+        """Ramp each member's training channel under a noise curriculum
+        (``JointConfig.noise_curriculum``): noiseless at the start, its own noise from the
+        curriculum's end on."""
+        span = self.c.noise_curriculum
+        if span == 0.0:
+            return
+        ramp = min(budget_used / span, 1.0)
+        for env, target in zip(self.envs, self.noise_targets, strict=True):
+            _set_noise_level(env.channel, target * ramp)
 
     def _guide_act(self, o1: Tensor, eps: Tensor) -> tuple[Tensor, Tensor]:
         """``(action to store, message [K, N, M])`` of the guide on ``o1: [K, N, 2L^2]``."""

@@ -116,6 +116,10 @@ class Learners(Protocol):
     def optimizers(self) -> list[tuple[torch.optim.Optimizer, float]]:
         """Each optimiser with its base learning rate (for the cosine schedule)."""
 
+    def anneal(self, budget_used: float) -> None:
+        """Set what changes with the share of the budget used so far (``budget_used`` in
+        [0, 1], before each vector step): the training channels of a noise curriculum."""
+
     def step(self, epsilon: Tensor, episodes: Tensor) -> Tensor:
         """Act in every env (``epsilon: [K]``; ``episodes: [K]`` finished so far), store the
         transitions; returns ``[K, N]`` the lengths of the episodes that ended (0 elsewhere)."""
@@ -239,8 +243,11 @@ def run_training(
             credit = torch.as_tensor(credit, dtype=torch.float64).expand(K).clone()
         start -= saved["seconds"]
     opts = learners.optimizers()
+    frac = budget_fraction(c, float(rec.total.double().mean()), time.perf_counter() - start,
+                           steps * N)  # fmt: skip
     while True:
         eps = c.epsilon(rec.total)  # [K]
+        learners.anneal(frac)
         ep_len = learners.step(eps, rec.total)  # [K, N]
         steps += 1
         before = rec.total.clone()

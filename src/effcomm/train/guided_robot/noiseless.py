@@ -62,6 +62,9 @@ class NoiselessLearners:
         self.buf.add(q=q, action=a, reward=reward, next_q=next_q, done=term)
         return torch.stack([o[4]["episode_length"] for o in out])  # [K, N]
 
+    def anneal(self, budget_used: float) -> None:
+        """Nothing changes with the budget used (no channel)."""
+
     def ready(self) -> bool:
         return len(self.buf) >= max(self.c.learning_starts, 1)
 

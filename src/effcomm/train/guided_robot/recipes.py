@@ -41,7 +41,12 @@ _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
 #:   only the guide learns: its best response to a hand-designed receiver that knows the
 #:   channel's statistics (studies/README.md, "Joint-learning variants at the `default`
 #:   budget": 2.893 / 4.481 steps at p_e = 0.1 / 0.2, level with separation).
-SCOUT_RECIPES = ("learning", "hamming")
+#: - "ctde": the opt-in ``(CTDE)`` columns, beyond the paper: "learning", except that the scout
+#:   is trained centrally (``scout_target="guide"``: it regresses on the guide's target value
+#:   of the next full state, which it never sees when it acts). Measured at the `default`
+#:   budget (studies/README.md, "Both agents learning: recipes"): 3.426 / 5.826 steps at
+#:   p_e = 0.1 / 0.2, against the paper's recipe's 3.626 / 6.330 (seed 0).
+SCOUT_RECIPES = ("learning", "hamming", "ctde")
 
 #: The REAL guide's recipes over the fidelity's DDPG (``default_joint_config(real_recipe=...)``):
 #: "paper-ddpg", the paper's networks and targets; "max-target", a 256-256 critic bootstrapped
@@ -101,10 +106,11 @@ def default_joint_config(
     """The joint-learning config of a fidelity (its :attr:`~effcomm.fidelity.Fidelity.joint`
     budget): "paper" is the paper's algorithm (500K episodes, one at a time); "quick" and
     "default" train in large batches. ``scout_recipe`` (one of :data:`SCOUT_RECIPES`) is the
-    scout's recipe: "learning", the paper's, at every fidelity; "hamming", the opt-in fixed Hamming
-    decoder. ``real_recipe`` (a key of :data:`REAL_RECIPES`) sets the REAL guide's DDPG options
-    on top; ``overrides`` come last, and may not replace ``guide_ddpg`` under another recipe
-    than "paper-ddpg" (it would drop it)."""
+    scout's recipe: "learning", the paper's, at every fidelity; "hamming", the opt-in fixed
+    Hamming decoder; "ctde", the opt-in centrally trained scout. ``real_recipe`` (a key of
+    :data:`REAL_RECIPES`) sets the REAL guide's DDPG options on top; ``overrides`` come last,
+    and may not replace ``guide_ddpg`` under another recipe than "paper-ddpg" (it would drop
+    it)."""
     budget = get_fidelity(fidelity).joint
     if scout_recipe not in SCOUT_RECIPES:
         raise ValueError(
@@ -132,6 +138,8 @@ def default_joint_config(
         **_schedule(budget),
     )
     hamming = _hamming_scout(base.channels, guide, M) if scout_recipe == "hamming" else {}
+    if scout_recipe == "ctde":
+        base = replace(base, scout_target="guide")
     recipe = REAL_RECIPES[real_recipe]
     if not budget.large_batch:
         base = replace(base, guide_ddpg=replace(base.guide_ddpg, **recipe), **hamming)
