@@ -591,6 +591,30 @@ def test_a_failure_without_its_error_file_says_so(tmp_path):
     assert str(fail).endswith(f"(see {tmp_path / 'error.txt'})")
 
 
+def test_a_point_whose_error_could_not_be_written_shows_as_failed_not_missing(
+    tmp_path, monkeypatch
+):
+    """A full disk when the traceback is written: the folder keeps an empty error.txt and no
+    running.json, so ``status`` calls it failed (and says why there is no traceback)."""
+    import errno
+
+    from effcomm.experiments import store
+    from effcomm.experiments.sweep import Failure
+
+    def full(path, write):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    store.mark_running(tmp_path)
+    monkeypatch.setattr(store, "atomic_write", full)
+    with pytest.raises(OSError, match="No space left"):
+        store.write_error(tmp_path, RuntimeError("boom"))
+    state = store.point_state(tmp_path, "abc")
+    assert (state.state, state.detail) == ("failed", store._UNWRITTEN_ERROR)
+    assert not (tmp_path / store.RUNNING_FILE).exists()
+    fail = Failure("bsc_grid_world.csv LB row 2 seed 0", tmp_path, "RuntimeError: boom")
+    assert str(fail).endswith(f"({tmp_path / 'error.txt'} could not be written)")
+
+
 def test_status_shows_a_corrupt_shared_noiseless_dqn(tmp_path):
     """A truncated checkpoint of the shared noiseless DQN is seen by ``status`` even though
     every point that used it is done (issue 24)."""

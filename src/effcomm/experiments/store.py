@@ -20,6 +20,7 @@ detected on the next run and the point recomputed.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import json
@@ -257,6 +258,10 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+#: a failed point's detail when its ``error.txt`` is empty (:func:`write_error`).
+_UNWRITTEN_ERROR = "its error could not be written (a full disk?); run it again to see it"
+
+
 def point_state(folder: Path, expected_hash: str) -> PointState:
     """Classify a point folder without changing it."""
     try:
@@ -282,7 +287,7 @@ def point_state(folder: Path, expected_hash: str) -> PointState:
             return PointState("running", where + _training_progress(folder))
     if (folder / ERROR_FILE).exists():
         lines = (folder / ERROR_FILE).read_text(errors="replace").strip().splitlines()
-        return PointState("failed", lines[-1] if lines else "")
+        return PointState("failed", lines[-1] if lines else _UNWRITTEN_ERROR)
     if running.exists():
         resumes = "; resumes from train_state.pt" if (folder / TRAIN_STATE).exists() else ""
         detail = "started but did not finish" + _training_progress(folder) + resumes
@@ -326,9 +331,21 @@ def mark_running(folder: Path, pid: int | None = None) -> None:
 
 
 def write_error(folder: Path, exc: BaseException) -> str:
-    """Write ``error.txt`` with the traceback of ``exc``; returns its last line."""
+    """Write ``error.txt`` with the traceback of ``exc``; returns its last line.
+
+    Raises:
+        OSError: the traceback could not be written (e.g. a full disk). The folder is still
+            marked failed where the file system allows it: an empty ``error.txt`` (it needs no
+            data block) and no ``running.json``.
+    """
     text = "".join(traceback.format_exception(exc))
-    atomic_write(folder / ERROR_FILE, lambda tmp: tmp.write_text(text))
+    try:
+        atomic_write(folder / ERROR_FILE, lambda tmp: tmp.write_text(text))
+    except OSError:
+        with contextlib.suppress(OSError):
+            (folder / ERROR_FILE).touch()
+            (folder / RUNNING_FILE).unlink(missing_ok=True)
+        raise
     (folder / RUNNING_FILE).unlink(missing_ok=True)
     return f"{type(exc).__name__}: {exc}"
 

@@ -67,7 +67,8 @@ class Failure:
     def __str__(self) -> str:
         path = self.folder / ERROR_FILE
         # after a full disk or a folder that cannot be written there is no error.txt to point at
-        where = f"see {path}" if path.is_file() else f"{path} could not be written"
+        written = path.is_file() and path.stat().st_size > 0
+        where = f"see {path}" if written else f"{path} could not be written"
         return f"FAILED {self.label}: {self.error} ({where})"
 
 
