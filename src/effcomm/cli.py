@@ -130,6 +130,8 @@ def _cmd_list() -> int:
 
     for fig in REGISTRY.values():
         print(f"{fig.name}: {fig.caption}")
+        if fig.opt_in:
+            print("  (opt-in, beyond the paper: only when named, never by `reproduce all`)")
         if fig.draws_from:
             print(f"  (figure only, no CSV) drawn from the {fig.draws_from} agents of the same OUT")
         for csv in fig.csvs:

@@ -68,11 +68,12 @@ class HammingSeparation:
 def hard_bit_error_probability(channel: Channel) -> float:
     """The probability that one BPSK symbol's hard decision is wrong, when the decisions of a
     message are independent: BSC (``p_e``), AWGN (``Q(1/sigma)``) and the paper's bursty noise
-    with ``p_lh = p_hh`` (i.i.d. states, so a mixture of the two states' ``Q``).
+    with ``p_lh = p_hh`` and the state drawn per use (i.i.d. states, so a mixture of the two
+    states' ``Q``).
 
     Raises:
         ValueError: for a channel whose errors are correlated (Gilbert-Elliott with
-            ``p_lh != p_hh``) or unknown.
+            ``p_lh != p_hh``, or a state per message) or unknown.
     """
 
     def q_of_var(var: float) -> float:
@@ -84,7 +85,8 @@ def hard_bit_error_probability(channel: Channel) -> float:
         return channel.p_e
     if isinstance(channel, AWGN):
         return q_of_var(channel.noise_var)
-    if isinstance(channel, BurstNoise) and channel.p_lh == channel.p_hh:
+    if (isinstance(channel, BurstNoise) and channel.p_lh == channel.p_hh
+            and channel.time_scale == "use"):  # fmt: skip
         pi = channel.stationary_high
         high = q_of_var(channel.noise_var + channel.sigma_b**2)
         return (1 - pi) * q_of_var(channel.noise_var) + pi * high

@@ -10,7 +10,39 @@ from torch import Tensor
 from effcomm.channels.base import Channel, noise_var_from_snr_db
 from effcomm.checks import check_positive, check_probability, check_snr_db
 
-__all__ = ["BurstNoise"]
+__all__ = ["TIME_SCALES", "BurstNoise", "chain_with_stationary_high"]
+
+#: when the burst state advances: once per channel ``"use"`` (the paper's reading, and with
+#: ``p_lh = p_hh = p_b`` i.i.d. per use) or once per ``"message"`` (all M uses of one message,
+#: one call of the channel, share the state).
+TIME_SCALES = ("use", "message")
+
+
+def chain_with_stationary_high(p_b: float, p_hh: float) -> tuple[float, float]:
+    """``(p_lh, p_hh)`` of the two-state chain with ``P(high -> high) = p_hh`` whose stationary
+    probability of the high state is ``p_b``: ``p_lh = p_b (1 - p_hh) / (1 - p_b)``.
+
+    The chain's memory then sets only how long a burst lasts (``1 / (1 - p_hh)`` uses on
+    average), not how often a use is in a burst, so the paper's expected SNR keeps ``p_b``.
+
+    Args:
+        p_b: the stationary P(high), in [0, 1).
+        p_hh: P(high -> high), in [0, 1), and at least ``(2 p_b - 1) / p_b`` (so that
+            ``p_lh <= 1``; any ``p_hh`` in [0, 1) for ``p_b <= 0.5``).
+
+    Raises:
+        ValueError: naming the parameter and its range.
+    """
+    p_b = check_probability("p_b", p_b)
+    p_hh = check_probability("p_hh", p_hh)
+    if p_b == 1.0:
+        raise ValueError("p_b must be in [0, 1) for a chain that leaves the high state, got 1.0")
+    low = max(0.0, (2 * p_b - 1) / p_b) if p_b > 0 else 0.0
+    if not low <= p_hh < 1.0:
+        raise ValueError(
+            f"p_hh must be in [{low:g}, 1) for a stationary P(high) of p_b = {p_b:g}, got {p_hh!r}"
+        )
+    return min(1.0, p_b * (1 - p_hh) / (1 - p_b)), p_hh
 
 
 def _markov_states(prev: Tensor, u: Tensor, p_lh: float, p_hh: float) -> Tensor:
@@ -56,8 +88,10 @@ class BurstNoise(Channel):
     In the low-noise state ``n_b ~ N(0, sigma_n^2)``; in the high-noise state
     ``n_b ~ N(0, sigma_n^2 + sigma_b^2)``. The state advances once per channel use with
     ``P(low -> high) = p_lh`` and ``P(high -> high) = p_hh`` (both default to ``p_b``, the paper's
-    single parameter). One state is kept per link (entry of ``x.shape[:-1]``) and persists across
-    calls, that is across the time steps of an episode, until :meth:`reset`. At a reset the state
+    single parameter). With ``time_scale="message"`` the chain advances once per call instead, and
+    all M uses of the message share one state (the block reading of the paper's sentence; see
+    :data:`TIME_SCALES`). One state is kept per link (entry of ``x.shape[:-1]``) and persists
+    across calls, that is across the time steps of an episode, until :meth:`reset`. At a reset the state
     is drawn from the chain's stationary distribution, ``P(high) = p_lh / (p_lh + 1 - p_hh)``
     (``= p_b`` in the paper's case). A call with a batch shape other than the stored one starts new
     episodes too.
@@ -69,6 +103,8 @@ class BurstNoise(Channel):
         p_lh: P(low -> high) in [0, 1]; defaults to ``p_b``.
         p_hh: P(high -> high) in [0, 1]; defaults to ``p_b``.
         seed: seed of the channel's own generator.
+        time_scale: ``"use"`` (default, the chain steps per channel use) or ``"message"`` (it
+            steps per call; the M uses of a message share the state).
 
     Input/output: ``x: [batch, ..., M]`` real -> ``y`` of the same shape.
     :attr:`snr_db` is the paper's expected SNR of the two states,
@@ -85,8 +121,12 @@ class BurstNoise(Channel):
         p_lh: float | None = None,
         p_hh: float | None = None,
         seed: int | None = None,
+        time_scale: str = "use",
     ) -> None:
         super().__init__(seed)
+        if time_scale not in TIME_SCALES:
+            raise ValueError(f"time_scale must be one of {TIME_SCALES}, got {time_scale!r}")
+        self.time_scale = time_scale
         self.low_snr_db = check_snr_db(snr_db)
         self.p_b = check_probability("p_b", p_b)
         check_positive("sigma_b", sigma_b, allow_zero=True)
@@ -104,7 +144,8 @@ class BurstNoise(Channel):
 
     @property
     def mean_burst_length(self) -> float:
-        """Expected number of consecutive channel uses in the high state, ``1 / (1 - p_hh)``."""
+        """Expected number of consecutive steps of the chain in the high state,
+        ``1 / (1 - p_hh)``: channel uses, or messages with ``time_scale="message"``."""
         return math.inf if self.p_hh == 1.0 else 1.0 / (1.0 - self.p_hh)
 
     @property
@@ -125,35 +166,59 @@ class BurstNoise(Channel):
 
     @classmethod
     def from_expected_snr(
-        cls, snr_db: float, p_b: float, sigma_b: float = 2.0, seed: int | None = None
+        cls,
+        snr_db: float,
+        p_b: float,
+        sigma_b: float = 2.0,
+        seed: int | None = None,
+        *,
+        p_hh: float | None = None,
+        time_scale: str = "use",
     ) -> BurstNoise:
-        """The BN channel (``p_lh = p_hh = p_b``) whose expected SNR is ``snr_db``."""
+        """The BN channel whose expected SNR (the paper's equation, with the stationary P(high)
+        ``p_b``) is ``snr_db``.
+
+        Args:
+            snr_db: the expected SNR (dB).
+            p_b: the stationary probability of the high state.
+            sigma_b, seed, time_scale: as in the constructor.
+            p_hh: None for the paper's chain (``p_lh = p_hh = p_b``); else the chain with this
+                P(high -> high) and stationary P(high) ``p_b``
+                (:func:`chain_with_stationary_high`), a Gilbert-Elliott chain with memory.
+        """
         from scipy.optimize import brentq
 
         target = check_snr_db(snr_db)
         p_b = check_probability("p_b", p_b)
         check_positive("sigma_b", sigma_b, allow_zero=True)
         sigma_b = float(sigma_b)
+        p_lh = None
+        if p_hh is not None:
+            p_lh, p_hh = chain_with_stationary_high(p_b, p_hh)
+
+        def build(low_db: float) -> BurstNoise:
+            return cls(low_db, p_b, sigma_b, p_lh, p_hh, seed=seed, time_scale=time_scale)
+
         if p_b == 1.0 or sigma_b == 0:
-            low = target if p_b < 1 else None
-            if low is None:
+            if p_b == 1.0:
                 raise ValueError(
                     "p_b = 1 fixes the expected SNR at -10 log10(sigma_n^2 + sigma_b^2)"
                 )
-            return cls(low, p_b, sigma_b, seed=seed)
+            return build(target)
 
         def gap(low_db: float) -> float:
             return cls.expected_snr_db(low_db, p_b, sigma_b) - target
 
         low_db = brentq(gap, target - 60.0, target / (1 - p_b) + 60.0, xtol=1e-10)
-        return cls(low_db, p_b, sigma_b, seed=seed)
+        return build(low_db)
 
     def log_likelihood(self, y: Tensor, codewords: Tensor) -> Tensor:
         """Exact ``log p(y | c)`` over the hidden noise states, by the forward algorithm.
 
         A block starts from the stationary distribution (a new episode), so this is the
         likelihood of an ML decoder that knows the channel. The recursion runs over the M channel
-        uses of one block; it is a decoder, not the channel's hot path.
+        uses of one block; it is a decoder, not the channel's hot path. With
+        ``time_scale="message"`` the block has one state: a two-term mixture.
 
         Args:
             y: ``[B, M]`` outputs. codewords: ``[K, M]`` candidate inputs.
@@ -172,6 +237,8 @@ class BurstNoise(Channel):
         log_init = torch.tensor(
             [math.log(max(1 - pi_h, eps)), math.log(max(pi_h, eps))], dtype=y.dtype, device=y.device
         )
+        if self.time_scale == "message":  # one state for the whole block
+            return torch.logsumexp(log_init + emit.sum(dim=-2), dim=-1)
         trans = torch.tensor(
             [[1 - self.p_lh, self.p_lh], [1 - self.p_hh, self.p_hh]], dtype=y.dtype, device=y.device
         )
@@ -215,9 +282,15 @@ class BurstNoise(Channel):
         M = x.shape[-1]
         if self._state is None or self._state.shape != link_shape or self._state.device != x.device:
             self._state = self._initial_states(link_shape, x.device, gen)
-        u = torch.rand((*link_shape, M), generator=gen, device=x.device)
-        states = _markov_states(self._state.reshape(-1), u.reshape(-1, M), self.p_lh, self.p_hh)
-        states = states.reshape(*link_shape, M)  # [batch, ..., M]
+        if self.time_scale == "message":  # one step of the chain per message
+            u = torch.rand(link_shape, generator=gen, device=x.device)
+            state = torch.where(self._state, u < self.p_hh, u < self.p_lh)  # [batch, ...]
+            states = state[..., None].expand(*link_shape, M)
+        else:
+            u = torch.rand((*link_shape, M), generator=gen, device=x.device)
+            states = _markov_states(
+                self._state.reshape(-1), u.reshape(-1, M), self.p_lh, self.p_hh
+            ).reshape(*link_shape, M)  # [batch, ..., M]
         self._state = states[..., -1]
         std = torch.where(
             states,
@@ -228,7 +301,8 @@ class BurstNoise(Channel):
         return (y, states) if return_states else y
 
     def extra_repr(self) -> str:
+        scale = "" if self.time_scale == "use" else f", time_scale={self.time_scale!r}"
         return (
             f"snr_db={self.low_snr_db}, p_b={self.p_b}, sigma_b={self.sigma_b}, "
-            f"p_lh={self.p_lh}, p_hh={self.p_hh}"
+            f"p_lh={self.p_lh}, p_hh={self.p_hh}{scale}"
         )

@@ -6,7 +6,8 @@ trainers' configs, the figure registry's rows, the run folders and the ``effcomm
 Example:
     >>> spec = ChannelSpec.parse("bsc:0.1")
     >>> spec
-    ChannelSpec(kind='bsc', p_e=0.1, snr_db=inf, p_b=0.1, sigma_b=2.0, p_erase=0.0)
+    ChannelSpec(kind='bsc', p_e=0.1, snr_db=inf, p_b=0.1, sigma_b=2.0, p_erase=0.0, p_lh=None, \
+p_hh=None, time_scale='use')
     >>> ChannelSpec.from_dict(spec.to_dict()) == spec
     True
     >>> spec.build()
@@ -42,10 +43,13 @@ _FIELDS = {
     "noiseless": (),
     "bsc": ("p_e",),
     "awgn": ("snr_db",),
-    "bn": ("snr_db", "p_b", "sigma_b"),
+    "bn": ("snr_db", "p_b", "sigma_b", "p_lh", "p_hh", "time_scale"),
     "erasure": ("p_erase", "snr_db"),
     "mac": ("snr_db",),
 }
+#: fields left out of ``to_dict`` at their default (the paper's chain): the dicts, and so the
+#: config hashes, of the paper's channels are those written before these fields existed.
+_DEFAULT_OMITTED = {"p_lh": None, "p_hh": None, "time_scale": "use"}
 _ARITY = {"noiseless": (0,), "bsc": (1,), "awgn": (1,), "bn": (2, 3), "erasure": (1, 2),
           "mac": (1,)}  # fmt: skip
 
@@ -55,9 +59,11 @@ class ChannelSpec:
     """A channel by value.
 
     ``kind``: "noiseless"; "bsc" (``p_e``); "awgn" (``snr_db``); "bn" (``snr_db`` of the low
-    state, ``p_b``, ``sigma_b``); "erasure" (``p_erase``, after AWGN at ``snr_db`` when it is
-    finite); "mac" (multiple-access AWGN at ``snr_db``). The parameters are validated by the
-    channel's own constructor, with its messages.
+    state, ``p_b``, ``sigma_b``, and beyond the paper's chain ``p_lh``, ``p_hh`` (None:
+    ``p_b``) and ``time_scale``, "use" or "message", see
+    :class:`~effcomm.channels.BurstNoise`); "erasure" (``p_erase``, after AWGN at ``snr_db``
+    when it is finite); "mac" (multiple-access AWGN at ``snr_db``). The parameters are validated
+    by the channel's own constructor, with its messages.
     """
 
     kind: str = "noiseless"
@@ -66,6 +72,9 @@ class ChannelSpec:
     p_b: float = 0.1
     sigma_b: float = SIGMA_B
     p_erase: float = 0.0
+    p_lh: float | None = None
+    p_hh: float | None = None
+    time_scale: str = "use"
 
     def __post_init__(self) -> None:
         if self.kind not in CHANNEL_KINDS:
@@ -74,11 +83,24 @@ class ChannelSpec:
 
     @classmethod
     def bn_from_expected_snr(
-        cls, snr_db: float, p_b: float, sigma_b: float = SIGMA_B
+        cls,
+        snr_db: float,
+        p_b: float,
+        sigma_b: float = SIGMA_B,
+        *,
+        p_hh: float | None = None,
+        time_scale: str = "use",
     ) -> ChannelSpec:
-        """The "bn" spec whose *expected* SNR (the paper's equation) is ``snr_db``."""
-        low = BurstNoise.from_expected_snr(snr_db, p_b, sigma_b).low_snr_db
-        return cls("bn", snr_db=low, p_b=p_b, sigma_b=sigma_b)
+        """The "bn" spec whose *expected* SNR (the paper's equation) is ``snr_db``.
+
+        ``p_hh=None`` and ``time_scale="use"`` give the paper's chain; a ``p_hh`` gives the
+        Gilbert-Elliott chain with that memory and stationary P(high) ``p_b``
+        (:meth:`BurstNoise.from_expected_snr`).
+        """
+        ch = BurstNoise.from_expected_snr(snr_db, p_b, sigma_b, p_hh=p_hh, time_scale=time_scale)
+        p_lh = None if p_hh is None else ch.p_lh
+        return cls("bn", snr_db=ch.low_snr_db, p_b=p_b, sigma_b=sigma_b, p_lh=p_lh,
+                   p_hh=None if p_hh is None else ch.p_hh, time_scale=time_scale)  # fmt: skip
 
     @classmethod
     def parse(cls, text: str) -> ChannelSpec:
@@ -112,7 +134,8 @@ class ChannelSpec:
         if self.kind == "awgn":
             return AWGN(self.snr_db)
         if self.kind == "bn":
-            return BurstNoise(self.snr_db, self.p_b, self.sigma_b)
+            return BurstNoise(self.snr_db, self.p_b, self.sigma_b, self.p_lh, self.p_hh,
+                              time_scale=self.time_scale)  # fmt: skip
         if self.kind == "erasure":
             inner = AWGN(self.snr_db) if math.isfinite(self.snr_db) else None
             return Erasure(self.p_erase, inner=inner)
@@ -126,10 +149,13 @@ class ChannelSpec:
         return self.kind == "bsc"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: ``kind`` and the fields it uses (``inf`` as the string "inf")."""
+        """JSON-ready: ``kind`` and the fields it uses (``inf`` as the string "inf"); the bursty
+        channel's ``p_lh``, ``p_hh`` and ``time_scale`` only where they leave the paper's chain."""
         d: dict[str, Any] = {"kind": self.kind}
         for name in _FIELDS[self.kind]:
             value = getattr(self, name)
+            if name in _DEFAULT_OMITTED and value == _DEFAULT_OMITTED[name]:
+                continue
             d[name] = "inf" if isinstance(value, float) and math.isinf(value) else value
         return d
 
@@ -148,7 +174,10 @@ class ChannelSpec:
         if self.kind == "awgn":
             return f"AWGN({self.snr_db:g} dB)"
         if self.kind == "bn":
-            return f"BN({self.snr_db:g} dB, p_b={self.p_b:g})"
+            memory = "" if self.p_hh is None else f", p_hh={self.p_hh:g}"
+            memory += "" if self.p_lh is None else f", p_lh={self.p_lh:.4g}"
+            scale = "" if self.time_scale == "use" else f", state per {self.time_scale}"
+            return f"BN({self.snr_db:g} dB, p_b={self.p_b:g}{memory}{scale})"
         if self.kind == "erasure":
             inner = f", AWGN {self.snr_db:g} dB" if math.isfinite(self.snr_db) else ""
             return f"Erasure(p={self.p_erase:g}{inner})"

@@ -1,5 +1,6 @@
 """Channel codes and move-to-message mappings."""
 
+from effcomm.codes.best_found import best_found_code
 from effcomm.codes.distance import (
     DistanceProfile,
     distance_histogram,
@@ -29,6 +30,7 @@ __all__ = [
     "MoveMapping",
     "bits_to_int",
     "bler_bsc",
+    "best_found_code",
     "bler_hard_awgn",
     "distance_histogram",
     "distance_profile",

@@ -1,20 +1,21 @@
 """Columns computed row by row, with no training: LB, OPT (HC/RC), HAMMING (hard and soft
-decisions) and the finite-blocklength bounds SP59 and NORMAL APPROX."""
+decisions), BEST FOUND CODE (ML) and the finite-blocklength bounds SP59 and NORMAL APPROX."""
 
 from __future__ import annotations
 
 import torch
 
 from effcomm.baselines import hamming_bler, lower_bound, optimal_separation
+from effcomm.baselines.bler import simulate_bler
 from effcomm.baselines.bounds import normal_approx_bler, sp59_bler
 from effcomm.channels import BurstNoise
-from effcomm.codes import hc_mapping, rc_mapping
+from effcomm.codes import best_found_code, hc_mapping, rc_mapping
 from effcomm.envs import GuidedRobotVecEnv
 from effcomm.evaluation import episode_lengths
 from effcomm.experiments.tasks import GRID_L, GRID_T_MAX, Task, make_channel
 from effcomm.stats import Estimate
 
-__all__ = ["bound", "hamming", "lb", "opt"]
+__all__ = ["best_code", "bound", "hamming", "lb", "opt"]
 
 
 def lb(task: Task, row: int) -> tuple[Estimate, dict]:
@@ -51,6 +52,32 @@ def hamming(task: Task, row: int) -> tuple[Estimate, dict]:
         soft=task.column.kind == "HAMMING_SOFT",
         max_errors=task.fidelity.bler_max_errors,
         max_blocks=task.fidelity.bler_max_blocks,
+        generator=gen,
+        device=device,
+    )
+    return est, {"blocks": est.n}
+
+
+def best_code(task: Task, row: int) -> tuple[Estimate, dict]:
+    """BEST FOUND CODE (ML): Monte-Carlo BLER of :func:`~effcomm.codes.best_found_code` with
+    maximum-likelihood decoding that knows the channel (``argmax log p(y | c)`` over its 16
+    codewords; over AWGN the largest correlation, as the codewords have equal energy). The
+    row's seed is HAMMING's, so both see the same messages and noise."""
+    device = torch.device(task.device)
+    gen = torch.Generator(device=device).manual_seed(task.rng_seed(row))
+    channel = make_channel(task.csv, row)
+    code = best_found_code(torch.float32, device)  # [16, 7]
+
+    def decode(y: torch.Tensor) -> torch.Tensor:  # [B, 7] -> [B]
+        return channel.log_likelihood(y, code).argmax(-1)
+
+    est = simulate_bler(
+        lambda m: code[m],
+        decode,
+        channel,
+        16,
+        task.fidelity.bler_max_errors,
+        task.fidelity.bler_max_blocks,
         generator=gen,
         device=device,
     )

@@ -18,6 +18,7 @@ from effcomm.experiments.tasks import (
     TRAIN_STATE,
     Task,
     TaskResult,
+    burst_setting,
     make_channel,
     note,
     run_dir,
@@ -36,8 +37,12 @@ CONVERGENCE_SNR_DB = 5.0
 
 
 def _channel_factory(csv: CsvSpec) -> Callable[[float], Channel]:
+    """``snr_db -> Channel`` of the CSV's channel: AWGN, or its burst model at that expected
+    SNR."""
     if csv.channel == "bn":
-        return lambda s: ChannelSpec.bn_from_expected_snr(s, csv.p_b).build()
+        return lambda s: ChannelSpec.bn_from_expected_snr(
+            s, csv.p_b, p_hh=csv.p_hh, time_scale=csv.time_scale
+        ).build()
     return AWGN
 
 
@@ -65,7 +70,8 @@ def learned_code(task: Task) -> TaskResult:
     eval_every = max(step, round(budget.eval_every / step) * step)
     folder = run_dir(task)
     # The checkpoint of another training config (budget, seed, device) is not resumed from.
-    setting = {"method": method, "csv": csv.file, "channel": csv.channel, "p_b": csv.p_b}
+    setting = {"method": method, "csv": csv.file, "channel": csv.channel, "p_b": csv.p_b,
+               **burst_setting(csv)}  # fmt: skip
     budget_of = {"seed": seed, "budget": list(budget.__dict__.values()), "device": task.device}
     tag = config_hash({**setting, **budget_of, "fidelity": task.fidelity.name})
     checkpoint = Checkpointer(folder / TRAIN_STATE, every_s=CHECKPOINT_EVERY_S, tag=tag,
@@ -117,6 +123,7 @@ def learned_code(task: Task) -> TaskResult:
         "train_snr_db": list(code.train_snr_db),
         "p_b": csv.p_b,
         "channel": csv.channel,
+        **burst_setting(csv),
     }
     summary = {"episodes": code.episodes, "train_wall_time_s": code.wall_time_s, **code.summary()}
     save_run(folder, config, code.state_dict(), {"bler": [v.value for v in values], **summary})

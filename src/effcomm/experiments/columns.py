@@ -26,6 +26,7 @@ ROW_FUNCTIONS: dict[str, RowFn] = {
     "OPT": baseline_columns.opt,
     "HAMMING": baseline_columns.hamming,
     "HAMMING_SOFT": baseline_columns.hamming,
+    "BEST_CODE_ML": baseline_columns.best_code,
     "SP59": baseline_columns.bound,
     "NORMAL_APPROX": baseline_columns.bound,
 }

@@ -29,6 +29,7 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "LB": ("dimgray", "-", "x"),
     "HAMMING": ("black", "-", "o"),
     "HAMMING_SOFT": ("black", "--", "o"),
+    "BEST_CODE_ML": ("tab:olive", ":", "*"),  # the best code found: a reference, not a scheme
     "DDPG": ("tab:gray", "-", "v"),
     "REINFORCE": ("tab:cyan", "-", "^"),
     "A2C": ("tab:purple", "-", "s"),

@@ -70,8 +70,12 @@ class CsvSpec:
             the low-noise-state SNR (grid world) or the expected SNR (channel coding).
         delta: transition noise of the grid world.
         M: channel uses per message.
-        p_b: burst probability of the BN channel.
+        p_b: burst probability of the BN channel (the stationary P(high)).
         panel: title of this CSV's panel in the figure.
+        time_scale: when the BN channel's burst state advances, per channel ``"use"`` (the
+            paper's) or per ``"message"`` (:data:`~effcomm.channels.burst.TIME_SCALES`).
+        p_hh: None for the paper's chain (``p_lh = p_hh = p_b``), else the P(high -> high) of a
+            Gilbert-Elliott chain with memory and stationary P(high) ``p_b``.
     """
 
     file: str
@@ -84,15 +88,22 @@ class CsvSpec:
     M: int = 7
     p_b: float = 0.0
     panel: str = ""
+    time_scale: str = "use"
+    p_hh: float | None = None
 
 
 @dataclass(frozen=True)
 class FigureSpec:
-    """A figure of the paper: its label (without ``fig:``), caption and CSV files."""
+    """A figure of the paper: its label (without ``fig:``), caption and CSV files.
+
+    ``opt_in``: a figure of ours beyond the paper's (a variant of one of its figures), computed
+    only when named, never by ``reproduce all``.
+    """
 
     name: str
     caption: str
     csvs: tuple[CsvSpec, ...] = field(default_factory=tuple)
+    opt_in: bool = False
     #: a figure with no CSV of its own, drawn after ``draws_from``'s sweep from its runs in the
     #: same OUT by ``drawer`` ("module:function", called as ``f(out, fidelity, seed, device)``
     #: and returning an object with ``png_path`` and ``notes``).
@@ -129,7 +140,9 @@ _OPT = "Optimal actions with Hamming code / {}"
 _LB = "Optimal actions without noise"
 
 #: Column kinds computed row by row (each row an independent task).
-ROW_KINDS = frozenset({"LB", "OPT", "HAMMING", "HAMMING_SOFT", "SP59", "NORMAL_APPROX"})
+ROW_KINDS = frozenset(
+    {"LB", "OPT", "HAMMING", "HAMMING_SOFT", "BEST_CODE_ML", "SP59", "NORMAL_APPROX"}
+)
 #: Kinds that are computed exactly (no Monte Carlo, so no ``_CI95`` column).
 EXACT_KINDS = frozenset({"LB", "SP59", "NORMAL_APPROX"})
 class JointKind(NamedTuple):
@@ -227,6 +240,13 @@ def _coding_learned() -> tuple[ColumnSpec, ...]:
     )
 
 
+#: the reference of ch_coding_bler: the best 16-point code of studies/best_code_search.py
+#: (:func:`effcomm.codes.best_found_code`), ML-decoded over the known channel.
+BEST_CODE_COLUMN = ColumnSpec(
+    "BEST FOUND CODE (ML)", "BEST_CODE_ML", "Best 16-point code found (ML decoding)", extra=True
+)
+
+
 def _coding_columns(bn: bool = False) -> tuple[ColumnSpec, ...]:
     # Over bursty noise the bounds are those of the AWGN channel at the low-noise state's SNR:
     # that channel is less noisy at every use, so its bound holds for the BN channel too.
@@ -235,6 +255,7 @@ def _coding_columns(bn: bool = False) -> tuple[ColumnSpec, ...]:
         ColumnSpec("HAMMING", "HAMMING", "HAMMING"),
         *_coding_learned(),
         ColumnSpec("HAMMING (SOFT)", "HAMMING_SOFT", "HAMMING (soft ML decoding)", extra=True),
+        *(() if bn else (BEST_CODE_COLUMN,)),
         ColumnSpec("SP59", "SP59", f"SP59 sphere-packing bound, n = 7{at}", extra=True),
         ColumnSpec(
             "NORMAL APPROX", "NORMAL_APPROX", f"Normal approximation, n = 7{at}", extra=True
@@ -266,6 +287,31 @@ def _bn_csvs() -> tuple[CsvSpec, ...]:
                     panel=panel,
                 )
             )
+    return tuple(out)
+
+
+#: P(high -> high) of the opt-in Gilbert-Elliott variant of ch_coding_bler_bn: bursts of
+#: 1 / (1 - 0.75) = 4 channel uses on average (about half a message of M = 7), at the paper's
+#: stationary P(high) = p_b.
+GE_P_HH = 0.75
+#: the burst models of ch_coding_bler_bn_time_scales: (file suffix, time scale, p_hh, panel).
+_BN_TIME_SCALES = (
+    ("", "use", None, "state per channel use, i.i.d. (the paper's chain)"),
+    ("_per_message", "message", None, "one state per message"),
+    ("_gilbert_elliott", "use", GE_P_HH, f"Gilbert-Elliott, $p_{{hh}}={GE_P_HH:g}$"),
+)
+
+
+def _coding_bn_csvs(scales=_BN_TIME_SCALES[:1], titled: bool = False) -> tuple[CsvSpec, ...]:
+    """ch_coding_bn01/02.csv (the paper's chain), and with ``scales`` the CSVs of other burst
+    time scales (``ch_coding_bn01_per_message.csv``, ...), p_b = 0.1 then 0.2 per scale."""
+    out = []
+    for suffix, scale, p_hh, what in scales:
+        for p_b, tag in ((0.1, "01"), (0.2, "02")):
+            panel = f"$p_b={p_b:g}$" + (f", {what}" if titled else "")
+            out.append(CsvSpec(f"ch_coding_bn{tag}{suffix}.csv", "SNR", "coding", "bn",
+                               _SNR_CODING, _coding_columns(bn=True), p_b=p_b, panel=panel,
+                               time_scale=scale, p_hh=p_hh))  # fmt: skip
     return tuple(out)
 
 
@@ -381,28 +427,15 @@ REGISTRY: dict[str, FigureSpec] = {
         FigureSpec(
             "ch_coding_bler_bn",
             "BLER of learned codes and Hamming(7,4) over bursty noise (sigma_b = 2).",
-            (
-                CsvSpec(
-                    "ch_coding_bn01.csv",
-                    "SNR",
-                    "coding",
-                    "bn",
-                    _SNR_CODING,
-                    _coding_columns(bn=True),
-                    p_b=0.1,
-                    panel="$p_b=0.1$",
-                ),
-                CsvSpec(
-                    "ch_coding_bn02.csv",
-                    "SNR",
-                    "coding",
-                    "bn",
-                    _SNR_CODING,
-                    _coding_columns(bn=True),
-                    p_b=0.2,
-                    panel="$p_b=0.2$",
-                ),
-            ),
+            _coding_bn_csvs(),
+        ),
+        FigureSpec(
+            "ch_coding_bler_bn_time_scales",
+            "Beyond the paper: ch_coding_bler_bn under three readings of the burst model's time "
+            "scale (sigma_b = 2, stationary P(high) = p_b): state per channel use (the paper's "
+            f"chain), per message, and a Gilbert-Elliott chain with p_hh = {GE_P_HH:g}.",
+            _coding_bn_csvs(_BN_TIME_SCALES, titled=True),
+            opt_in=True,
         ),
         FigureSpec(
             "ch_coding_convergence",

@@ -399,7 +399,8 @@ def reproduce_all(
     address: str | None = None,
     command: list[str] | None = None,
 ) -> ReproduceResult:
-    """Every figure of the registry with every column but the opt-in ones, as one sweep.
+    """Every figure of the registry with every column but the opt-in ones, as one sweep (the
+    opt-in figures, ``FigureSpec.opt_in``, are left out).
 
     Points shared by figures (``awgn_grid_world.csv`` of ``awgn_grid_world`` and ``bw_affec``)
     are computed once. Arguments as :func:`reproduce`.
@@ -407,6 +408,9 @@ def reproduce_all(
     plan = []
     result = ReproduceResult()
     for fig in REGISTRY.values():
+        if fig.opt_in:
+            result.notes.append(f"{fig.name}: an opt-in figure, not computed (name it)")
+            continue
         if fig.drawer is not None:
             continue  # drawn after the sweep, from the runs of the figure it draws from
         _note_opt_in(fig, result)
@@ -416,7 +420,7 @@ def reproduce_all(
         "all", result,
     )  # fmt: skip
     for fig in REGISTRY.values():  # after the sweep: they reuse its runs
-        if fig.drawer is not None:
+        if fig.drawer is not None and not fig.opt_in:
             drawn = _draw(fig, out, fidelity, seed, device, None, ReproduceResult())
             result.notes += drawn.notes
             result.png_paths += drawn.png_paths

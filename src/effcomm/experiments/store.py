@@ -34,7 +34,7 @@ from typing import Any
 
 from effcomm.experiments.columns import trainer_key
 from effcomm.experiments.grid_columns import noiseless_folder
-from effcomm.experiments.tasks import TRAIN_STATE, Task, TaskResult, task_folder
+from effcomm.experiments.tasks import TRAIN_STATE, Task, TaskResult, burst_setting, task_folder
 from effcomm.io import atomic_write
 from effcomm.runs import RESULT, MetricsLog, RunError, config_hash, is_finished, load_run
 from effcomm.stats import Estimate
@@ -99,6 +99,7 @@ def task_config(task: Task) -> dict[str, Any]:
             "delta": csv.delta,
             "M": csv.M,
             "p_b": csv.p_b,
+            **burst_setting(csv),
         },
         "column": {"name": col.name, "kind": col.kind, "mapping": col.mapping, "delta": col.delta},
         "rows": list(task.rows),

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from effcomm.channels import Channel, ChannelSpec
+from effcomm.channels.burst import chain_with_stationary_high
 from effcomm.experiments.registry import ROW_KINDS, ColumnSpec, CsvSpec
 from effcomm.fidelity import Fidelity
 from effcomm.seeding import joined_seed
@@ -29,6 +30,7 @@ __all__ = [
     "channel_spec",
     "make_channel",
     "note",
+    "burst_setting",
     "run_dir",
     "task_folder",
     "x_value",
@@ -90,9 +92,27 @@ def channel_spec(csv: CsvSpec, index: int) -> ChannelSpec:
         return ChannelSpec("awgn", snr_db=x)
     if csv.channel == "bn":
         if csv.problem == "coding":  # x is the paper's expected SNR
-            return ChannelSpec.bn_from_expected_snr(x, csv.p_b)
-        return ChannelSpec("bn", snr_db=x, p_b=csv.p_b)  # x is the low-noise-state SNR
+            return ChannelSpec.bn_from_expected_snr(
+                x, csv.p_b, p_hh=csv.p_hh, time_scale=csv.time_scale
+            )
+        p_lh, p_hh = (None, None) if csv.p_hh is None else chain_with_stationary_high(
+            csv.p_b, csv.p_hh
+        )  # fmt: skip
+        # x is the low-noise-state SNR
+        return ChannelSpec("bn", snr_db=x, p_b=csv.p_b, p_lh=p_lh, p_hh=p_hh,
+                           time_scale=csv.time_scale)  # fmt: skip
     raise ValueError(f"unknown channel {csv.channel!r}")
+
+
+def burst_setting(csv: CsvSpec) -> dict:
+    """The CSV's burst model where it leaves the paper's chain (``{}`` for the paper's, so that
+    cache keys written before the option existed stay valid): ``time_scale`` and ``p_hh``."""
+    out: dict = {}
+    if csv.time_scale != "use":
+        out["time_scale"] = csv.time_scale
+    if csv.p_hh is not None:
+        out["p_hh"] = csv.p_hh
+    return out
 
 
 def make_channel(csv: CsvSpec, index: int) -> Channel:
