@@ -106,7 +106,8 @@ def test_hard_hamming_bler_follows_the_time_scale():
     # the readings differ by 0.0126, 25 standard errors of 400K blocks: worth a figure
     assert want["message"] > want["use"] + 0.01
     for name, ch in (("use", per_use), ("message", per_msg)):
-        est = hamming_bler(ch, max_errors=n, max_blocks=n, generator=torch.Generator().manual_seed(1))
+        gen = torch.Generator().manual_seed(1)
+        est = hamming_bler(ch, max_errors=n, max_blocks=n, generator=gen)
         assert est.n == n
         assert _within(est.value, want[name], n), (name, est.value, want[name])
 

@@ -37,9 +37,10 @@ def test_geometry_cross_polytope_and_rectified_simplex():
     assert sorted(cross[0].round(decimals=9).tolist()) == [-1.0, 0.0, 0.0, 0.0, 0.0, 1.0]
     off = rest[~torch.eye(10, dtype=torch.bool)].reshape(10, 9)
     for row in off:  # every one of the ten: six at cosine 1/6, three at -2/3
-        assert sorted(round(v, 9) for v in row.tolist()) == [round(-2 / 3, 9)] * 3 + [
-            round(1 / 6, 9)
-        ] * 6
+        assert (
+            sorted(round(v, 9) for v in row.tolist())
+            == [round(-2 / 3, 9)] * 3 + [round(1 / 6, 9)] * 6
+        )
     assert torch.linalg.matrix_rank(code[6:]) == 4
     p = distance_profile(code)
     assert math.isclose(p.min_distance, math.sqrt(35 / 3), rel_tol=1e-12)

@@ -91,10 +91,10 @@ class BurstNoise(Channel):
     single parameter). With ``time_scale="message"`` the chain advances once per call instead, and
     all M uses of the message share one state (the block reading of the paper's sentence; see
     :data:`TIME_SCALES`). One state is kept per link (entry of ``x.shape[:-1]``) and persists
-    across calls, that is across the time steps of an episode, until :meth:`reset`. At a reset the state
-    is drawn from the chain's stationary distribution, ``P(high) = p_lh / (p_lh + 1 - p_hh)``
-    (``= p_b`` in the paper's case). A call with a batch shape other than the stored one starts new
-    episodes too.
+    across calls, that is across the time steps of an episode, until :meth:`reset`. At a reset
+    the state is drawn from the chain's stationary distribution,
+    ``P(high) = p_lh / (p_lh + 1 - p_hh)`` (``= p_b`` in the paper's case). A call with a batch
+    shape other than the stored one starts new episodes too.
 
     Args:
         snr_db: SNR of the low-noise state, ``sigma_n^2 = 10**(-snr_db/10)``.

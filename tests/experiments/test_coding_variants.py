@@ -1,0 +1,120 @@
+"""The channel-coding figures' additions beyond the paper: the opt-in burst time-scale figure
+(ch_coding_bler_bn_time_scales) and the BEST FOUND CODE (ML) reference of ch_coding_bler."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import matplotlib.pyplot as plt
+import pytest
+
+from effcomm.channels import BurstNoise
+from effcomm.experiments import reproduce as rep
+from effcomm.experiments.columns import make_tasks
+from effcomm.experiments.csvio import read_table
+from effcomm.experiments.plots import plot_figure
+from effcomm.experiments.registry import GE_P_HH, REGISTRY
+from effcomm.experiments.store import task_config
+from effcomm.experiments.tasks import make_channel, x_value
+from effcomm.fidelity import FIDELITIES
+
+BEST = "BEST FOUND CODE (ML)"
+SCALES = "ch_coding_bler_bn_time_scales"
+#: the keys of a task's CSV setting before the time-scale option existed (its cache key).
+PAPER_CSV_KEYS = {"file", "x", "problem", "channel", "points", "delta", "M", "p_b"}
+
+
+def test_the_paper_s_bursty_figure_is_unchanged():
+    fig = REGISTRY["ch_coding_bler_bn"]
+    assert not fig.opt_in
+    assert [c.file for c in fig.csvs] == ["ch_coding_bn01.csv", "ch_coding_bn02.csv"]
+    quick = FIDELITIES["quick"]
+    for csv in fig.csvs:
+        assert (csv.time_scale, csv.p_hh) == ("use", None)
+        assert BEST not in [c.name for c in csv.columns]
+        for col in csv.columns:
+            for task in make_tasks(csv, col, 0, quick, "cpu"):
+                assert set(task_config(task)["csv"]) == PAPER_CSV_KEYS
+        ch = make_channel(csv, 0)
+        assert (ch.time_scale, ch.p_lh, ch.p_hh) == ("use", csv.p_b, csv.p_b)
+
+
+def test_the_time_scale_figure_is_opt_in_and_says_its_time_scales():
+    fig, paper = REGISTRY[SCALES], REGISTRY["ch_coding_bler_bn"]
+    assert fig.opt_in
+    files = [c.file for c in fig.csvs]
+    assert files == ["ch_coding_bn01.csv", "ch_coding_bn02.csv",
+                     "ch_coding_bn01_per_message.csv", "ch_coding_bn02_per_message.csv",
+                     "ch_coding_bn01_gilbert_elliott.csv",
+                     "ch_coding_bn02_gilbert_elliott.csv"]  # fmt: skip
+    # The paper's CSVs are shared (their points too), only their panel titles differ.
+    quick = FIDELITIES["quick"]
+    for mine, theirs in zip(fig.csvs[:2], paper.csvs, strict=True):
+        assert dataclasses.replace(mine, panel=theirs.panel) == theirs
+        for col in mine.columns:
+            assert [task_config(t) for t in make_tasks(mine, col, 0, quick, "cpu")] == [
+                task_config(t) for t in make_tasks(theirs, col, 0, quick, "cpu")
+            ]
+    want = {"": ("use", None), "_per_message": ("message", None),
+            "_gilbert_elliott": ("use", GE_P_HH)}  # fmt: skip
+    for csv in fig.csvs:
+        suffix = csv.file[len("ch_coding_bn01") : -len(".csv")]
+        assert (csv.time_scale, csv.p_hh) == want[suffix]
+        assert ("per message" in csv.panel) == (suffix == "_per_message")
+        for i, x in enumerate(csv.points):
+            ch = make_channel(csv, i)
+            assert isinstance(ch, BurstNoise) and ch.time_scale == csv.time_scale
+            assert ch.stationary_high == pytest.approx(csv.p_b)
+            assert x_value(csv, i) == pytest.approx(x, abs=1e-4)  # the paper's expected SNR
+            if csv.p_hh is not None:
+                assert ch.p_hh == csv.p_hh and ch.p_lh < ch.p_hh
+        if suffix:  # its own cache key: the setting names the burst model
+            (task,) = make_tasks(csv, csv.columns[0], 0, quick, "cpu")[:1]
+            extra = {k: v for k, v in task_config(task)["csv"].items() if k not in PAPER_CSV_KEYS}
+            per_message = suffix == "_per_message"
+            assert extra == ({"time_scale": "message"} if per_message else {"p_hh": GE_P_HH})
+
+
+def test_reproduce_all_leaves_the_opt_in_figure_out(tmp_path, monkeypatch):
+    seen = []
+
+    def fake(plan, *args):  # the sweep's plan; returns the ReproduceResult it was given
+        seen.extend(fig.name for fig, _ in plan)
+        return args[-1]
+
+    monkeypatch.setattr(rep, "_reproduce", fake)
+    monkeypatch.setattr(rep, "_draw", lambda *a, **k: rep.ReproduceResult())
+    rep.reproduce_all(tmp_path, progress=False)
+    assert "ch_coding_bler_bn" in seen and SCALES not in seen
+
+
+def test_the_time_scale_figure_draws_a_panel_per_csv(tmp_path, monkeypatch):
+    fig = REGISTRY[SCALES]
+    tables = {c.file: ("SNR", list(c.points), {"HAMMING": [0.3 / (i + 1) for i in range(6)]})
+              for c in fig.csvs}  # fmt: skip
+    drawn = []
+    monkeypatch.setattr(plt, "close", lambda f: drawn.append(f))
+    plot_figure(fig, tables, tmp_path / "f.png")
+    titles = [ax.get_title() for ax in drawn[0].axes if ax.get_visible()]
+    assert len(titles) == 6 and sum("per message" in t for t in titles) == 2
+    assert sum("Gilbert-Elliott" in t for t in titles) == 2
+    plt.close("all")
+
+
+def test_best_found_code_is_a_reference_line_of_ch_coding_bler(tmp_path, monkeypatch):
+    """Computed like HAMMING (SOFT), on the same blocks; at quick its BLER is soft-ML Hamming's
+    within their intervals (the 2.8% difference needs far more blocks) and falls with SNR."""
+    (csv,) = REGISTRY["ch_coding_bler"].csvs
+    assert BEST in [c.name for c in csv.columns]
+    drawn = []
+    monkeypatch.setattr(plt, "close", lambda f: drawn.append(f))
+    rep.reproduce("ch_coding_bler", tmp_path, columns=[BEST, "HAMMING (SOFT)"], progress=False)
+    _, _, t = read_table(tmp_path / "Data" / "ch_coding_awgn.csv")
+    best, ci = t[BEST], t[BEST + "_CI95"]
+    soft, soft_ci = t["HAMMING (SOFT)"], t["HAMMING (SOFT)_CI95"]
+    assert all(a > b for a, b in itertools.pairwise(best))
+    assert all(abs(b - s) <= c + sc for b, s, c, sc in zip(best, soft, ci, soft_ci, strict=True))
+    labels = [ln.get_label() for ln in drawn[0].axes[0].get_lines()]
+    assert "Best 16-point code found (ML decoding)" in labels
+    plt.close("all")
