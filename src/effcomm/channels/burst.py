@@ -181,7 +181,9 @@ class BurstNoise(Channel):
         Args:
             snr_db: the expected SNR (dB).
             p_b: the stationary probability of the high state.
-            sigma_b, seed, time_scale: as in the constructor.
+            sigma_b: as in the constructor.
+            seed: as in the constructor.
+            time_scale: as in the constructor.
             p_hh: None for the paper's chain (``p_lh = p_hh = p_b``); else the chain with this
                 P(high -> high) and stationary P(high) ``p_b``
                 (:func:`chain_with_stationary_high`), a Gilbert-Elliott chain with memory.
