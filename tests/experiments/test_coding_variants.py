@@ -118,3 +118,18 @@ def test_best_found_code_is_a_reference_line_of_ch_coding_bler(tmp_path, monkeyp
     labels = [ln.get_label() for ln in drawn[0].axes[0].get_lines()]
     assert "Best 16-point code found (ML decoding)" in labels
     plt.close("all")
+
+
+def test_the_a2c_to_ae_claim_reads_the_default_figures_only(tmp_path):
+    """An OUT that also holds the opt-in time-scale CSVs gives the claim the verdict it gives
+    without them: a 5 dB gap per message does not turn a 0.5 dB AWGN gap into a FAIL."""
+    from effcomm.experiments.report import evaluate_claims
+
+    (tmp_path / "Data").mkdir()
+    (tmp_path / "Data" / "ch_coding_gains.csv").write_text(
+        "FILE,COLUMN,GAIN_OVER_HAMMING_DB,GAP_TO_SP59_DB,GAP_TO_AE_DB\n"
+        "ch_coding_awgn.csv,A2C,0.5,1.0,0.5\n"
+        "ch_coding_bn01_per_message.csv,A2C,-1.0,4.0,5.0\n"
+    )
+    (claim,) = [c for c in evaluate_claims(tmp_path) if c.claim.startswith("A2C is within")]
+    assert claim.status == "PASS" and "per_message" not in claim.ours

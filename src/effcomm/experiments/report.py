@@ -581,17 +581,24 @@ def _timing(out: Path) -> Claim:
 
 
 # -------------------------------------------------------------------------------- beyond
+def _default_files() -> set[str]:
+    """The CSV files of the figures that are not opt-in: the claims' usual scope, whatever
+    opt-in variants (ch_coding_bler_bn_time_scales) an OUT also holds."""
+    return {csv.file for fig in REGISTRY.values() if not fig.opt_in for csv in fig.csvs}
+
+
 def _beyond(data: _Data) -> list[Claim]:
     gains = data.gains()
     sp, ok = [], []
     ae, ae_ok = [], []
+    default_files = _default_files()
     for (file, col), g in sorted(gains.items()):
         v = g.get("GAP_TO_SP59_DB", math.nan)
         if math.isfinite(v):
             sp.append(f"{file.removesuffix('.csv')[10:]} {col} {v:+.2f} dB")
             ok.append(v >= -SP59_TOLERANCE_DB)
         a = g.get("GAP_TO_AE_DB", math.nan)
-        if col == "A2C" and math.isfinite(a):
+        if col == "A2C" and math.isfinite(a) and file in default_files:
             ae.append(f"{file.removesuffix('.csv')[10:]} {a:+.2f} dB")
             ae_ok.append(a <= AE_GAP_DB)
     claims = [
