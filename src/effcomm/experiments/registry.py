@@ -302,7 +302,10 @@ _BN_TIME_SCALES = (
 )
 
 
-def _coding_bn_csvs(scales=_BN_TIME_SCALES[:1], titled: bool = False) -> tuple[CsvSpec, ...]:
+def _coding_bn_csvs(
+    scales: tuple[tuple[str, str, float | None, str], ...] = _BN_TIME_SCALES[:1],
+    titled: bool = False,
+) -> tuple[CsvSpec, ...]:
     """ch_coding_bn01/02.csv (the paper's chain), and with ``scales`` the CSVs of other burst
     time scales (``ch_coding_bn01_per_message.csv``, ...), p_b = 0.1 then 0.2 per scale."""
     out = []
