@@ -1,5 +1,6 @@
 """Channel codes and move-to-message mappings."""
 
+from effcomm.codes.best_found import best_found_code
 from effcomm.codes.distance import (
     DistanceProfile,
     distance_histogram,
@@ -27,6 +28,7 @@ __all__ = [
     "H",
     "Hamming74",
     "MoveMapping",
+    "best_found_code",
     "bits_to_int",
     "bler_bsc",
     "bler_hard_awgn",
