@@ -145,6 +145,8 @@ ROW_KINDS = frozenset(
 )
 #: Kinds that are computed exactly (no Monte Carlo, so no ``_CI95`` column).
 EXACT_KINDS = frozenset({"LB", "SP59", "NORMAL_APPROX"})
+
+
 class JointKind(NamedTuple):
     """How a joint-learning column trains: ``default_joint_config``'s arguments."""
 
