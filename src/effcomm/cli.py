@@ -309,8 +309,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise UsageError(str(e)) from None
     if not is_finished(args.run_dir):
         raise RunError(f"{args.run_dir} is not a finished run folder (no readable result.json)")
-    from effcomm.comm.run import is_comm_run
+    from effcomm.comm.run import is_comm_run, is_ppo_run
 
+    if is_ppo_run(args.run_dir):
+        raise RunError(
+            f"{args.run_dir} is an `effcomm train --algo ippo|mappo` run; `{args.command}` does "
+            "not load those yet (its result.json holds the greedy evaluation, checkpoint.pt the "
+            "networks)"
+        )
     if is_comm_run(args.run_dir):
         if args.command == "play":
             raise RunError(

@@ -3,7 +3,12 @@
 ``effcomm train --env MODULE:FACTORY --channel bsc:0.1|awgn:5|none --algo dqn|ddpg --episodes N
 --out DIR``: every field of :class:`~effcomm.comm.train.TrainConfig` and
 :class:`~effcomm.comm.learner.LearnerConfig` is a flag (generated from the dataclasses, help from
-their field comments). The lead CLI adds the subcommands with :func:`add_train_parser` and
+their field comments). ``--algo ippo|mappo --frames N`` trains TorchRL's PPO instead
+(:func:`~effcomm.comm.torchrl_ppo.train_ppo`, the ``torchrl`` extra), its
+:class:`~effcomm.comm.torchrl_ppo.PPOConfig` fields flags too: those it shares with the
+dataclasses above (``--lr``, ``--gamma``, ``--hidden``, ``--eval-episodes``, ``--seed``) mean
+the same and have the same defaults; a flag of the other family given with a value other than
+its default is refused. The lead CLI adds the subcommands with :func:`add_train_parser` and
 :func:`add_plot_parser` and runs them with :func:`run_train`, :func:`run_eval` and
 :func:`run_plot`; bad input raises ``ValueError`` naming the option (the CLI's exit status 2).
 """
@@ -28,6 +33,8 @@ from effcomm.checks import check_seed
 
 __all__ = [
     "CLI_DEFAULTS",
+    "INDEPENDENT_ALGOS",
+    "PPO_ALGOS",
     "add_plot_parser",
     "add_train_parser",
     "config_flags",
@@ -35,6 +42,7 @@ __all__ = [
     "parse_channel",
     "parse_teams",
     "parse_topology",
+    "ppo_flags",
     "run_eval",
     "run_plot",
     "run_train",
@@ -159,27 +167,52 @@ def config_flags() -> list[tuple[str, str, dataclasses.Field]]:
     return out
 
 
+#: the algorithms of ``--algo``: independent learners, then TorchRL's PPO.
+INDEPENDENT_ALGOS, PPO_ALGOS = ("dqn", "ddpg"), ("ippo", "mappo")
+
+
+def ppo_flags() -> list[tuple[str, dataclasses.Field, bool]]:
+    """``(flag, field, shared)`` for every field of
+    :class:`~effcomm.comm.torchrl_ppo.PPOConfig`; ``shared``: the flag is also one of
+    :func:`config_flags` (same meaning, same default)."""
+    from effcomm.comm.torchrl_ppo import PPOConfig
+
+    shared = {flag for flag, _, _ in config_flags()}
+    out = []
+    for f in dataclasses.fields(PPOConfig):
+        flag = "--" + f.name.replace("_", "-")
+        out.append((flag, f, flag in shared))
+    return out
+
+
+def _add_flag(group: Any, flag: str, name: str, default: Any, doc: str) -> None:
+    if isinstance(default, tuple):
+        kind: Callable[[str], Any] = _int_tuple
+        shown = ",".join(map(str, default))
+    else:
+        kind, shown = type(default), str(default)
+    group.add_argument(flag, dest=name, type=kind, default=default, help=f"{doc} (default {shown})")
+
+
 def _add_config_flags(p: argparse.ArgumentParser) -> None:
     from effcomm.comm.learner import LearnerConfig
+    from effcomm.comm.torchrl_ppo import PPOConfig
     from effcomm.comm.train import TrainConfig
 
     docs = {**_field_docs(TrainConfig), **_field_docs(LearnerConfig)}
     defaults = {**dataclasses.asdict(TrainConfig()), **dataclasses.asdict(LearnerConfig())}
-    group = p.add_argument_group("training settings (TrainConfig and LearnerConfig fields)")
+    group = p.add_argument_group(
+        "training settings of dqn and ddpg (TrainConfig and LearnerConfig fields; --lr, "
+        "--gamma, --hidden, --eval-episodes and --seed also of ippo and mappo)"
+    )
     for flag, _owner, f in config_flags():
         default = CLI_DEFAULTS.get(f.name, defaults[f.name])
-        if isinstance(default, tuple):
-            kind: Callable[[str], Any] = _int_tuple
-            shown = ",".join(map(str, default))
-        else:
-            kind, shown = type(default), str(default)
-        group.add_argument(
-            flag,
-            dest=f.name,
-            type=kind,
-            default=default,
-            help=f"{docs.get(f.name, f.name)} (default {shown})",
-        )
+        _add_flag(group, flag, f.name, default, docs.get(f.name, f.name))
+    ppo_docs, ppo_defaults = _field_docs(PPOConfig), dataclasses.asdict(PPOConfig())
+    group = p.add_argument_group("training settings of ippo and mappo only (PPOConfig fields)")
+    for flag, f, shared in ppo_flags():
+        if not shared:
+            _add_flag(group, flag, f.name, ppo_defaults[f.name], ppo_docs.get(f.name, f.name))
 
 
 def _configs(args: argparse.Namespace) -> Any:
@@ -222,7 +255,13 @@ def add_train_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     )
     p.add_argument("--env-kwargs", default="{}", help="JSON keyword arguments of FACTORY")
     p.add_argument("--channel", required=True, help=CHANNEL_HELP)
-    p.add_argument("--algo", default="dqn", help="dqn (binary messages) or ddpg (real)")
+    p.add_argument(
+        "--algo",
+        default="dqn",
+        help="dqn (binary messages) or ddpg (real): independent learners; ippo or mappo: "
+        "TorchRL's PPO with per-agent or centralised critics, binary messages (needs the "
+        "torchrl extra)",
+    )
     p.add_argument("--M", type=int, default=2, help="channel uses per message (default 2)")
     p.add_argument(
         "--topology", default="broadcast", help="broadcast (default) or SENDER>RECEIVER,... links"
@@ -304,11 +343,14 @@ def run_train(args: argparse.Namespace) -> int:
     if not isinstance(env_kwargs, dict):
         raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
     channel = parse_channel(args.channel)
-    if args.algo not in ("dqn", "ddpg"):
-        raise ValueError(f"--algo must be dqn or ddpg, got {args.algo!r}")
+    if args.algo not in INDEPENDENT_ALGOS + PPO_ALGOS:
+        raise ValueError(f"--algo must be dqn, ddpg, ippo or mappo, got {args.algo!r}")
     if args.M < 1:
         raise ValueError(f"--M must be >= 1, got {args.M}")
     check_seed("--seed", args.seed)
+    _check_family(args)
+    if args.algo in PPO_ALGOS:
+        return _run_train_ppo(args, factory, env_kwargs, channel)
     config = _configs(args)
     topology = parse_topology(args.topology)
     teams = parse_teams(args.teams)
@@ -377,6 +419,135 @@ def run_train(args: argparse.Namespace) -> int:
     for kind, table in (("agent", result.eval_agent_returns), ("team", result.eval_team_returns)):
         for name, e in table.items():
             print(f"  {kind} {name}: {e.value:.4g} +- {e.ci95:.2g}")
+    print(f"run folder: {args.out}")
+    return 0
+
+
+def _check_family(args: argparse.Namespace) -> None:
+    """``ValueError`` for a flag of the other family of ``--algo`` given with a value other
+    than its default (it would be ignored)."""
+    from effcomm.comm.learner import LearnerConfig
+    from effcomm.comm.torchrl_ppo import PPOConfig
+    from effcomm.comm.train import TrainConfig
+
+    ppo = args.algo in PPO_ALGOS
+    if ppo:
+        defaults = {**dataclasses.asdict(TrainConfig()), **dataclasses.asdict(LearnerConfig())}
+        shared = {f.name for _, f, is_shared in ppo_flags() if is_shared}
+        others = [(flag, f.name) for flag, _, f in config_flags() if f.name not in shared]
+        others += [("--teams", "teams")]
+        defaults = {**defaults, **CLI_DEFAULTS, "teams": None}
+    else:
+        defaults = dataclasses.asdict(PPOConfig())
+        others = [(flag, f.name) for flag, f, is_shared in ppo_flags() if not is_shared]
+    for flag, name in others:
+        if getattr(args, name) != defaults[name]:
+            if ppo:
+                raise ValueError(
+                    f"{flag} applies to --algo dqn and ddpg, not {args.algo} (its budget is "
+                    "--frames; `effcomm train --help` lists its settings)"
+                )
+            raise ValueError(f"{flag} applies to --algo ippo and mappo, not {args.algo}")
+
+
+def _ppo_config(args: argparse.Namespace) -> Any:
+    """The PPOConfig of ``args``; a field's ValueError is re-raised naming its flag."""
+    from effcomm.comm.torchrl_ppo import PPOConfig
+
+    flags = {f.name: flag for flag, f, _ in ppo_flags()}
+    try:
+        return PPOConfig(**{name: getattr(args, name) for name in flags})
+    except ValueError as e:
+        msg = str(e)
+        name = re.match(r"\w+", msg)
+        if name and name.group(0) in flags:
+            raise ValueError(flags[name.group(0)] + msg[len(name.group(0)) :]) from None
+        raise ValueError(f"bad training settings: {msg}") from None
+
+
+def _run_train_ppo(
+    args: argparse.Namespace,
+    factory: Callable[..., Any],
+    env_kwargs: dict[str, Any],
+    channel: Channel | None,
+) -> int:
+    """``effcomm train --algo ippo|mappo``: :func:`~effcomm.comm.torchrl_ppo.train_ppo`."""
+    from effcomm.comm.specs import ENV_SPEC_ATTR
+    from effcomm.comm.torchrl_ppo import require_torchrl, train_ppo
+    from effcomm.runs import is_finished
+
+    if channel is None:
+        raise ValueError(
+            f"--channel none: --algo {args.algo} trains agents that talk; train the no-channel "
+            "reference with --algo dqn"
+        )
+    config = _ppo_config(args)
+    topology = parse_topology(args.topology)
+    _check_out(args.out)
+    if is_finished(args.out) and not args.force:
+        raise ValueError(
+            f"--out {args.out!r} holds a finished run; choose another folder, or pass --force "
+            "to overwrite it"
+        )
+    try:
+        require_torchrl()
+    except ImportError as e:
+        raise ValueError(f"--algo {args.algo}: {e}") from None
+
+    def env_factory() -> Any:
+        from pettingzoo.utils.env import ParallelEnv
+
+        try:
+            env = factory(**env_kwargs)
+        except TypeError as e:
+            raise ValueError(f"--env-kwargs do not fit {args.env}: {e}") from None
+        if not isinstance(env, ParallelEnv):
+            raise ValueError(
+                f"--env {args.env} returned a {type(env).__name__}, not a PettingZoo ParallelEnv"
+            )
+        return env
+
+    env_factory.__qualname__ = f"{args.env}(**{env_kwargs})"
+    setattr(env_factory, ENV_SPEC_ATTR, (args.env, env_kwargs))
+    step = max(1, config.batches // 10)
+
+    def progress(p: Any) -> None:
+        k = p.frames // config.frames_per_batch
+        if not args.no_progress and (k % step == 0 or p.frames == p.total):
+            print(
+                f"frames {p.frames}/{p.total}: return {p.recent_return:.4g} (mean of the last "
+                f"{min(100, p.episodes)} episodes)",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    try:
+        result = train_ppo(
+            env_factory,
+            channel,
+            args.algo,
+            M=args.M,
+            topology=topology,
+            config=config,
+            out=args.out,
+            mask=args.mask,
+            overwrite=args.force,
+            progress=progress,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"effcomm: interrupted; --algo {args.algo} keeps no checkpoint: run the command "
+            "again to start over",
+            file=sys.stderr,
+        )
+        return 130
+    est = result.eval_return
+    print(
+        f"greedy return {est.value:.4g} +- {est.ci95:.2g} over {est.n} episodes "
+        f"({args.channel}, {args.algo}, {result.frames} frames, {result.wall_s:.1f} s)"
+    )
+    for name, e in result.eval_agent_returns.items():
+        print(f"  agent {name}: {e.value:.4g} +- {e.ci95:.2g}")
     print(f"run folder: {args.out}")
     return 0
 

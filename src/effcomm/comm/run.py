@@ -25,9 +25,27 @@ from effcomm.runs import RunError
 from effcomm.runs import load_run as load_run_folder
 from effcomm.stats import Estimate, mean_estimate
 
-__all__ = ["LoadedRun", "is_comm_run", "load_run"]
+__all__ = ["LoadedRun", "is_comm_run", "is_ppo_run", "load_run"]
+
+#: the ``trainer`` of :mod:`effcomm.comm.torchrl_ppo` runs (not imported: that module is
+#: optional in spirit, torchrl being an extra).
+PPO_TRAINER = "effcomm.comm.torchrl_ppo.train_ppo"
 
 _LEARNER_FIELDS = {f for f in LearnerConfig.__dataclass_fields__}
+
+
+def _trainer(run_dir: str | Path) -> str | None:
+    try:
+        config = json.loads((Path(run_dir) / "config.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return config.get("trainer") if isinstance(config, dict) else None
+
+
+def is_ppo_run(run_dir: str | Path) -> bool:
+    """True when ``run_dir/config.json`` was written by
+    :func:`~effcomm.comm.torchrl_ppo.train_ppo` (``effcomm train --algo ippo|mappo``)."""
+    return _trainer(run_dir) == PPO_TRAINER
 
 
 def is_comm_run(run_dir: str | Path) -> bool:

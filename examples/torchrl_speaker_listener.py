@@ -1,0 +1,112 @@
+"""Speaker-listener over a BSC: TorchRL's IPPO and MAPPO against effcomm's independent learners.
+
+The game, link, channel uses and evaluation of ``speaker_listener_noise.py`` (K = 4 targets,
+max_cycles = 4, ``speaker_0 -> listener_0``, M = 3 bits per step, greedy evaluation episodes,
+accuracy ``(return - 1/4) / 3`` on informed steps), trained three ways at each p_e:
+
+- ``dqn``: effcomm's independent learners (``train_independent``, 2,000 episodes, 16 env copies,
+  epsilon decay over 600 episodes: the settings of docs/framework_results.md's table);
+- ``ippo`` / ``mappo``: TorchRL's PPO through ``PettingZooWrapper``
+  (:func:`effcomm.comm.torchrl_ppo.train_ppo`), ``--frames`` env steps (default 8,000: the
+  2,000 episodes of 4 steps that DQN gets);
+
+against the best 4-word code of 3 bits with maximum-likelihood decoding (exact). Needs the
+``torchrl`` extra.
+
+Run: ``OMP_NUM_THREADS=1 .venv/bin/python examples/torchrl_speaker_listener.py --out
+results/examples`` (about 13 minutes on a loaded 2-core machine). Writes (atomically)
+``torchrl_speaker_listener.csv``: one row per learner and p_e with the accuracy, its 95%
+half-width, the best code's, the budget and the wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import functools
+import itertools
+import time
+from pathlib import Path
+
+import torch
+
+from effcomm.channels import BSC
+from effcomm.comm.torchrl_ppo import PPOConfig, train_ppo
+from effcomm.comm.train import TrainConfig, train_independent
+from effcomm.envs import speaker_listener_v0
+from effcomm.io import atomic_write
+
+K, T, M = 4, 4, 3
+LINK = [("speaker_0", "listener_0")]
+GAME = functools.partial(speaker_listener_v0.parallel_env, num_targets=K, max_cycles=T)
+
+
+def best_code_bsc(p_e: float) -> float:
+    """Exact ML success probability of the best K-word code in {0,1}^M over BSC(p_e)."""
+    words = list(itertools.product((0, 1), repeat=M))
+    best = 0.0
+    for code in itertools.combinations(words, K):
+        total = 0.0
+        for y in words:
+            total += max(
+                p_e ** sum(a != b for a, b in zip(c, y, strict=True))
+                * (1 - p_e) ** sum(a == b for a, b in zip(c, y, strict=True))
+                for c in code
+            )
+        best = max(best, total / K)
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="results/examples", help="output folder")
+    parser.add_argument("--pe", default="0.05,0.1,0.2,0.3", help="crossover probabilities")
+    parser.add_argument("--algos", default="dqn,ippo,mappo", help="learners, joined by commas")
+    parser.add_argument("--frames", type=int, default=8000, help="env steps of ippo / mappo")
+    parser.add_argument("--episodes", type=int, default=2000, help="training episodes of dqn")
+    parser.add_argument("--eval-episodes", type=int, default=2000, help="greedy episodes")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--name", default="torchrl_speaker_listener", help="CSV file name")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    algos = [a.strip() for a in args.algos.split(",") if a.strip()]
+    unknown = set(algos) - {"dqn", "ippo", "mappo"}
+    if unknown:
+        parser.error(f"--algos: unknown {sorted(unknown)}; choose among dqn, ippo, mappo")
+    rows = []
+    for p_e in (float(x) for x in args.pe.split(",")):
+        ref = best_code_bsc(p_e)
+        for algo in algos:
+            t0 = time.perf_counter()
+            if algo == "dqn":
+                cfg = TrainConfig(episodes=args.episodes, eval_episodes=args.eval_episodes,
+                                  eps_decay_episodes=600, seed=args.seed)  # fmt: skip
+                r = train_independent(GAME, BSC(p_e), "dqn", M=M, topology=LINK, config=cfg)
+                budget = f"{args.episodes} episodes ({args.episodes * T} env steps)"
+            else:
+                pcfg = PPOConfig(frames=args.frames, eval_episodes=args.eval_episodes,
+                                 seed=args.seed)  # fmt: skip
+                r = train_ppo(GAME, BSC(p_e), algo, M=M, topology=LINK, config=pcfg)
+                budget = f"{r.frames} env steps ({r.frames // T} episodes)"
+            wall = time.perf_counter() - t0
+            acc, ci = (r.eval_return.value - 1 / K) / (T - 1), r.eval_return.ci95 / (T - 1)
+            rows.append((algo, p_e, acc, ci, ref, budget, wall))
+            print(f"{algo:>5} p_e={p_e:<5}: accuracy {acc:.3f} +- {ci:.3f} (best code + ML "
+                  f"{ref:.3f}), {budget}, {wall:.0f} s", flush=True)  # fmt: skip
+
+    out = Path(args.out) / f"{args.name}.csv"
+
+    def write(tmp: Path) -> None:
+        with tmp.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["algo", "p_e", "accuracy", "accuracy_CI95", "best_code_ml", "budget",
+                        "wall_s"])  # fmt: skip
+            w.writerows((a, p, f"{x:.4f}", f"{c:.4f}", f"{b:.4f}", bud, f"{s:.1f}")
+                        for a, p, x, c, b, bud, s in rows)  # fmt: skip
+
+    atomic_write(out, write)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
