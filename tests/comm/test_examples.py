@@ -32,3 +32,23 @@ def test_example_runs(script, rows, tmp_path):
     assert (tmp_path / f"{script}.png").stat().st_size > 10_000
     with (tmp_path / f"{script}.csv").open() as f:
         assert len(list(csv.DictReader(f))) == rows
+
+
+@pytest.mark.slow
+def test_torchrl_example_runs(tmp_path):
+    pytest.importorskip("torchrl", reason="pip install effcomm[torchrl]")
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    tiny = ["--pe", "0.1", "--episodes", "16", "--frames", "100", "--eval-episodes", "16"]
+    script = ROOT / "examples" / "torchrl_speaker_listener.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), *tiny, "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
+    assert proc.returncode == 0, proc.stderr
+    with (tmp_path / "torchrl_speaker_listener.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [r["algo"] for r in rows] == ["dqn", "ippo", "mappo"]
+    assert all(float(r["best_code_ml"]) == pytest.approx(0.81, abs=0.001) for r in rows)
