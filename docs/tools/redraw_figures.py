@@ -23,6 +23,8 @@ DOCS = Path(__file__).resolve().parents[1]
 FIGURES = {
     "bsc_grid_world_default.png": ("bsc_grid_world", {
         "bsc_grid_world.csv": "bsc_grid_world_default.csv"}),
+    "bsc_grid_world_default_learning.png": ("bsc_grid_world", {
+        "bsc_grid_world.csv": "bsc_grid_world_default_learning.csv"}),
     "awgn_grid_world_default.png": ("awgn_grid_world", {
         "awgn_grid_world.csv": "awgn_grid_world_default.csv"}),
     "awgn_grid_world_both_default.png": ("awgn_grid_world", {
