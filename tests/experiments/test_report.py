@@ -14,6 +14,7 @@ SNR = [0.0, 3.0, 6.0, 9.0]
 
 
 REAL_MAX = "REAL (MAX TARGET, HAMMING SCOUT)"
+LB_TARGET = "BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB; no episode at t_max"
 
 
 def _status(claims, start: str) -> str:
@@ -217,7 +218,7 @@ def test_issue_21_targets_pass_fail_and_name_the_failing_points(tmp_path):
     cols.update({f"{c}_CI95": ci for c in ("BINARY", "HAMMING (RC)", "HAMMING (HC)", "OPT (HC)")})
     write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe, cols)
     claims = {c.claim: c for c in evaluate_claims(tmp_path)}
-    lb = claims["BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB"]
+    lb = claims[LB_TARGET]
     assert lb.status == "PASS" and lb.beyond and "BSC: +1.1% on average" in lb.ours
     assert claims["BINARY no worse than HAMMING (RC) at p_e 0.05-0.2"].status == "PASS"
     assert claims["BINARY within 3% of HAMMING (HC) at p_e 0.05-0.2"].status == "PASS"
@@ -230,7 +231,35 @@ def test_issue_21_targets_pass_fail_and_name_the_failing_points(tmp_path):
     write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe,
                 {**cols, "BINARY": [2.6, *cols["BINARY"][1:]]})  # fmt: skip
     claims = {c.claim: c for c in evaluate_claims(tmp_path)}
-    assert claims["BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB"].status == "FAIL"
+    assert claims[LB_TARGET].status == "FAIL"
+
+
+def test_the_lb_target_fails_where_a_paper_joint_point_had_episodes_at_t_max(tmp_path):
+    """The target's "no episode at t_max" reads the point folders of OUT/runs: a BINARY point
+    with one truncated greedy episode fails it and is named; an opt-in column's does not."""
+    import json
+
+    pe = [0.0, 0.1]
+    write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe,
+                {"LB": [2.375, 2.375], "BINARY": [2.39, 3.0]})  # fmt: skip
+    assert {c.claim: c for c in evaluate_claims(tmp_path)}[LB_TARGET].status == "PASS"
+
+    def point(column, kind, truncated):
+        folder = tmp_path / "runs" / "bsc_grid_world" / kind.lower() / "default-s0"
+        folder.mkdir(parents=True)
+        task = {"csv": {"file": "bsc_grid_world.csv", "points": pe},
+                "column": {"name": column, "kind": kind}, "rows": [0, 1]}  # fmt: skip
+        (folder / "task.json").write_text(json.dumps(task))
+        infos = [{"truncated": n} for n in truncated]
+        (folder / "task_result.json").write_text(json.dumps({"result": {"infos": infos}}))
+
+    point("BINARY (HAMMING SCOUT)", "BINARY_HS", [0, 3])  # opt-in: not the target's
+    assert {c.claim: c for c in evaluate_claims(tmp_path)}[LB_TARGET].status == "PASS"
+    point("BINARY", "BINARY", [0, 1])
+    lb = {c.claim: c for c in evaluate_claims(tmp_path)}[LB_TARGET]
+    assert lb.status == "FAIL"
+    assert "episodes at t_max: BINARY bsc_grid_world.csv x = 0.1 (1)" in lb.ours
+    assert "HAMMING SCOUT" not in lb.ours
 
 
 def _coding_out(tmp_path: Path) -> Path:

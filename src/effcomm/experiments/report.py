@@ -30,7 +30,7 @@ from pathlib import Path
 from effcomm.baselines.bounds import bler_ratio_gain_db, snr_gain_db
 from effcomm.experiments.csvio import read_table
 from effcomm.experiments.gains import GAINS_FILE
-from effcomm.experiments.registry import REGISTRY
+from effcomm.experiments.registry import JOINT_KINDS, REGISTRY
 from effcomm.io import atomic_write
 
 __all__ = [
@@ -82,6 +82,13 @@ class Claim:
 Table = tuple[list[float], dict[str, list[float]]]
 
 
+#: the paper's joint-learning kinds (its recipe; the opt-in columns vary it).
+_PAPER_JOINT_KINDS = frozenset(
+    name for name, k in JOINT_KINDS.items()
+    if (k.scout_recipe, k.real_recipe, k.noise_curriculum) == ("learning", "paper-ddpg", 0.0)
+)  # fmt: skip
+
+
 class _Data:
     """The CSVs of ``OUT/Data``, read once each (None when missing or unreadable; an unreadable
     one is reported through ``on_note``)."""
@@ -91,6 +98,27 @@ class _Data:
         self._cache: dict[str, Table | None] = {}
         self.on_note = on_note or (lambda _line: None)
         self._gains: dict[tuple[str, str], dict[str, float]] | None = None
+
+    def episodes_at_t_max(self) -> list[tuple[str, str, float, int]]:
+        """``(csv file, column, x, episodes)`` for every point of the paper's joint columns in
+        ``OUT/runs`` whose greedy evaluation had episodes at t_max (``task_result.json``'s
+        ``truncated``), sorted; a folder that does not read is skipped."""
+        found = []
+        for task_file in sorted(self.dir.parent.glob("runs/*/*/*/**/task.json")):
+            try:
+                task = json.loads(task_file.read_text())
+                if task["column"]["kind"] not in _PAPER_JOINT_KINDS:
+                    continue
+                result = json.loads((task_file.parent / "task_result.json").read_text())
+                infos = result["result"]["infos"]
+                points = task["csv"]["points"]
+                for row, info in zip(task["rows"], infos, strict=True):
+                    if int(info.get("truncated", 0)) > 0:
+                        found.append((task["csv"]["file"], task["column"]["name"],
+                                      float(points[row]), int(info["truncated"])))  # fmt: skip
+            except (OSError, ValueError, KeyError, TypeError, IndexError):
+                continue
+        return sorted(found)
 
     def table(self, file: str) -> Table | None:
         if file not in self._cache:
@@ -730,6 +758,16 @@ def _target(name: str, files: str, checks: list[tuple[str, list | None]], test,
                  "(issue 21 target, beyond the paper)", _verdict(ok), True)  # fmt: skip
 
 
+def _no_t_max(data: _Data, claim: Claim) -> Claim:
+    """``claim`` that also fails where a joint column's point (any figure of ``OUT/runs``) had
+    greedy episodes at t_max, naming them; unchanged where no point folder says so."""
+    hits = data.episodes_at_t_max()
+    if not hits or claim.status == NOT_RUN:
+        return claim
+    named = ", ".join(f"{col} {file} x = {x:g} ({n})" for file, col, x, n in hits)
+    return replace(claim, ours=f"{claim.ours}; episodes at t_max: {named}", status=FAIL)
+
+
 def _joint_targets(data: _Data) -> list[Claim]:
     """Issue 21's targets for the joint columns at ``default`` (both agents learning)."""
     bsc, awgn, awgn_n = "bsc_grid_world.csv", "awgn_grid_world.csv", "awgn_grid_world_noisy.csv"
@@ -737,10 +775,12 @@ def _joint_targets(data: _Data) -> list[Claim]:
     low = lambda x: x in (0.0, 3.0)  # noqa: E731
     mid = lambda x: 0.05 <= x <= 0.2 + 1e-9  # noqa: E731
     return [
-        _target("BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB", f"{bsc}, {awgn}",
-                [("BSC", _pairs(data, bsc, "BINARY", "LB", lambda x: x == 0.0)),
-                 ("AWGN", _pairs(data, awgn, "BINARY", "LB", lambda x: x >= 15.0))],
-                lambda a, b, h: a <= (1 + LB_WITHIN) * b, "BINARY / LB - 1 <= 2%"),
+        _no_t_max(data, _target(
+            "BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB; no episode at t_max",
+            f"{bsc}, {awgn}",
+            [("BSC", _pairs(data, bsc, "BINARY", "LB", lambda x: x == 0.0)),
+             ("AWGN", _pairs(data, awgn, "BINARY", "LB", lambda x: x >= 15.0))],
+            lambda a, b, h: a <= (1 + LB_WITHIN) * b, "BINARY / LB - 1 <= 2%")),
         _target("BINARY no worse than HAMMING (RC) at p_e 0.05-0.2", bsc,
                 [("δ=0", _pairs(data, bsc, "BINARY", "HAMMING (RC)", mid))],
                 lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
