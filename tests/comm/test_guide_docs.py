@@ -50,6 +50,19 @@ def _commands(page: Path) -> list[list[str]]:
     return out
 
 
+def _missing_extra(args: list[str]) -> bool:
+    """Whether a command needs an optional extra that is not installed (it is then only
+    parsed): ``--algo ippo|mappo`` needs torchrl."""
+    algo = args[args.index("--algo") + 1] if "--algo" in args[:-1] else "dqn"
+    if algo not in ("ippo", "mappo"):
+        return False
+    try:
+        import torchrl  # noqa: F401
+    except ImportError:
+        return True
+    return False
+
+
 def test_the_guide_has_snippets():
     # The extraction works: the guide's pages have python blocks and effcomm commands.
     assert len(_python_blocks()) >= 7
@@ -84,7 +97,7 @@ def test_effcomm_commands_run_or_parse(page, tmp_path):
         "MPLBACKEND": "Agg",
     }
     for args in commands:
-        if args[0] not in RUN:
+        if args[0] not in RUN or _missing_extra(args):
             _build_parser().parse_args(args)  # exits with status 2 on a bad command
             continue
         proc = subprocess.run(

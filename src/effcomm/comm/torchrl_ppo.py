@@ -87,13 +87,15 @@ EXTRA_HINT = 'pip install -c constraints.txt -e ".[torchrl]"  (the effcomm[torch
 
 
 def require_torchrl() -> None:
-    """Import TorchRL, or raise ``ImportError`` naming the ``torchrl`` extra."""
+    """Import TorchRL, or raise ``ModuleNotFoundError`` (an ``ImportError``) naming the
+    ``torchrl`` extra; its ``name`` is the missing module's, as Python's own."""
     try:
         import tensordict  # noqa: F401
         import torchrl  # noqa: F401
     except ImportError as e:
-        raise ImportError(
-            f"IPPO / MAPPO need TorchRL, which is not installed: {EXTRA_HINT} ({e})"
+        raise ModuleNotFoundError(
+            f"IPPO / MAPPO need TorchRL, which is not installed: {EXTRA_HINT} ({e})",
+            name=getattr(e, "name", None) or "torchrl",
         ) from None
 
 
