@@ -14,17 +14,16 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/pip install -q -c constraints.txt -e ".[$(EXTRAS)]"
 	touch $(STAMP)
 
-# The demo (README: the time it takes): a (7,4) code learned from the reward alone (A2C)
-# against Hamming(7,4) and the sphere-packing bound, then the BSC grid world's joint guide
-# learning what to send to a fixed Hamming-decoding scout (the opt-in BINARY (HAMMING SCOUT)
-# column; the paper's both-learning BINARY needs the `default` budget) against OPT (HC) and LB.
-# The whole grid-world figure is `effcomm reproduce bsc_grid_world --fidelity quick` (minutes).
+# The demo (51 s after the install, on 2 loaded cores): a (7,4) code learned from the reward
+# alone (A2C) against Hamming(7,4) and the sphere-packing bound, then the BSC grid world's columns
+# that need no training. The whole grid-world figure, with the trained joint and separate agents, is
+# `effcomm reproduce bsc_grid_world --fidelity quick` (minutes).
 DEMO_CODING := HAMMING,A2C,SP59
-DEMO_COLUMNS := BINARY (HAMMING SCOUT),OPT (HC),LB
+DEMO_COLUMNS := OPT (HC),OPT (RC),LB,OPT_NOISY (HC),OPT_NOISY (RC),LB_NOISY
 
-demo: $(STAMP)  ## quick reproductions: a learned code, and a learned guide in the grid world
+demo: $(STAMP)  ## quick reproductions: a learned code, and the grid world's baselines
 	$(BIN)/effcomm reproduce ch_coding_bler --fidelity quick --columns "$(DEMO_CODING)" --out results/demo --jobs 2 --threads 1
-	$(BIN)/effcomm reproduce bsc_grid_world --fidelity quick --columns "$(DEMO_COLUMNS)" --out results/demo --jobs 2 --threads 1
+	$(BIN)/effcomm reproduce bsc_grid_world --fidelity quick --columns "$(DEMO_COLUMNS)" --out results/demo
 
 test: $(STAMP)  ## lint, then the test suite
 	$(BIN)/ruff check .
