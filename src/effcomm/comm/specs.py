@@ -12,14 +12,21 @@ from __future__ import annotations
 import functools
 import importlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from effcomm.channels import AWGN, BSC, BurstNoise, Erasure, MultipleAccessAWGN, Noiseless
 from effcomm.channels.base import Channel
 from effcomm.channels.spec import ChannelSpec
 
-__all__ = ["ENV_SPEC_ATTR", "build_channel", "channel_spec", "env_spec", "load_factory_spec"]
+__all__ = [
+    "ENV_SPEC_ATTR",
+    "build_channel",
+    "channel_spec",
+    "env_spec",
+    "load_factory_spec",
+    "run_config_head",
+]
 
 #: an attribute a factory may carry: ``("MODULE:QUALNAME", kwargs)``.
 ENV_SPEC_ATTR = "effcomm_env_spec"
@@ -99,3 +106,29 @@ def build_channel(text: str) -> Channel | None:
     if text.strip().lower() == "none":
         return None
     return ChannelSpec.parse(text).build()
+
+
+def run_config_head(
+    trainer: str,
+    env_factory: Callable[..., Any],
+    channel: Channel | None,
+    algo: str,
+    M: int,
+    topology: str | Sequence[tuple[str, str]],
+    mask: bool,
+) -> dict[str, Any]:
+    """What every ``effcomm train`` run folder's ``config.json`` starts with: the trainer, the
+    env factory and channel by value (:func:`env_spec`, :func:`channel_spec`; None where they
+    cannot be rebuilt), the algorithm, ``M``, the topology and the mask flag."""
+    spec = env_spec(env_factory)
+    return {
+        "trainer": trainer,
+        "env": spec[0] if spec else getattr(env_factory, "__qualname__", repr(env_factory)),
+        "env_kwargs": spec[1] if spec else None,
+        "channel": repr(channel),
+        "channel_spec": channel_spec(channel),
+        "algo": algo,
+        "M": M,
+        "topology": topology if isinstance(topology, str) else [list(p) for p in topology],
+        "mask": mask,
+    }

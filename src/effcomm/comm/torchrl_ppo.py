@@ -59,7 +59,7 @@ from torch import distributions as D  # noqa: N812 - torch's own alias
 
 from effcomm.channels.base import Channel
 from effcomm.checks import check_int, check_positive, check_probability, check_seed
-from effcomm.comm.specs import build_channel, channel_spec, env_spec
+from effcomm.comm.specs import build_channel, run_config_head
 from effcomm.comm.topology import TopologySpec
 from effcomm.comm.wrapper import with_noisy_comm
 from effcomm.runs import MetricsLog, is_finished, save_run
@@ -458,17 +458,8 @@ def train_ppo(
             raise ValueError(f"env_factory must return a PettingZoo ParallelEnv, got {env!r}")
         return with_noisy_comm(env, copy.deepcopy(channel), M, "binary", topology, mask, True)
 
-    spec = env_spec(env_factory)
     run_config = {
-        "trainer": TRAINER,
-        "env": spec[0] if spec else getattr(env_factory, "__qualname__", repr(env_factory)),
-        "env_kwargs": spec[1] if spec else None,
-        "channel": repr(channel),
-        "channel_spec": channel_spec(channel),
-        "algo": algo,
-        "M": M,
-        "topology": topology if isinstance(topology, str) else [list(p) for p in topology],
-        "mask": mask,
+        **run_config_head(TRAINER, env_factory, channel, algo, M, topology, mask),
         **dataclasses.asdict(cfg),
     }
     run_config = json.loads(json.dumps(run_config, default=str))

@@ -25,7 +25,7 @@ from pettingzoo import ParallelEnv
 from effcomm.agents.exploration import EpsilonSchedule
 from effcomm.channels.base import Channel
 from effcomm.comm.learner import IndependentLearner, Learner, LearnerConfig, flatten_obs
-from effcomm.comm.specs import build_channel, channel_spec, env_spec
+from effcomm.comm.specs import build_channel, run_config_head
 from effcomm.comm.topology import TopologySpec
 from effcomm.comm.wrapper import with_noisy_comm
 from effcomm.io import atomic_write
@@ -405,17 +405,8 @@ def train_independent(
         )
         for a in proto.possible_agents
     }
-    spec = env_spec(env_factory)
     run_config = {
-        "trainer": TRAINER,
-        "env": spec[0] if spec else getattr(env_factory, "__qualname__", repr(env_factory)),
-        "env_kwargs": spec[1] if spec else None,
-        "channel": repr(channel),
-        "channel_spec": channel_spec(channel),
-        "algo": algo,
-        "M": M,
-        "topology": topology if isinstance(topology, str) else [list(p) for p in topology],
-        "mask": mask,
+        **run_config_head(TRAINER, env_factory, channel, algo, M, topology, mask),
         "teams": team_map or None,
         "custom_learners": sorted(given),
         **dataclasses.asdict(cfg),
