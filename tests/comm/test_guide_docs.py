@@ -25,7 +25,13 @@ GUIDE = ROOT / "docs" / "guide"
 PYTHON = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
 BASH = re.compile(r"^```bash\n(.*?)^```", re.S | re.M)
 #: Optional extras a snippet may need: a block that imports a missing one is skipped.
-OPTIONAL = {"mpe2": "mpe", "supersuit": "sb3", "stable_baselines3": "sb3", "torchrl": "torchrl"}
+OPTIONAL = {
+    "mpe2": "mpe",
+    "supersuit": "sb3",
+    "stable_baselines3": "sb3",
+    "torchrl": "torchrl",
+    "tensordict": "torchrl",
+}
 #: ``effcomm`` subcommands that the test runs; the others are only parsed.
 RUN = {"train", "eval", "plot"}
 
