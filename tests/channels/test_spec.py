@@ -65,3 +65,20 @@ def test_bad_text_names_the_syntax_or_the_parameter(text, match):
 def test_bad_kind_is_a_value_error():
     with pytest.raises(ValueError, match="channel kind must be one of"):
         ChannelSpec("rayleigh")
+
+
+def test_the_burst_time_scale_parses_and_round_trips_through_a_run_folder_s_text():
+    """``bn:SNR:P_B[:SIGMA_B]:message`` gives one burst state per message; the default is per
+    use; ``effcomm train``'s channel text keeps the time scale (it rebuilds the same channel)."""
+    from effcomm.comm.specs import build_channel, channel_spec
+
+    per_message = ChannelSpec.parse("bn:10:0.1:message")
+    assert per_message == ChannelSpec("bn", snr_db=10.0, p_b=0.1, time_scale="message")
+    assert ChannelSpec.parse("bn:10:0.1:2:message").build().time_scale == "message"
+    assert ChannelSpec.parse("bn:10:0.1").time_scale == "use"
+    text = channel_spec(per_message.build())
+    assert text == "bn:10.0:0.1:2.0:message"
+    assert repr(build_channel(text)) == repr(per_message.build())
+    for bad in ("bn:10:message", "bsc:0.1:message", "awgn:3:message"):
+        with pytest.raises(ValueError, match="message: one burst state per message"):
+            ChannelSpec.parse(bad)

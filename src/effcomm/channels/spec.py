@@ -23,7 +23,7 @@ from typing import Any
 from effcomm.channels.awgn import AWGN
 from effcomm.channels.base import Channel
 from effcomm.channels.bsc import BSC
-from effcomm.channels.burst import BurstNoise
+from effcomm.channels.burst import TIME_SCALES, BurstNoise
 from effcomm.channels.erasure import Erasure
 from effcomm.channels.mac import MultipleAccessAWGN
 from effcomm.channels.noiseless import Noiseless
@@ -35,7 +35,8 @@ SIGMA_B = 2.0
 CHANNEL_KINDS = ("noiseless", "bsc", "awgn", "bn", "erasure", "mac")
 #: the text syntax of :meth:`ChannelSpec.parse`.
 PARSE_HELP = (
-    "noiseless, bsc:P_E, awgn:SNR_DB, bn:SNR_DB:P_B[:SIGMA_B] (low-state SNR), erasure:P, "
+    "noiseless, bsc:P_E, awgn:SNR_DB, bn:SNR_DB:P_B[:SIGMA_B][:message] (low-state SNR; "
+    "message: one burst state per message), erasure:P, "
     "erasure:P:SNR_DB (AWGN, then erasures), mac:SNR_DB (multiple access)"
 )
 #: the fields each kind uses (the others keep their defaults and are left out of ``to_dict``).
@@ -111,6 +112,9 @@ class ChannelSpec:
         """
         parts = str(text).strip().lower().split(":")
         kind, args = parts[0], parts[1:]
+        time_scale = "use"
+        if kind == "bn" and args and args[-1] in TIME_SCALES:
+            time_scale = args.pop()
         try:
             v = [float(a) for a in args]
         except ValueError:
@@ -122,7 +126,8 @@ class ChannelSpec:
         if kind in ("awgn", "mac"):
             return cls(kind, snr_db=v[0])
         if kind == "bn":
-            return cls("bn", snr_db=v[0], p_b=v[1], sigma_b=v[2] if len(v) == 3 else SIGMA_B)
+            return cls("bn", snr_db=v[0], p_b=v[1], sigma_b=v[2] if len(v) == 3 else SIGMA_B,
+                       time_scale=time_scale)  # fmt: skip
         if kind == "erasure":
             return cls("erasure", p_erase=v[0], snr_db=v[1] if len(v) == 2 else math.inf)
         return cls()

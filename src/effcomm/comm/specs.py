@@ -88,6 +88,8 @@ def channel_spec(channel: Channel | None) -> str | None:
         text = f"awgn:{channel.snr_db!r}"
     elif t is BurstNoise and channel.p_lh == channel.p_hh == channel.p_b:
         text = f"bn:{channel.low_snr_db!r}:{channel.p_b!r}:{channel.sigma_b!r}"
+        if channel.time_scale != "use":
+            text += f":{channel.time_scale}"
     elif t is Erasure and not channel.per_symbol:
         inner = channel.inner
         if inner is None:
