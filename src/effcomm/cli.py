@@ -314,11 +314,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from effcomm.comm.run import is_comm_run, is_ppo_run
 
     if is_ppo_run(args.run_dir):
-        raise RunError(
-            f"{args.run_dir} is an `effcomm train --algo ippo|mappo` run; `{args.command}` does "
-            "not load those yet (its result.json holds the greedy evaluation, checkpoint.pt the "
-            "networks)"
-        )
+        if args.command == "play":
+            raise RunError(
+                f"{args.run_dir} is an `effcomm train --algo ippo|mappo` run; `play` shows "
+                "guided-robot runs (use `effcomm eval` for this one)"
+            )
+        from effcomm.comm.cli import run_ppo_eval
+
+        return run_ppo_eval(args)
     if is_comm_run(args.run_dir):
         if args.command == "play":
             raise RunError(

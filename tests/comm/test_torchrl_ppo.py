@@ -95,6 +95,11 @@ def test_run_folder(torchrl, tmp_path):
     assert {"actor/speaker", "actor/listener", "critic/speaker", "critic/listener"} <= set(state)
     with pytest.raises(ValueError, match="finished run"):
         train_ppo(TINY_GAME, "bsc:0.1", "ippo", M=1, topology=LINK, config=cfg, out=out)
+    from effcomm.comm.torchrl_ppo import evaluate_ppo_run
+
+    again = evaluate_ppo_run(out, cfg.eval_episodes, cfg.seed)  # the run's own evaluation
+    assert again["return"].value == pytest.approx(r.eval_return.value, abs=1e-12)
+    assert set(again) == {"return", *(f"return/{a}" for a in r.eval_agent_returns)}
 
 
 @pytest.mark.parametrize(
@@ -181,8 +186,14 @@ def test_cli_trains_ppo(torchrl, tmp_path, capsys):
     assert code == 0, err
     assert "greedy return" in out and "mappo, 100 frames" in out and "frames 100/100" in err
     assert json.loads((tmp_path / "run" / "result.json").read_text())["frames"] == 100
-    assert main(["eval", run]) == 2  # not loaded yet: a one-line refusal
-    assert "--algo ippo|mappo` run" in capsys.readouterr().err
+    # eval reloads the actors: the run's own evaluation (20 episodes, seed 0) comes back exactly
+    assert main(["eval", run, "--episodes", "20", "--seed", "0"]) == 0
+    got = capsys.readouterr().out
+    stored = json.loads((tmp_path / "run" / "result.json").read_text())["eval_return"]
+    assert f"return {stored:.4g} " in got and "over 20 episodes" in got
+    assert "return/speaker_0" in got
+    assert main(["play", run]) == 2  # play shows guided-robot runs only
+    assert "use `effcomm eval` for this one" in capsys.readouterr().err
     assert main(["plot", run, "--out", str(tmp_path / "curve.png")]) == 0
     assert (tmp_path / "curve.png").stat().st_size > 1000
 

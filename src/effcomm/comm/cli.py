@@ -558,12 +558,29 @@ def run_eval(args: argparse.Namespace) -> int:
     from effcomm.comm.run import load_run
 
     run = load_run(args.run_dir)
-    stats = run.evaluate(args.episodes, args.seed)
+    _print_returns(args.run_dir, run.evaluate(args.episodes, args.seed))
+    return 0
+
+
+def run_ppo_eval(args: argparse.Namespace) -> int:
+    """``effcomm eval RUN`` for a run of ``effcomm train --algo ippo|mappo``: greedy returns of
+    fresh episodes (``args.episodes``, ``args.seed``, validated by the caller)."""
+    from effcomm.comm.torchrl_ppo import evaluate_ppo_run
+    from effcomm.runs import RunError
+
+    try:
+        stats = evaluate_ppo_run(args.run_dir, args.episodes, args.seed)
+    except ImportError as e:
+        raise RunError(f"{args.run_dir}: {e}") from None
+    _print_returns(args.run_dir, stats)
+    return 0
+
+
+def _print_returns(run_dir: str, stats: dict) -> None:
     m = stats.pop("return")
-    print(f"{args.run_dir}: return {m.value:.4g} +- {m.ci95:.2g} (95% CI) over {m.n} episodes")
+    print(f"{run_dir}: return {m.value:.4g} +- {m.ci95:.2g} (95% CI) over {m.n} episodes")
     for name, e in stats.items():
         print(f"  {name}: {e.value:.4g} +- {e.ci95:.2g}")
-    return 0
 
 
 def add_plot_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

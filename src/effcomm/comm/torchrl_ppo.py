@@ -638,6 +638,68 @@ def _train(
     return actors, critics, group_map, layouts, records, frames, history
 
 
+def evaluate_ppo_run(
+    run_dir: str | Path, episodes: int, seed: int, device: str = "cpu"
+) -> dict[str, Estimate]:
+    """Greedy returns of a finished :func:`train_ppo` run folder on ``episodes`` fresh episodes
+    (the first reset seeded from ``seed``, as the run's own evaluation): ``"return"`` (the mean
+    over agents) and ``"return/<agent>"``. With the run's ``eval_episodes`` and ``seed`` it
+    gives back its ``result.json``'s ``eval_return``.
+
+    Raises:
+        RunError: the folder is not a finished PPO run, or its env or channel cannot be rebuilt.
+        ModuleNotFoundError: TorchRL is not installed (the ``torchrl`` extra).
+    """
+    from effcomm.comm.specs import build_channel, load_factory_spec
+    from effcomm.runs import RunError, load_run
+
+    require_torchrl()
+    from torchrl.envs.libs.pettingzoo import PettingZooWrapper
+
+    config, state, _ = load_run(run_dir)
+    if config.get("trainer") != TRAINER:
+        raise RunError(f"{run_dir} is not a run of `effcomm train --algo ippo|mappo`")
+    if config.get("env_kwargs") is None or config.get("channel_spec") in (None, "none"):
+        raise RunError(f"{run_dir}: its env factory or channel has no text form to rebuild")
+    try:
+        env_factory = load_factory_spec(config["env"], config["env_kwargs"])
+    except ValueError as e:
+        raise RunError(f"{run_dir}: {e}") from None
+    channel = build_channel(config["channel_spec"])
+    names = {f.name for f in dataclasses.fields(PPOConfig)}
+    cfg = PPOConfig(**{k: tuple(v) if k == "hidden" else v for k, v in config.items()
+                       if k in names and k != "device"})  # fmt: skip
+    topology = config["topology"]
+    topology = topology if isinstance(topology, str) else [tuple(p) for p in topology]
+    dev = torch.device(device)
+
+    def make() -> ParallelEnv:
+        return with_noisy_comm(env_factory(), copy.deepcopy(channel), config["M"], "binary",
+                               topology, config["mask"], True)  # fmt: skip
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="PettingZoo in TorchRL is tested")
+        env = PettingZooWrapper(make(), use_mask=True, categorical_actions=True)
+    group_map = {g: list(a) for g, a in env.group_map.items()}
+    layouts = {g: _action_layout(env.full_action_spec[g, "action"], g) for g in group_map}
+    actors: dict[str, nn.Module] = {}
+    for g, members in group_map.items():
+        obs_dim = int(env.observation_spec[g, "observation"].shape[-1])
+        actors[g] = _mlp(obs_dim, sum(layouts[g][1]), len(members), cfg, dev)
+        try:
+            actors[g].load_state_dict(state[f"actor/{g}"])
+        except (KeyError, RuntimeError) as e:
+            raise RunError(f"{run_dir}/checkpoint.pt: actor of group {g!r}: {e}") from None
+        actors[g].eval()
+    env.close()
+    records = _evaluate(make, actors, layouts, group_map, episodes, seed, dev)
+    agents = [a for g in group_map for a in group_map[g]]
+    out = {"return": mean_estimate(np.array([r["return"] for r in records]))}
+    for a in agents:
+        out[f"return/{a}"] = mean_estimate(np.array([r[f"return/{a}"] for r in records]))
+    return out
+
+
 def _save(out: Path, result: PPOResult, records: list[dict[str, float]]) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "result.json").unlink(missing_ok=True)  # a run being rewritten is not finished
