@@ -23,38 +23,16 @@ from __future__ import annotations
 
 import argparse
 import csv
-import functools
-import itertools
 import time
 from pathlib import Path
 
 import torch
+from speaker_listener_noise import GAME, LINK, M, T, accuracy, best_code_bsc  # beside this file
 
 from effcomm.channels import BSC
 from effcomm.comm.torchrl_ppo import PPOConfig, train_ppo
 from effcomm.comm.train import TrainConfig, train_independent
-from effcomm.envs import speaker_listener_v0
 from effcomm.io import atomic_write
-
-K, T, M = 4, 4, 3
-LINK = [("speaker_0", "listener_0")]
-GAME = functools.partial(speaker_listener_v0.parallel_env, num_targets=K, max_cycles=T)
-
-
-def best_code_bsc(p_e: float) -> float:
-    """Exact ML success probability of the best K-word code in {0,1}^M over BSC(p_e)."""
-    words = list(itertools.product((0, 1), repeat=M))
-    best = 0.0
-    for code in itertools.combinations(words, K):
-        total = 0.0
-        for y in words:
-            total += max(
-                p_e ** sum(a != b for a, b in zip(c, y, strict=True))
-                * (1 - p_e) ** sum(a == b for a, b in zip(c, y, strict=True))
-                for c in code
-            )
-        best = max(best, total / K)
-    return best
 
 
 def main() -> None:
@@ -89,7 +67,7 @@ def main() -> None:
                 r = train_ppo(GAME, BSC(p_e), algo, M=M, topology=LINK, config=pcfg)
                 budget = f"{r.frames} env steps ({r.frames // T} episodes)"
             wall = time.perf_counter() - t0
-            acc, ci = (r.eval_return.value - 1 / K) / (T - 1), r.eval_return.ci95 / (T - 1)
+            acc, ci = accuracy(r.eval_return.value), r.eval_return.ci95 / (T - 1)
             rows.append((algo, p_e, acc, ci, ref, budget, wall))
             print(f"{algo:>5} p_e={p_e:<5}: accuracy {acc:.3f} +- {ci:.3f} (best code + ML "
                   f"{ref:.3f}), {budget}, {wall:.0f} s", flush=True)  # fmt: skip
