@@ -31,6 +31,7 @@ __all__ = [
     "as_tensor",
     "check_all_finite",
     "check_finite",
+    "check_hidden",
     "check_int",
     "check_last_dim",
     "check_learning_config",
@@ -110,6 +111,17 @@ def check_python_int(name: str, value: object, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         raise ValueError(f"{name} must be an int >= {low}, got {value!r}")
     return value
+
+
+def check_hidden(name: str, hidden: object) -> None:
+    """Raise ``ValueError`` naming ``name`` unless ``hidden`` is a non-empty tuple of Python
+    ints >= 1 (a network's hidden widths)."""
+    if (
+        not isinstance(hidden, tuple)
+        or not hidden
+        or not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in hidden)
+    ):
+        raise ValueError(f"{name} must be a non-empty tuple of ints >= 1, got {hidden!r}")
 
 
 def check_positive(name: str, value: float, allow_zero: bool = False) -> None:

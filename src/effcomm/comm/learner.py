@@ -33,7 +33,7 @@ from effcomm.agents.dqn import DQN, DQNConfig
 from effcomm.agents.exploration import epsilon_greedy
 from effcomm.agents.noise import GaussianNoise
 from effcomm.agents.replay import ReplayBuffer
-from effcomm.checks import check_learning_config, check_positive
+from effcomm.checks import check_hidden, check_learning_config, check_positive
 from effcomm.envs.guided_robot import message_index_to_symbols
 from effcomm.runs import capture_state, restore_state
 
@@ -98,13 +98,7 @@ class LearnerConfig:
         check_positive("lr", self.lr)
         check_learning_config(self)
         check_positive("noise_std", self.noise_std, allow_zero=True)
-        hidden = self.hidden
-        if (
-            not isinstance(hidden, tuple)
-            or not hidden
-            or not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in hidden)
-        ):
-            raise ValueError(f"hidden must be a non-empty tuple of ints >= 1, got {hidden!r}")
+        check_hidden("hidden", self.hidden)
 
 
 class Learner(Protocol):

@@ -25,6 +25,7 @@ __all__ = [
     "channel_spec",
     "env_spec",
     "load_factory_spec",
+    "resolve_channel",
     "run_config_head",
 ]
 
@@ -108,6 +109,26 @@ def build_channel(text: str) -> Channel | None:
     if text.strip().lower() == "none":
         return None
     return ChannelSpec.parse(text).build()
+
+
+def resolve_channel(channel: Channel | str | None, allow_none: bool) -> Channel | None:
+    """A trainer's ``channel`` argument: a :class:`Channel`, or its text (:func:`build_channel`);
+    None (no communication) only with ``allow_none``. ``ValueError`` naming ``channel``."""
+    if isinstance(channel, str):
+        try:
+            channel = build_channel(channel)
+        except ValueError as e:
+            raise ValueError(f"channel {channel!r}: {e}") from None
+    if channel is None and allow_none:
+        return None
+    if not isinstance(channel, Channel):
+        allowed = (
+            "an effcomm Channel, its text or None"
+            if allow_none
+            else "an effcomm Channel or its text"
+        )
+        raise ValueError(f"channel must be {allowed}, got {channel!r}")
+    return channel
 
 
 def run_config_head(

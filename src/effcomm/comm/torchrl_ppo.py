@@ -58,8 +58,14 @@ from torch import Tensor, nn
 from torch import distributions as D  # noqa: N812 - torch's own alias
 
 from effcomm.channels.base import Channel
-from effcomm.checks import check_int, check_positive, check_probability, check_seed
-from effcomm.comm.specs import build_channel, run_config_head
+from effcomm.checks import (
+    check_hidden,
+    check_int,
+    check_positive,
+    check_probability,
+    check_seed,
+)
+from effcomm.comm.specs import resolve_channel, run_config_head
 from effcomm.comm.topology import TopologySpec
 from effcomm.comm.wrapper import with_noisy_comm
 from effcomm.runs import MetricsLog, is_finished, save_run
@@ -144,13 +150,7 @@ class PPOConfig:
         check_positive("entropy_coef", self.entropy_coef, allow_zero=True)
         for name in ("gamma", "lmbda"):
             check_probability(name, getattr(self, name))
-        hidden = self.hidden
-        if (
-            not isinstance(hidden, tuple)
-            or not hidden
-            or not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in hidden)
-        ):
-            raise ValueError(f"hidden must be a non-empty tuple of ints >= 1, got {hidden!r}")
+        check_hidden("hidden", self.hidden)
         d = str(self.device)
         if d != "cpu" and d != "cuda" and not (d.startswith("cuda:") and d[5:].isdigit()):
             raise ValueError(f"device must be cpu, cuda or cuda:N, got {self.device!r}")
@@ -434,13 +434,7 @@ def train_ppo(
     check_int("M", M, 1)
     if not callable(env_factory):
         raise ValueError(f"env_factory must be callable, got {env_factory!r}")
-    if isinstance(channel, str):
-        try:
-            channel = build_channel(channel)
-        except ValueError as e:
-            raise ValueError(f"channel {channel!r}: {e}") from None
-    if channel is None or channel == "none" or not isinstance(channel, Channel):
-        raise ValueError(f"channel must be an effcomm Channel or its text, got {channel!r}")
+    channel = resolve_channel(channel, allow_none=False)
     device = torch.device(cfg.device)
     if device.type == "cuda" and not torch.cuda.is_available():
         raise ValueError(f"device {cfg.device!r}: no CUDA device (torch.cuda.is_available())")

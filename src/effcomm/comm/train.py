@@ -25,7 +25,7 @@ from pettingzoo import ParallelEnv
 from effcomm.agents.exploration import EpsilonSchedule
 from effcomm.channels.base import Channel
 from effcomm.comm.learner import IndependentLearner, Learner, LearnerConfig, flatten_obs
-from effcomm.comm.specs import build_channel, run_config_head
+from effcomm.comm.specs import resolve_channel, run_config_head
 from effcomm.comm.topology import TopologySpec
 from effcomm.comm.wrapper import with_noisy_comm
 from effcomm.io import atomic_write
@@ -365,13 +365,7 @@ def train_independent(
         raise ValueError(f"algo must be 'dqn' or 'ddpg', got {algo!r}")
     if not callable(env_factory):
         raise ValueError(f"env_factory must be callable, got {env_factory!r}")
-    if isinstance(channel, str):
-        try:
-            channel = build_channel(channel)
-        except ValueError as e:
-            raise ValueError(f"channel {channel!r}: {e}") from None
-    if channel is not None and not isinstance(channel, Channel):
-        raise ValueError(f"channel must be an effcomm Channel, its text or None, got {channel!r}")
+    channel = resolve_channel(channel, allow_none=True)
     signal = "binary" if algo == "dqn" else "real"
     out_dir = None if out is None else Path(out)
     if out_dir is not None and is_finished(out_dir) and not overwrite:
