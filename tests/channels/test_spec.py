@@ -82,3 +82,28 @@ def test_the_burst_time_scale_parses_and_round_trips_through_a_run_folder_s_text
     for bad in ("bn:10:message", "bsc:0.1:message", "awgn:3:message"):
         with pytest.raises(ValueError, match="message: one burst state per message"):
             ChannelSpec.parse(bad)
+
+
+def test_the_gilbert_elliott_text_gives_the_chain_of_that_stationary_p_b_and_memory():
+    """``ge:SNR:P_B:P_HH[:SIGMA_B][:message]``: the chain with P(high -> high) = P_HH whose
+    stationary P(high) is P_B; ``effcomm train``'s channel text rebuilds it; bad chains name the
+    parameter and its range."""
+    from effcomm.channels.burst import chain_with_stationary_high
+    from effcomm.comm.specs import build_channel, channel_spec
+
+    spec = ChannelSpec.parse("ge:5:0.1:0.9")
+    p_lh, _ = chain_with_stationary_high(0.1, 0.9)
+    assert spec == ChannelSpec("bn", snr_db=5.0, p_b=0.1, p_lh=p_lh, p_hh=0.9)
+    ch = spec.build()
+    assert math.isclose(ch.stationary_high, 0.1) and math.isclose(ch.mean_burst_length, 10.0)
+    slow = ChannelSpec.parse("ge:5:0.2:0.8:1.5:message").build()
+    assert (slow.sigma_b, slow.time_scale, slow.p_hh) == (1.5, "message", 0.8)
+    assert ChannelSpec.from_dict(json.loads(json.dumps(spec.to_dict()))) == spec
+    for built in (ch, slow):
+        assert repr(build_channel(channel_spec(built))) == repr(built)
+    # P_HH = P_B is the paper's chain, written as bn
+    assert channel_spec(ChannelSpec.parse("ge:5:0.1:0.1").build()) == "bn:5.0:0.1:2.0"
+    for bad, match in (("ge:5:0.1", "channel must be one of"), ("ge:5:0.9:0.1", "p_hh must be"),
+                       ("ge:5:1:0.5", "p_b must be"), ("ge:5:0.1:1", "p_hh must be")):  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            ChannelSpec.parse(bad)

@@ -23,7 +23,7 @@ from typing import Any
 from effcomm.channels.awgn import AWGN
 from effcomm.channels.base import Channel
 from effcomm.channels.bsc import BSC
-from effcomm.channels.burst import TIME_SCALES, BurstNoise
+from effcomm.channels.burst import TIME_SCALES, BurstNoise, chain_with_stationary_high
 from effcomm.channels.erasure import Erasure
 from effcomm.channels.mac import MultipleAccessAWGN
 from effcomm.channels.noiseless import Noiseless
@@ -36,7 +36,9 @@ CHANNEL_KINDS = ("noiseless", "bsc", "awgn", "bn", "erasure", "mac")
 #: the text syntax of :meth:`ChannelSpec.parse`.
 PARSE_HELP = (
     "noiseless, bsc:P_E, awgn:SNR_DB, bn:SNR_DB:P_B[:SIGMA_B][:message] (low-state SNR; "
-    "message: one burst state per message), erasure:P, "
+    "message: one burst state per message), ge:SNR_DB:P_B:P_HH[:SIGMA_B][:message] "
+    "(Gilbert-Elliott, low-state SNR: stationary P(high) P_B, P(high -> high) P_HH), "
+    "erasure:P, "
     "erasure:P:SNR_DB (AWGN, then erasures), mac:SNR_DB (multiple access)"
 )
 #: the fields each kind uses (the others keep their defaults and are left out of ``to_dict``).
@@ -51,8 +53,8 @@ _FIELDS = {
 #: fields left out of ``to_dict`` at their default (the paper's chain): the dicts, and so the
 #: config hashes, of the paper's channels are those written before these fields existed.
 _DEFAULT_OMITTED = {"p_lh": None, "p_hh": None, "time_scale": "use"}
-_ARITY = {"noiseless": (0,), "bsc": (1,), "awgn": (1,), "bn": (2, 3), "erasure": (1, 2),
-          "mac": (1,)}  # fmt: skip
+_ARITY = {"noiseless": (0,), "bsc": (1,), "awgn": (1,), "bn": (2, 3), "ge": (3, 4),
+          "erasure": (1, 2), "mac": (1,)}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -113,7 +115,7 @@ class ChannelSpec:
         parts = str(text).strip().lower().split(":")
         kind, args = parts[0], parts[1:]
         time_scale = "use"
-        if kind == "bn" and args and args[-1] in TIME_SCALES:
+        if kind in ("bn", "ge") and args and args[-1] in TIME_SCALES:
             time_scale = args.pop()
         try:
             v = [float(a) for a in args]
@@ -128,6 +130,10 @@ class ChannelSpec:
         if kind == "bn":
             return cls("bn", snr_db=v[0], p_b=v[1], sigma_b=v[2] if len(v) == 3 else SIGMA_B,
                        time_scale=time_scale)  # fmt: skip
+        if kind == "ge":
+            p_lh, p_hh = chain_with_stationary_high(v[1], v[2])
+            return cls("bn", snr_db=v[0], p_b=v[1], sigma_b=v[3] if len(v) == 4 else SIGMA_B,
+                       p_lh=p_lh, p_hh=p_hh, time_scale=time_scale)  # fmt: skip
         if kind == "erasure":
             return cls("erasure", p_erase=v[0], snr_db=v[1] if len(v) == 2 else math.inf)
         return cls()

@@ -91,6 +91,10 @@ def channel_spec(channel: Channel | None) -> str | None:
         text = f"bn:{channel.low_snr_db!r}:{channel.p_b!r}:{channel.sigma_b!r}"
         if channel.time_scale != "use":
             text += f":{channel.time_scale}"
+    elif t is BurstNoise:  # a Gilbert-Elliott chain; the repr check below keeps only exact ones
+        text = f"ge:{channel.low_snr_db!r}:{channel.p_b!r}:{channel.p_hh!r}:{channel.sigma_b!r}"
+        if channel.time_scale != "use":
+            text += f":{channel.time_scale}"
     elif t is Erasure and not channel.per_symbol:
         inner = channel.inner
         if inner is None:
