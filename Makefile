@@ -19,11 +19,11 @@ $(STAMP): pyproject.toml constraints.txt
 # that need no training. The whole grid-world figure, with the trained joint and separate agents, is
 # `effcomm reproduce bsc_grid_world --fidelity quick` (minutes).
 DEMO_CODING := HAMMING,A2C,SP59
-DEMO_COLUMNS := OPT (HC),OPT (RC),LB,OPT_NOISY (HC),OPT_NOISY (RC),LB_NOISY
+DEMO_COLUMNS := HAMMING (HC),HAMMING (RC),OPT (HC),OPT (RC),LB,OPT_NOISY (HC),OPT_NOISY (RC),LB_NOISY
 
-demo: $(STAMP)  ## quick reproductions: a learned code, and the grid world's baselines
+demo: $(STAMP)  ## quick reproductions: a learned code, and a learned guide with Hamming(7,4) in the grid world
 	$(BIN)/effcomm reproduce ch_coding_bler --fidelity quick --columns "$(DEMO_CODING)" --out results/demo --jobs 2 --threads 1
-	$(BIN)/effcomm reproduce bsc_grid_world --fidelity quick --columns "$(DEMO_COLUMNS)" --out results/demo
+	$(BIN)/effcomm reproduce bsc_grid_world --fidelity quick --columns "$(DEMO_COLUMNS)" --out results/demo --jobs 2 --threads 1
 
 test: $(STAMP)  ## lint, then the test suite
 	$(BIN)/ruff check .

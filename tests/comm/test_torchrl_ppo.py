@@ -95,11 +95,28 @@ def test_run_folder(torchrl, tmp_path):
     assert {"actor/speaker", "actor/listener", "critic/speaker", "critic/listener"} <= set(state)
     with pytest.raises(ValueError, match="finished run"):
         train_ppo(TINY_GAME, "bsc:0.1", "ippo", M=1, topology=LINK, config=cfg, out=out)
-    from effcomm.comm.torchrl_ppo import evaluate_ppo_run
+    from effcomm.comm import load_run
+    from effcomm.comm.torchrl_ppo import evaluate_ppo_run, load_ppo_run
 
     again = evaluate_ppo_run(out, cfg.eval_episodes, cfg.seed)  # the run's own evaluation
     assert again["return"].value == pytest.approx(r.eval_return.value, abs=1e-12)
     assert set(again) == {"return", *(f"return/{a}" for a in r.eval_agent_returns)}
+    run = load_ppo_run(out)
+    assert run.group_map == r.group_map and run.config["algo"] == "ippo"
+    for g, actor in run.actors.items():  # the trained weights, not a fresh network's
+        for k, v in actor.state_dict().items():
+            assert torch.equal(v, r.actors[g].state_dict()[k].cpu()), (g, k)
+    env = run.make_env()
+    obs, _ = env.reset(seed=3)
+    actions = run.act(obs)
+    assert set(actions) == set(env.agents)
+    for a, act in actions.items():
+        assert env.action_space(a).contains(act), (a, act)
+    env.step(actions)
+    with pytest.raises(ValueError, match=r"load it with effcomm\.comm\.torchrl_ppo\.load_ppo_run"):
+        load_run(out)
+    with pytest.raises(ValueError, match="episodes must be an integer >= 1"):
+        run.evaluate(0, 0)
 
 
 @pytest.mark.parametrize(

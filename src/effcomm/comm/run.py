@@ -127,6 +127,11 @@ def load_run(
     """
     path = Path(path)
     config, state, result = load_run_folder(path)
+    if config.get("trainer") == PPO_TRAINER:
+        raise RunError(
+            f"{path} is a run of `effcomm train --algo ippo|mappo`: load it with "
+            "effcomm.comm.torchrl_ppo.load_ppo_run"
+        )
     if config.get("trainer") != TRAINER:
         raise RunError(f"{path} is not a run of `effcomm train` (train_independent)")
     if config.get("custom_learners"):

@@ -26,7 +26,8 @@ episode ``return`` is each step's rewards averaged over the agents, summed over 
 Limits: binary messages only (``Discrete`` / ``MultiDiscrete`` actions); the steps of an agent
 that has left the episode (TorchRL's mask is false) still enter its loss with zero observations,
 so games where agents leave early are not handled exactly (in speaker-listener nobody leaves);
-no checkpoints or resume (a run is minutes on a CPU).
+no checkpoints mid-run or resume (a run is minutes on a CPU). :func:`load_ppo_run` reloads a
+finished run's actors, env and settings.
 
 Example:
     >>> import functools
@@ -75,10 +76,13 @@ from effcomm.stats import Estimate, mean_estimate
 __all__ = [
     "ALGOS",
     "TRAINER",
+    "LoadedPPORun",
     "MultiCategorical",
     "PPOConfig",
     "PPOProgress",
     "PPOResult",
+    "evaluate_ppo_run",
+    "load_ppo_run",
     "require_torchrl",
     "train_ppo",
 ]
@@ -333,6 +337,40 @@ def _episode_records(
     return out
 
 
+def _greedy_actions(
+    actors: dict[str, nn.Module],
+    layouts: dict[str, tuple[str, tuple[int, ...]]],
+    group_map: dict[str, list[str]],
+    obs: dict[str, Any],
+    live: Sequence[str],
+    device: torch.device,
+) -> dict[str, Any]:
+    """The mode of each live agent's policy: ``obs`` maps agent -> flat observation ``[D_g]``
+    (an agent missing from it reads zeros); an action is an ``int`` (``Discrete``) or an int64
+    array ``[len(nvec)]`` (``MultiDiscrete``)."""
+    actions: dict[str, Any] = {}
+    with torch.no_grad():
+        for g, members in group_map.items():
+            x = torch.stack(
+                [
+                    torch.as_tensor(obs[a], dtype=torch.float32)
+                    if a in obs
+                    else torch.zeros(actors[g].n_agent_inputs)
+                    for a in members
+                ]
+            ).to(device)  # [n_g, D_g]
+            logits = actors[g](x.unsqueeze(0))[0]  # [n_g, n_logits]
+            kind, nvec = layouts[g]
+            if kind == "categorical":
+                act = logits.argmax(-1)  # [n_g]
+            else:
+                act = MultiCategorical(logits, nvec).mode  # [n_g, len(nvec)]
+            for i, a in enumerate(members):
+                if a in live:
+                    actions[a] = int(act[i]) if kind == "categorical" else act[i].cpu().numpy()
+    return actions
+
+
 def _evaluate(
     make: Callable[[], ParallelEnv],
     actors: dict[str, nn.Module],
@@ -347,37 +385,16 @@ def _evaluate(
     agents = list(env.possible_agents)
     records = []
     obs, _ = env.reset(seed=sequence_seed(seed, 0, 1))
-    with torch.no_grad():
-        for _ in range(episodes):
-            ret, own = 0.0, dict.fromkeys(agents, 0.0)
-            while env.agents:
-                actions: dict[str, Any] = {}
-                for g, members in group_map.items():
-                    x = torch.stack(
-                        [
-                            torch.as_tensor(obs[a], dtype=torch.float32)
-                            if a in obs
-                            else torch.zeros(actors[g].n_agent_inputs)
-                            for a in members
-                        ]
-                    ).to(device)  # [n_g, D_g]
-                    logits = actors[g](x.unsqueeze(0))[0]  # [n_g, n_logits]
-                    kind, nvec = layouts[g]
-                    if kind == "categorical":
-                        act = logits.argmax(-1)  # [n_g]
-                    else:
-                        act = MultiCategorical(logits, nvec).mode  # [n_g, len(nvec)]
-                    for i, a in enumerate(members):
-                        if a in env.agents:
-                            actions[a] = (
-                                int(act[i]) if kind == "categorical" else act[i].cpu().numpy()
-                            )
-                obs, rew, _, _, _ = env.step(actions)
-                ret += float(np.mean(list(rew.values()))) if rew else 0.0
-                for a, r in rew.items():
-                    own[a] += float(r)
-            records.append({"return": ret, **{f"return/{a}": v for a, v in own.items()}})
-            obs, _ = env.reset()
+    for _ in range(episodes):
+        ret, own = 0.0, dict.fromkeys(agents, 0.0)
+        while env.agents:
+            actions = _greedy_actions(actors, layouts, group_map, obs, env.agents, device)
+            obs, rew, _, _, _ = env.step(actions)
+            ret += float(np.mean(list(rew.values()))) if rew else 0.0
+            for a, r in rew.items():
+                own[a] += float(r)
+        records.append({"return": ret, **{f"return/{a}": v for a, v in own.items()}})
+        obs, _ = env.reset()
     env.close()
     return records
 
@@ -632,16 +649,70 @@ def _train(
     return actors, critics, group_map, layouts, records, frames, history
 
 
-def evaluate_ppo_run(
-    run_dir: str | Path, episodes: int, seed: int, device: str = "cpu"
-) -> dict[str, Estimate]:
-    """Greedy returns of a finished :func:`train_ppo` run folder on ``episodes`` fresh episodes
-    (the first reset seeded from ``seed``, as the run's own evaluation): ``"return"`` (the mean
-    over agents) and ``"return/<agent>"``. With the run's ``eval_episodes`` and ``seed`` it
-    gives back its ``result.json``'s ``eval_return``.
+@dataclass
+class LoadedPPORun:
+    """A finished :func:`train_ppo` run folder, loaded back (:func:`load_ppo_run`).
+
+    Attributes:
+        path: the run folder.
+        config: its ``config.json`` (env, channel, algorithm and :class:`PPOConfig` fields).
+        result: its ``result.json``.
+        actors: group -> its trained actor, ``[..., n_g, D_g] -> [..., n_g, n_logits]``, in
+            eval mode on ``device``.
+        group_map: group -> its agents (TorchRL's grouping by the name before ``_``).
+        layouts: group -> ``("categorical", (n,))`` or ``("multi", nvec)``, its action's layout.
+        channel: the channel, rebuilt from ``config["channel_spec"]``; each env gets a copy.
+        env_factory: makes the original env (``config["env"]`` with ``config["env_kwargs"]``).
+        device: where the actors are.
+    """
+
+    path: Path
+    config: dict[str, Any]
+    result: dict[str, Any]
+    actors: dict[str, nn.Module]
+    group_map: dict[str, list[str]]
+    layouts: dict[str, tuple[str, tuple[int, ...]]]
+    channel: Channel
+    env_factory: Callable[[], ParallelEnv]
+    device: torch.device
+
+    def make_env(self) -> ParallelEnv:
+        """A fresh env as the run was trained on: the original env wrapped with a fresh copy of
+        the channel, binary messages, flat spaces."""
+        c = self.config
+        topology = c["topology"]
+        topology = topology if isinstance(topology, str) else [tuple(p) for p in topology]
+        return with_noisy_comm(self.env_factory(), copy.deepcopy(self.channel), c["M"],
+                               "binary", topology, c["mask"], True)  # fmt: skip
+
+    def act(self, observations: dict[str, Any], agents: Sequence[str] | None = None
+            ) -> dict[str, Any]:  # fmt: skip
+        """Greedy actions (each policy's mode) of ``agents`` (default: those in
+        ``observations``) from the flat observations of :meth:`make_env`'s env, ready for its
+        ``step``."""
+        live = list(observations) if agents is None else list(agents)
+        return _greedy_actions(self.actors, self.layouts, self.group_map, observations, live,
+                               self.device)  # fmt: skip
+
+    def evaluate(self, episodes: int, seed: int) -> dict[str, Estimate]:
+        """Greedy returns of ``episodes`` fresh episodes (the first reset seeded from ``seed``,
+        as the run's own evaluation): ``"return"`` (the mean over agents) and
+        ``"return/<agent>"``. With the run's ``eval_episodes`` and ``seed`` it gives back its
+        ``result.json``'s ``eval_return``."""
+        check_int("episodes", episodes, 1)
+        check_seed("seed", seed)
+        records = _evaluate(self.make_env, self.actors, self.layouts, self.group_map, episodes,
+                            seed, self.device)  # fmt: skip
+        return {k: mean_estimate(np.array([r[k] for r in records])) for k in records[0]}
+
+
+def load_ppo_run(run_dir: str | Path, device: str = "cpu") -> LoadedPPORun:
+    """Load a finished :func:`train_ppo` (``effcomm train --algo ippo|mappo``) run folder: its
+    actors with the trained weights, its settings and its env.
 
     Raises:
-        RunError: the folder is not a finished PPO run, or its env or channel cannot be rebuilt.
+        RunError: (a ``ValueError``) the folder is not a finished PPO run, or its env or
+            channel cannot be rebuilt, or its checkpoint does not fit.
         ModuleNotFoundError: TorchRL is not installed (the ``torchrl`` extra).
     """
     from effcomm.comm.specs import build_channel, load_factory_spec
@@ -650,48 +721,45 @@ def evaluate_ppo_run(
     require_torchrl()
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
-    config, state, _ = load_run(run_dir)
+    path = Path(run_dir)
+    config, state, result = load_run(path)
     if config.get("trainer") != TRAINER:
-        raise RunError(f"{run_dir} is not a run of `effcomm train --algo ippo|mappo`")
+        raise RunError(f"{path} is not a run of `effcomm train --algo ippo|mappo`")
     if config.get("env_kwargs") is None or config.get("channel_spec") in (None, "none"):
-        raise RunError(f"{run_dir}: its env factory or channel has no text form to rebuild")
+        raise RunError(f"{path}: its env factory or channel has no text form to rebuild")
     try:
         env_factory = load_factory_spec(config["env"], config["env_kwargs"])
     except ValueError as e:
-        raise RunError(f"{run_dir}: {e}") from None
-    channel = build_channel(config["channel_spec"])
+        raise RunError(f"{path}: {e}") from None
     names = {f.name for f in dataclasses.fields(PPOConfig)}
     cfg = PPOConfig(**{k: tuple(v) if k == "hidden" else v for k, v in config.items()
                        if k in names and k != "device"})  # fmt: skip
-    topology = config["topology"]
-    topology = topology if isinstance(topology, str) else [tuple(p) for p in topology]
     dev = torch.device(device)
-
-    def make() -> ParallelEnv:
-        return with_noisy_comm(env_factory(), copy.deepcopy(channel), config["M"], "binary",
-                               topology, config["mask"], True)  # fmt: skip
-
+    run = LoadedPPORun(path, config, result, {}, {}, {}, build_channel(config["channel_spec"]),
+                       env_factory, dev)  # fmt: skip
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="PettingZoo in TorchRL is tested")
-        env = PettingZooWrapper(make(), use_mask=True, categorical_actions=True)
-    group_map = {g: list(a) for g, a in env.group_map.items()}
-    layouts = {g: _action_layout(env.full_action_spec[g, "action"], g) for g in group_map}
-    actors: dict[str, nn.Module] = {}
-    for g, members in group_map.items():
+        env = PettingZooWrapper(run.make_env(), use_mask=True, categorical_actions=True)
+    run.group_map = {g: list(a) for g, a in env.group_map.items()}
+    run.layouts = {g: _action_layout(env.full_action_spec[g, "action"], g) for g in run.group_map}
+    for g, members in run.group_map.items():
         obs_dim = int(env.observation_spec[g, "observation"].shape[-1])
-        actors[g] = _mlp(obs_dim, sum(layouts[g][1]), len(members), cfg, dev)
+        actor = _mlp(obs_dim, sum(run.layouts[g][1]), len(members), cfg, dev)
         try:
-            actors[g].load_state_dict(state[f"actor/{g}"])
+            actor.load_state_dict(state[f"actor/{g}"])
         except (KeyError, RuntimeError) as e:
-            raise RunError(f"{run_dir}/checkpoint.pt: actor of group {g!r}: {e}") from None
-        actors[g].eval()
+            raise RunError(f"{path}/checkpoint.pt: actor of group {g!r}: {e}") from None
+        run.actors[g] = actor.eval()
     env.close()
-    records = _evaluate(make, actors, layouts, group_map, episodes, seed, dev)
-    agents = [a for g in group_map for a in group_map[g]]
-    out = {"return": mean_estimate(np.array([r["return"] for r in records]))}
-    for a in agents:
-        out[f"return/{a}"] = mean_estimate(np.array([r[f"return/{a}"] for r in records]))
-    return out
+    return run
+
+
+def evaluate_ppo_run(
+    run_dir: str | Path, episodes: int, seed: int, device: str = "cpu"
+) -> dict[str, Estimate]:
+    """``load_ppo_run(run_dir, device).evaluate(episodes, seed)``: what ``effcomm eval RUN``
+    prints for a PPO run."""
+    return load_ppo_run(run_dir, device).evaluate(episodes, seed)
 
 
 def _save(out: Path, result: PPOResult, records: list[dict[str, float]]) -> None:
