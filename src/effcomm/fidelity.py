@@ -41,7 +41,8 @@ class JointBudget:
     updates_per_step: float
     #: the epsilon schedule's lambda, in finished episodes (the paper: 1000).
     epsilon_decay_episodes: float
-    #: the scout's network stays frozen until its member has finished this many episodes.
+    #: the opt-in ``(SCOUT WARM-UP)`` columns' scout stays frozen until its member has finished
+    #: this many episodes (the paper's columns' scout learns from the first).
     scout_delay_episodes: int
     #: False: the paper's networks and optimiser settings, one episode at a time. True: the
     #: settings that train fast in large batches (``effcomm.train.guided_robot.recipes``).
@@ -148,7 +149,7 @@ FIDELITIES: dict[str, Fidelity] = {
         bler_max_errors=200,
         bler_max_blocks=10_000_000,
         joint_snr_stride=1,
-        joint=JointBudget(500_000, None, 1, 1.0, 0.0, 1_000.0, 0, False),
+        joint=JointBudget(500_000, None, 1, 1.0, 0.0, 1_000.0, 30_000, False),
         noiseless=NoiselessBudget(500_000, None, 1, 1.0, 0.0, 1_000.0, False),
         coding=CodingBudget(500_000, 1, 5_000, 50_000, False),
     ),

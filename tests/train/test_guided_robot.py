@@ -591,6 +591,10 @@ def test_the_ctde_scout_recipe_is_the_paper_s_with_a_centralised_target():
         paper = default_joint_config(fidelity)
         ctde = default_joint_config(fidelity, scout_recipe="ctde")
         assert ctde == replace(paper, scout_target="guide") and paper.scout_target == "own"
+        warm = default_joint_config(fidelity, scout_recipe="warm-up")
+        assert paper.scout_delay_episodes == 0
+        assert warm == replace(paper, scout_delay_episodes=warm.scout_delay_episodes)
+        assert warm.scout_delay_episodes > 0
 
 
 # ------------------------------------------- the paper's schedule: per-member credit and freeze

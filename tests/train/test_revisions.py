@@ -145,6 +145,38 @@ def test_the_ctde_columns_vary_only_the_scout_s_target_and_the_training_channel(
     assert all(cols[n].opt_in for n in cfg if "CTDE" in n)
 
 
+def test_the_paper_s_joint_columns_never_freeze_the_scout_and_the_warm_up_columns_do():
+    """The fidelity rule: at every fidelity the paper's BINARY / REAL train the scout from the
+    first episode (``scout_delay_episodes == 0``); BINARY (SCOUT WARM-UP) and REAL (SCOUT
+    WARM-UP) are those columns with the fidelity's delay, the same seed, nothing else."""
+    for fig, paper_names in (("bsc_grid_world", ("BINARY", "BINARY_NOISY")),
+                             ("awgn_grid_world", ("BINARY", "REAL"))):  # fmt: skip
+        for fidelity in FIDELITIES.values():
+            for csv in REGISTRY[fig].csvs:
+                cols = {c.name: c for c in csv.columns}
+                for name in paper_names:
+                    if name not in cols:
+                        continue
+                    paper, warm = (
+                        grid_columns.joint_config(columns.make_tasks(csv, cols[n], 0, fidelity,
+                                                                     "cpu")[0])
+                        for n in (name, f"{name} (SCOUT WARM-UP)")
+                    )  # fmt: skip
+                    assert paper.scout_delay_episodes == 0 and paper.train_scout, (csv.file, name)
+                    delay = fidelity.joint.scout_delay_episodes
+                    assert delay > 0
+                    assert warm == dataclasses.replace(paper, scout_delay_episodes=delay)
+                    assert cols[f"{name} (SCOUT WARM-UP)"].opt_in
+    # every column of a paper kind, in every figure, trains its scout from the start
+    paper_kinds = {"BINARY", "REAL"}
+    for fig in REGISTRY.values():
+        for csv in fig.csvs:
+            for col in csv.columns:
+                if col.kind in paper_kinds:
+                    task = columns.make_tasks(csv, col, 0, FIDELITIES["default"], "cpu")[0]
+                    assert grid_columns.joint_config(task).scout_delay_episodes == 0, col.name
+
+
 if __name__ == "__main__" and sys.argv[1:] == ["--update"]:
     RECORD.write_text(json.dumps(_current(), indent=2, sort_keys=True) + "\n")
     print(f"wrote {RECORD}")

@@ -134,6 +134,7 @@ _JOINT_REAL = "Joint learning and communication (Real, $M=7$)"
 _HAMMING_SCOUT = ": fixed Hamming scout"
 _CTDE = ": centrally trained scout"
 _CURRICULUM = ", noise curriculum"
+_WARM_UP = ": scout warm-up"
 _JOINT_REAL_MAX = f"{_JOINT_REAL}: max target, 256-256 critic{_HAMMING_SCOUT}"
 _SEP = "Separate learning and communication / {}"
 _OPT = "Optimal actions with Hamming code / {}"
@@ -161,11 +162,14 @@ class JointKind(NamedTuple):
 
 #: column kind -> :class:`JointKind` of the joint-learning columns. The paper's (BINARY, REAL)
 #: train both agents as the paper does; the others are opt-in, beyond the paper
-#: (docs/design.md): the ``_HS`` kinds and REAL_MAX keep the scout a fixed Hamming decoder, and
-#: the ``_CTDE`` kinds train the scout centrally, one of them on a noise curriculum.
+#: (docs/design.md): the ``_WU`` kinds freeze the scout for a warm-up, the ``_HS`` kinds and
+#: REAL_MAX keep the scout a fixed Hamming decoder, and the ``_CTDE`` kinds train the scout
+#: centrally, one of them on a noise curriculum.
 JOINT_KINDS: dict[str, JointKind] = {
     "BINARY": JointKind("binary", "paper-ddpg", "learning"),
     "REAL": JointKind("real", "paper-ddpg", "learning"),
+    "BINARY_WU": JointKind("binary", "paper-ddpg", "warm-up"),
+    "REAL_WU": JointKind("real", "paper-ddpg", "warm-up"),
     "BINARY_HS": JointKind("binary", "paper-ddpg", "hamming"),
     "REAL_HS": JointKind("real", "paper-ddpg", "hamming"),
     "REAL_MAX": JointKind("real", "max-target", "hamming"),
@@ -183,6 +187,15 @@ def _hamming_scout(col: ColumnSpec) -> ColumnSpec:
                    seed_name=col.name)  # fmt: skip
 
 
+def _warm_up(col: ColumnSpec) -> ColumnSpec:
+    """The opt-in ``NAME (SCOUT WARM-UP)`` column of a paper joint column: the paper's recipe
+    with the scout frozen for its member's first episodes (the fidelity's
+    ``scout_delay_episodes``), seeded as the paper's column."""
+    return replace(col, name=f"{col.name} (SCOUT WARM-UP)", kind=f"{col.kind}_WU",
+                   label=col.label + _WARM_UP, extra=True, opt_in=True,
+                   seed_name=col.name)  # fmt: skip
+
+
 def _ctde(col: ColumnSpec, curriculum: bool) -> ColumnSpec:
     """An opt-in centrally trained scout's column of the paper's BINARY column ``col``:
     ``NAME (CTDE)``, or ``NAME (CTDE, NOISE CURRICULUM)``; seeded as ``col``."""
@@ -195,13 +208,17 @@ def _ctde(col: ColumnSpec, curriculum: bool) -> ColumnSpec:
 
 
 def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
-                   real_max: bool = False, ctde: bool = False) -> list[ColumnSpec]:  # fmt: skip
+                   real_max: bool = False, ctde: bool = False,
+                   warm_up: bool = False) -> list[ColumnSpec]:  # fmt: skip
     """The paper's joint columns, then their opt-in HAMMING SCOUT columns (with ``real_max``,
-    the opt-in REAL (MAX TARGET, HAMMING SCOUT); with ``ctde``, BINARY's opt-in CTDE ones)."""
+    the opt-in REAL (MAX TARGET, HAMMING SCOUT); with ``ctde``, BINARY's opt-in CTDE ones;
+    with ``warm_up``, the opt-in SCOUT WARM-UP ones)."""
     paper = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
     if real:
         paper.append(_learned("REAL", _JOINT_REAL, delta))
     cols = [*paper, *map(_hamming_scout, paper)]
+    if warm_up:
+        cols += map(_warm_up, paper)
     if ctde:
         cols += [_ctde(paper[0], curriculum=False), _ctde(paper[0], curriculum=True)]
     if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time, a task per SNR
@@ -213,9 +230,9 @@ def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
 
 def _grid_columns(
     real: bool, lb: bool, delta: float | None = None, suffix: str = "", real_max: bool = False,
-    ctde: bool = False,
+    ctde: bool = False, warm_up: bool = False,
 ) -> list:  # fmt: skip
-    cols = _joint_columns(real, delta, suffix, real_max, ctde)
+    cols = _joint_columns(real, delta, suffix, real_max, ctde, warm_up)
     for m in ("HC", "RC"):
         name = f"HAMMING{suffix} ({m})"
         cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta))
@@ -227,8 +244,9 @@ def _grid_columns(
 
 
 def _bsc_columns() -> tuple[ColumnSpec, ...]:
-    cols = _grid_columns(real=False, lb=True, ctde=True)
-    noisy = _grid_columns(real=False, lb=False, delta=_NOISY, suffix="_NOISY", ctde=True)
+    cols = _grid_columns(real=False, lb=True, ctde=True, warm_up=True)
+    noisy = _grid_columns(real=False, lb=False, delta=_NOISY, suffix="_NOISY", ctde=True,
+                          warm_up=True)  # fmt: skip
     lb_noisy = ColumnSpec("LB_NOISY", "LB", _LB, delta=_NOISY, extra=True)
     return (*cols, *noisy, lb_noisy)
 
@@ -266,10 +284,11 @@ def _coding_columns(bn: bool = False) -> tuple[ColumnSpec, ...]:
 
 
 def _grid_csv(
-    file, channel, points, delta, real=True, lb=True, M=7, p_b=0.0, panel="", real_max=False
-):
+    file, channel, points, delta, real=True, lb=True, M=7, p_b=0.0, panel="", real_max=False,
+    warm_up=False,
+):  # fmt: skip
     x = "PE" if channel == "bsc" else "SNR"
-    cols = tuple(_grid_columns(real=real, lb=lb, real_max=real_max))
+    cols = tuple(_grid_columns(real=real, lb=lb, real_max=real_max, warm_up=warm_up))
     return CsvSpec(file, x, "grid", channel, points, cols, delta, M, p_b, panel)
 
 
@@ -355,6 +374,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     0.0,
                     panel="$\\delta=0$",
                     real_max=True,
+                    warm_up=True,
                 ),
                 _grid_csv(
                     "awgn_grid_world_noisy.csv",
@@ -363,6 +383,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     _NOISY,
                     panel="$\\delta=0.05$",
                     real_max=True,
+                    warm_up=True,
                 ),
             ),
         ),

@@ -47,7 +47,10 @@ from effcomm.train.guided_robot.trained import TrainedJoint, TrainedNoiseless
 #: 2 (2026-12-17): the paper's joint columns train the scout (issue 21), and at `paper` each
 #: member updates once per its own episode and stops at its own budget, with a real freeze
 #: (:class:`effcomm.agents.optim.EnsembleAdam`) of the members not updating.
-JOINT_REVISION = 2
+#: 3 (2026-12-17): the paper's joint columns' scout learns from the first episode at every
+#: fidelity; the warm-up in which it waited (30K episodes at `default`) is the opt-in
+#: ``(SCOUT WARM-UP)`` columns' (the fidelity rule: it changed what is frozen).
+JOINT_REVISION = 3
 NOISELESS_REVISION = 2
 
 __all__ = [

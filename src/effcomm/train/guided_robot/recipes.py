@@ -26,15 +26,19 @@ _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
 
 #: The scout recipes of the joint columns (``default_joint_config(scout_recipe=...)``):
 #:
-#: - "learning": the paper's. Both agents learn from the team reward, the scout from a random
-#:   network (no code fitted in), on the raw channel output. Its network waits for the
-#:   fidelity's ``scout_delay_episodes`` (a warm-up in which the guide learns first; the
-#:   deadlock it breaks is in studies/README.md) and then learns for the rest of the run. In
-#:   large batches the scout's random network is orthogonal with zero biases
+#: - "learning": the paper's. Both agents learn from the team reward from the first episode to
+#:   the last, the scout from a random network (no code fitted in), on the raw channel output.
+#:   In large batches the scout's random network is orthogonal with zero biases
 #:   (``scout_init="orthogonal"``; the `paper` fidelity keeps the paper's N(0, 0.01^2)): measured
 #:   at the `default` budget (studies/README.md, "Both agents learning: recipes"), PyTorch's
 #:   default init deadlocks at p_e = 0.2 (60.4 steps, 985 of 5,000 episodes at t_max; 4.697 at
-#:   p_e = 0.1) and the orthogonal one does not (6.330 / 3.626 with this recipe, none at t_max).
+#:   p_e = 0.1) and the orthogonal one does not (6.330 / 3.626 with the warm-up below, none at
+#:   t_max; 6.594 / 3.821 without it, none at t_max: studies/README.md, "The scout warm-up").
+#: - "warm-up": the opt-in ``(SCOUT WARM-UP)`` columns, beyond the paper: "learning", except that
+#:   the scout's network stays frozen until its member has finished the fidelity's
+#:   ``scout_delay_episodes`` (1K / 30K / 30K at quick / default / paper) while the guide learns
+#:   to use the scout's initial decoding; the paper's joint columns ran this way at `quick` and
+#:   `default` until 2026-12-17 (docs/design.md).
 #: - "hamming": the opt-in ``(HAMMING SCOUT)`` columns, beyond the paper. The scout is fitted to
 #:   syndrome decoding of Hamming(7,4) with the HC mapping (nearest-codeword decoding of the
 #:   (10,4,4) extension at M = 10) and frozen, and over bursty noise it reads each use's LLR, so
@@ -44,9 +48,14 @@ _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
 #: - "ctde": the opt-in ``(CTDE)`` columns, beyond the paper: "learning", except that the scout
 #:   is trained centrally (``scout_target="guide"``: it regresses on the guide's target value
 #:   of the next full state, which it never sees when it acts). Measured at the `default`
-#:   budget (studies/README.md, "Both agents learning: recipes"): 3.426 / 5.826 steps at
-#:   p_e = 0.1 / 0.2, against the paper's recipe's 3.626 / 6.330 (seed 0).
-SCOUT_RECIPES = ("learning", "hamming", "ctde")
+#:   budget with the 30K-episode warm-up (studies/README.md, "The opt-in CTDE recipe with
+#:   today's trainer"): 3.139 / 5.082 steps at p_e = 0.1 / 0.2, against 3.626 / 6.330 of
+#:   "warm-up" (seed 0).
+SCOUT_RECIPES = ("learning", "warm-up", "hamming", "ctde")
+#: the recipes whose scout waits for the fidelity's ``scout_delay_episodes``: "warm-up", and
+#: "hamming", whose scout never learns (the delay changes nothing there and keeps the config,
+#: so the cache keys, of its archived points).
+_DELAYED = ("warm-up", "hamming")
 
 #: The REAL guide's recipes over the fidelity's DDPG (``default_joint_config(real_recipe=...)``):
 #: "paper-ddpg", the paper's networks and targets; "max-target", a 256-256 critic bootstrapped
@@ -106,8 +115,9 @@ def default_joint_config(
     """The joint-learning config of a fidelity (its :attr:`~effcomm.fidelity.Fidelity.joint`
     budget): "paper" is the paper's algorithm (500K episodes, one at a time); "quick" and
     "default" train in large batches. ``scout_recipe`` (one of :data:`SCOUT_RECIPES`) is the
-    scout's recipe: "learning", the paper's, at every fidelity; "hamming", the opt-in fixed
-    Hamming decoder; "ctde", the opt-in centrally trained scout. ``real_recipe`` (a key of
+    scout's recipe: "learning", the paper's, at every fidelity; "warm-up", the opt-in scout
+    that waits for the fidelity's ``scout_delay_episodes``; "hamming", the opt-in fixed Hamming
+    decoder; "ctde", the opt-in centrally trained scout. ``real_recipe`` (a key of
     :data:`REAL_RECIPES`) sets the REAL guide's DDPG options on top; ``overrides`` come last,
     and may not replace ``guide_ddpg`` under another recipe than "paper-ddpg" (it would drop
     it)."""
@@ -134,7 +144,7 @@ def default_joint_config(
         deltas=tuple(deltas),
         M=M,
         seed=seed,
-        scout_delay_episodes=budget.scout_delay_episodes,
+        scout_delay_episodes=budget.scout_delay_episodes if scout_recipe in _DELAYED else 0,
         **_schedule(budget),
     )
     hamming = _hamming_scout(base.channels, guide, M) if scout_recipe == "hamming" else {}
