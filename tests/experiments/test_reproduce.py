@@ -182,13 +182,14 @@ def test_a_default_selection_notes_the_opt_in_columns_it_leaves_out():
         notes[name] = result.notes
     assert notes["awgn_grid_world"] == [
         "awgn_grid_world: opt-in columns not computed (name them in --columns): "
-        f"BINARY (HAMMING SCOUT), REAL (HAMMING SCOUT), {REAL_MAX}"
+        "BINARY (HAMMING SCOUT), REAL (HAMMING SCOUT), BINARY (SCOUT WARM-UP), "
+        f"REAL (SCOUT WARM-UP), {REAL_MAX}"
     ]
     assert notes["bsc_grid_world"] == [
         "bsc_grid_world: opt-in columns not computed (name them in --columns): "
-        "BINARY (HAMMING SCOUT), BINARY (CTDE), BINARY (CTDE, NOISE CURRICULUM), "
-        "BINARY_NOISY (HAMMING SCOUT), BINARY_NOISY (CTDE), BINARY_NOISY (CTDE, NOISE "
-        "CURRICULUM)"
+        "BINARY (HAMMING SCOUT), BINARY (SCOUT WARM-UP), BINARY (CTDE), BINARY (CTDE, NOISE "
+        "CURRICULUM), BINARY_NOISY (HAMMING SCOUT), BINARY_NOISY (SCOUT WARM-UP), "
+        "BINARY_NOISY (CTDE), BINARY_NOISY (CTDE, NOISE CURRICULUM)"
     ]
 
 

@@ -64,15 +64,19 @@ BUDGETS = {
     # DDPG's tuned default (200K replay, slow exploration decay) needs millions of episodes;
     # the plain variant (fresh batches, one critic step) moves off the untrained code sooner.
     "ddpg": dict(episodes=600_000, batch_size=1_000, config=CodingDDPGConfig(init_std=None)),
+    # the opt-in (ALTERNATING) columns' schedule: receiver and transmitter phases
+    "a2c-alternating": dict(episodes=800_000, batch_size=1_000,
+                            config=default_config("a2c", schedule="alternating")),  # fmt: skip
 }
 # Upper limits on the BLER at 5 dB after those budgets (untrained: about 0.93).
-LIMITS = {"ae": 0.03, "reinforce": 0.1, "a2c": 0.1, "ddpg": 0.8}
+LIMITS = {"ae": 0.03, "reinforce": 0.1, "a2c": 0.1, "ddpg": 0.8, "a2c-alternating": 0.1}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", ["ae", "reinforce", "a2c", "ddpg"])
+@pytest.mark.parametrize("method", ["ae", "reinforce", "a2c", "ddpg", "a2c-alternating"])
 def test_each_method_learns_at_5db(method, untrained):
-    code = train_channel_code(method, 5.0, seed=0, eval_snr_db=None, **BUDGETS[method])
+    code = train_channel_code(method.split("-")[0], 5.0, seed=0, eval_snr_db=None,
+                              **BUDGETS[method])  # fmt: skip
     est = _bler(code)
     assert est.value + K_SE * est.ci95 / 1.96 < untrained.value - K_SE * untrained.ci95 / 1.96
     assert est.value < LIMITS[method], (method, est)
@@ -193,6 +197,11 @@ def test_fidelity_budgets_present():
         (dict(config=replace(A2CConfig(), perturbation_var=0.0)), "perturbation_var"),
         (dict(config=replace(A2CConfig(), alpha=1.5)), "alpha"),
         (dict(config=replace(A2CConfig(), hidden=(64, 0))), "hidden"),
+        (dict(config=replace(A2CConfig(), schedule="async")), "schedule must be one of"),
+        (dict(config=replace(A2CConfig(), schedule="alternating", transmitter_replay=10)),
+         "transmitter_replay > 0 needs"),
+        (dict(config=replace(A2CConfig(), schedule="paper", transmitter_replay=-1)),
+         "transmitter_replay"),
     ],
 )
 def test_bad_parameters_raise(kwargs, name):
@@ -200,6 +209,39 @@ def test_bad_parameters_raise(kwargs, name):
     kw.update(kwargs)
     with pytest.raises(ValueError, match=name):
         train_channel_code(kw.pop("method"), **kw)
+
+
+def test_the_paper_schedule_plays_one_perturbed_batch_and_updates_both_networks():
+    """schedule="paper" (the paper's Algorithm "channel_coding"): a step plays ``num_envs``
+    episodes once, stores them in both replays, and moves the receiver and the transmitter; at
+    every fidelity REINFORCE and A2C use it (at `paper` with 100K replays); the opt-in
+    alternating schedule is asked for by name, and only of them."""
+    from effcomm.envs.channel_coding import ChannelCodingVecEnv
+
+    cfg = replace(A2CConfig(init_std=None), schedule="paper", receiver_replay=64,
+                  transmitter_replay=64, replay_batch=8)  # fmt: skip
+    learner = ReinforceLearner(cfg, 16, 7, "cpu", torch.Generator().manual_seed(0))
+    env = ChannelCodingVecEnv(5, channel=AWGN(5.0), seed=0)
+    env.reset()
+    before = [{k: v.clone() for k, v in net.state_dict().items()}
+              for net in (learner.transmitter, learner.receiver)]  # fmt: skip
+    assert learner.step(env, 0) == 5
+    assert len(learner.tx_replay) == len(learner.rx_replay) == 5
+    for net, old in zip((learner.transmitter, learner.receiver), before, strict=True):
+        assert any(not torch.equal(v, old[k]) for k, v in net.state_dict().items())
+    assert learner.value.values.abs().sum() > 0  # the baseline saw the batch's rewards
+    for method in ("reinforce", "a2c"):
+        paper = default_config(method, "paper")
+        assert (paper.schedule, paper.transmitter_replay, paper.receiver_replay) == (
+            "paper", 100_000, 100_000)  # fmt: skip
+        for fid in ("quick", "default"):
+            assert default_config(method, fid).schedule == "paper"
+            alt = default_config(method, fid, schedule="alternating")
+            assert alt == replace(default_config(method, fid), schedule="alternating")
+    with pytest.raises(ValueError, match="schedule='alternating' is REINFORCE's and A2C's"):
+        default_config("ddpg", schedule="alternating")
+    with pytest.raises(ValueError, match="schedule must be one of"):
+        default_config("a2c", schedule="async")
 
 
 def test_bad_ddpg_exploration_raises():

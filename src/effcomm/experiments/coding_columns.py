@@ -31,7 +31,10 @@ from effcomm.train import channel_coding as cc
 __all__ = ["CODING_KINDS", "CONVERGENCE_SNR_DB", "coding_config", "learned_code", "trainer_key"]
 
 #: column kind -> the trainer's method.
-CODING_KINDS = {"DDPG": "ddpg", "REINFORCE": "reinforce", "A2C": "a2c", "AE": "ae"}
+CODING_KINDS = {"DDPG": "ddpg", "REINFORCE": "reinforce", "A2C": "a2c", "AE": "ae",
+                "REINFORCE_ALT": "reinforce", "A2C_ALT": "a2c"}  # fmt: skip
+#: the opt-in kinds on Aoudia & Hoydis' alternating schedule (the others: the paper's).
+_ALTERNATING = frozenset({"REINFORCE_ALT", "A2C_ALT"})
 #: SNR of the convergence figure (paper: BLER at 5 dB over training).
 CONVERGENCE_SNR_DB = 5.0
 
@@ -48,7 +51,8 @@ def _channel_factory(csv: CsvSpec) -> Callable[[float], Channel]:
 
 def coding_config(task: Task) -> CodingConfig:
     """The hyperparameters the column trains with (its fidelity's recipe)."""
-    return cc.default_config(CODING_KINDS[task.column.kind], task.fidelity)
+    schedule = "alternating" if task.column.kind in _ALTERNATING else "paper"
+    return cc.default_config(CODING_KINDS[task.column.kind], task.fidelity, schedule)
 
 
 def trainer_key(task: Task) -> dict[str, Any]:
@@ -62,10 +66,11 @@ def learned_code(task: Task) -> TaskResult:
     csv, device = task.csv, torch.device(task.device)
     factory = _channel_factory(csv)
     budget = task.fidelity.coding
-    seed = joined_seed(task.seed, csv.file, task.column.name, bits=32)
+    seed = joined_seed(task.seed, csv.file, task.column.seed_name or task.column.name, bits=32)
     convergence = not csv.points
-    # History points on multiples of two steps' episodes, so that every method (REINFORCE and
-    # A2C play two batches per step) records at the same episode counts: one shared x column.
+    # History points on multiples of two steps' episodes, so that every method (the
+    # alternating REINFORCE and A2C play two batches per step) records at the same episode
+    # counts: one shared x column.
     step = 2 * budget.batch_size
     eval_every = max(step, round(budget.eval_every / step) * step)
     folder = run_dir(task)

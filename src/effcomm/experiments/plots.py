@@ -23,6 +23,8 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "REAL": ("tab:red", "-", "s"),
     "BINARY_HS": ("tab:blue", "-.", "o"),  # a recipe column: its paper column's colour
     "REAL_HS": ("tab:red", "-.", "s"),
+    "BINARY_WU": ("tab:blue", ":", "o"),
+    "REAL_WU": ("tab:red", ":", "s"),
     "REAL_MAX": ("tab:purple", "-.", "P"),
     "HAMMING_DQN": (None, "--", "^"),
     "OPT": (None, ":", "D"),
@@ -33,6 +35,8 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "DDPG": ("tab:gray", "-", "v"),
     "REINFORCE": ("tab:cyan", "-", "^"),
     "A2C": ("tab:purple", "-", "s"),
+    "REINFORCE_ALT": ("tab:cyan", ":", "^"),
+    "A2C_ALT": ("tab:purple", ":", "s"),
     "AE": ("tab:brown", "-", "P"),
     "SP59": ("tab:red", "--", None),
     "NORMAL_APPROX": ("tab:gray", "-.", None),

@@ -257,7 +257,13 @@ def _coding_learned() -> tuple[ColumnSpec, ...]:
         ColumnSpec("REINFORCE", "REINFORCE", "REINFORCE"),
         ColumnSpec("A2C", "A2C", "Actor-Critic"),
         ColumnSpec("AE (KNOWN CHANNEL)", "AE", "Autoencoder (known channel)", extra=True),
-    )
+        # beyond the paper, opt-in: Aoudia & Hoydis' alternating receiver and transmitter
+        # phases (the `quick`/`default` recipe until the channel-coding REVISION 2)
+        *(ColumnSpec(f"{name} (ALTERNATING)", f"{kind}_ALT", f"{label}: alternating phases",
+                     extra=True, opt_in=True, seed_name=name)
+          for name, kind, label in (("REINFORCE", "REINFORCE", "REINFORCE"),
+                                    ("A2C", "A2C", "Actor-Critic"))),
+    )  # fmt: skip
 
 
 #: the reference of ch_coding_bler: the best 16-point code of studies/best_code_search.py

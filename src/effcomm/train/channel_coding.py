@@ -25,6 +25,7 @@ from torch import Tensor
 from torch.nn import functional as F  # noqa: N812
 
 from effcomm.agents.coding import (
+    SCHEDULES,
     A2CConfig,
     AEConfig,
     AELearner,
@@ -82,15 +83,26 @@ DEFAULT_TRAIN_SNR_DB: tuple[float, ...] = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)
 
 #: Raise it in the change that alters what this trainer computes (see
 #: ``effcomm.train.guided_robot.JOINT_REVISION``).
-REVISION = 1
+#: 2 (2026-12-17): REINFORCE and A2C follow the paper's schedule at every fidelity (one
+#: perturbed batch per step for both updates; at `paper` a 100K transmitter replay) instead of
+#: Aoudia & Hoydis' alternating phases, which are the opt-in ``(ALTERNATING)`` columns.
+REVISION = 2
 
 
-def default_config(method: str, fidelity: str | Fidelity = "default") -> CodingConfig:
+def default_config(
+    method: str, fidelity: str | Fidelity = "default", schedule: str = "paper"
+) -> CodingConfig:
     """The hyperparameters of ``method`` at ``fidelity`` (its
     :attr:`~effcomm.fidelity.Fidelity.coding` budget).
 
+    REINFORCE and A2C follow the paper's schedule at every fidelity (``schedule="paper"``: each
+    episode is played once, with the perturbed transmitter, and both networks update from it);
+    ``schedule="alternating"`` gives Aoudia & Hoydis' alternating receiver and transmitter
+    phases instead, the opt-in ``(ALTERNATING)`` columns (other methods take "paper" only).
+
     ``paper`` keeps the paper's N(0, 0.01^2) initialisation, constant learning rate and 100K
-    replays with minibatches of 128. ``quick`` and ``default`` use what trains in large batches
+    replays with minibatches of 128 (REINFORCE / A2C on the paper's schedule: a transmitter
+    replay too). ``quick`` and ``default`` use what trains in large batches
     (studies/README.md, "Choices of the channel-coding trainer"): PyTorch's default
     initialisation (the paper's leaves the codewords collapsed for a long time), cosine decay of
     the learning rate to a tenth, the receiver on the episodes just played, and for DDPG a 200K
@@ -100,10 +112,18 @@ def default_config(method: str, fidelity: str | Fidelity = "default") -> CodingC
     cfg_cls, _ = _method(method)
     budget = get_fidelity(fidelity).coding
     cfg = cfg_cls()
+    if schedule not in SCHEDULES:
+        raise ValueError(f"schedule must be one of {SCHEDULES}, got {schedule!r}")
+    if schedule != "paper" and not isinstance(cfg, ReinforceConfig):
+        raise ValueError(f"schedule={schedule!r} is REINFORCE's and A2C's, not {method!r}'s")
+    if isinstance(cfg, ReinforceConfig):
+        cfg = replace(cfg, schedule=schedule)
     if not budget.large_batch:
         cfg = replace(cfg, receiver_replay=100_000, replay_batch=128)
         if isinstance(cfg, CodingDDPGConfig):
             cfg = replace(cfg, critic_replay=100_000, exploration_decay=1_000.0)
+        if isinstance(cfg, ReinforceConfig) and schedule == "paper":
+            cfg = replace(cfg, transmitter_replay=100_000)
         return cfg
     cfg = replace(cfg, init_std=None, lr_final_ratio=0.1)
     if isinstance(cfg, CodingDDPGConfig):

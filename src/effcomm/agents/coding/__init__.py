@@ -9,6 +9,7 @@ from effcomm.agents.coding.base import CodingConfig, CodingLearner
 from effcomm.agents.coding.ddpg import CodingDDPGConfig, DDPGLearner
 from effcomm.agents.coding.networks import Receiver, Transmitter
 from effcomm.agents.coding.reinforce import (
+    SCHEDULES,
     A2CConfig,
     MessageBaseline,
     ReinforceConfig,
@@ -17,6 +18,7 @@ from effcomm.agents.coding.reinforce import (
 )
 
 __all__ = [
+    "SCHEDULES",
     "A2CConfig",
     "AEConfig",
     "AELearner",
