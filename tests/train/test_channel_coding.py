@@ -65,8 +65,9 @@ BUDGETS = {
     # the plain variant (fresh batches, one critic step) moves off the untrained code sooner.
     "ddpg": dict(episodes=600_000, batch_size=1_000, config=CodingDDPGConfig(init_std=None)),
     # the opt-in (ALTERNATING) columns' schedule: receiver and transmitter phases
-    "a2c-alternating": dict(episodes=800_000, batch_size=1_000,
-                            config=default_config("a2c", schedule="alternating")),  # fmt: skip
+    "a2c-alternating": dict(
+        episodes=800_000, batch_size=1_000, config=default_config("a2c", schedule="alternating")
+    ),
 }
 # Upper limits on the BLER at 5 dB after those budgets (untrained: about 0.93).
 LIMITS = {"ae": 0.03, "reinforce": 0.1, "a2c": 0.1, "ddpg": 0.8, "a2c-alternating": 0.1}
@@ -198,10 +199,14 @@ def test_fidelity_budgets_present():
         (dict(config=replace(A2CConfig(), alpha=1.5)), "alpha"),
         (dict(config=replace(A2CConfig(), hidden=(64, 0))), "hidden"),
         (dict(config=replace(A2CConfig(), schedule="async")), "schedule must be one of"),
-        (dict(config=replace(A2CConfig(), schedule="alternating", transmitter_replay=10)),
-         "transmitter_replay > 0 needs"),
-        (dict(config=replace(A2CConfig(), schedule="paper", transmitter_replay=-1)),
-         "transmitter_replay"),
+        (
+            dict(config=replace(A2CConfig(), schedule="alternating", transmitter_replay=10)),
+            "transmitter_replay > 0 needs",
+        ),
+        (
+            dict(config=replace(A2CConfig(), schedule="paper", transmitter_replay=-1)),
+            "transmitter_replay",
+        ),
     ],
 )
 def test_bad_parameters_raise(kwargs, name):

@@ -140,10 +140,14 @@ class ReinforceLearner(CodingLearner):
         self.tx_replay = (
             ReplayBuffer(
                 config.transmitter_replay,
-                {"o": ((num_messages,), torch.get_default_dtype()), "m": ((), torch.long),
-                 "a": ((M,), torch.get_default_dtype()), "r": ((), torch.get_default_dtype())},
+                {
+                    "o": ((num_messages,), torch.get_default_dtype()),
+                    "m": ((), torch.long),
+                    "a": ((M,), torch.get_default_dtype()),
+                    "r": ((), torch.get_default_dtype()),
+                },
                 device=self.device,
-            )  # fmt: skip
+            )
             if config.transmitter_replay > 0
             else None
         )
