@@ -386,6 +386,7 @@ def test_the_paper_s_scout_learns_from_a_random_network_on_the_raw_output(fideli
         assert cfg.scout_init == ("network" if fidelity == "paper" else "orthogonal")
         d = config_to_dict(cfg)
         assert (d["train_scout"], d["scout_init_code"]) == (True, None)
+        assert d["scout_delay_episodes"] == 0  # it learns from the first episode
     if M < 7:
         with pytest.raises(ValueError, match="scout_recipe='hamming' decodes Hamming"):
             default_joint_config(fidelity, M=M, scout_recipe="hamming")
@@ -393,7 +394,7 @@ def test_the_paper_s_scout_learns_from_a_random_network_on_the_raw_output(fideli
         hs = default_joint_config(fidelity, channels=bn, M=M, scout_recipe="hamming")
         assert (hs.train_scout, hs.scout_input) == (False, "llr")
         assert hs.scout_init_code == ("hamming-hc" if M == 7 else "extended-hamming-hc")
-    with pytest.raises(ValueError, match="scout_recipe must be one of learning, hamming"):
+    with pytest.raises(ValueError, match="scout_recipe must be one of learning, warm-up, hamming"):
         default_joint_config(fidelity, scout_recipe="fixed")
 
 
