@@ -8,9 +8,11 @@ points failed exits with status 1 after writing the others; Ctrl-C exits with st
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 __all__ = ["main"]
 
@@ -176,7 +178,7 @@ def _parse_rows(text: str) -> list[float]:
 
 
 def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
-    from effcomm.errors import UsageError
+    from effcomm.errors import UsageError, interrupted_status
     from effcomm.experiments.reproduce import (
         check_options,
         check_writable,
@@ -228,13 +230,13 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
             result = reproduce_all(out, **options)
         else:
             result = reproduce(args.figure, out, columns=columns, csvs=csvs, rows=rows, **options)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         print(
             f"effcomm: interrupted; finished points are kept in {out / 'runs'}: run the same "
             "command again to resume",
             file=sys.stderr,
         )
-        return 130
+        return interrupted_status(e)
     for note in result.notes:
         if note not in result.live_notes:  # the sweep printed those as they happened
             print(f"note: {note}")
@@ -363,13 +365,38 @@ def _cmd_codebook(args: argparse.Namespace) -> int:
     return 0
 
 
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises :class:`~effcomm.errors.Terminated` (a ``KeyboardInterrupt``) while a
+    command runs, so that ``kill PID`` stops it as Ctrl-C does."""
+    from effcomm.errors import Terminated
+
+    def handler(signum: int, frame: object) -> None:
+        raise Terminated
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread (main() called from a thread): leave it alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``effcomm`` console script."""
-    from effcomm.errors import UsageError
-    from effcomm.runs import RunError
-
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _build_parser().parse_args(argv)
+    with _sigterm_as_interrupt():
+        return _main(args, argv)
+
+
+def _main(args: argparse.Namespace, argv: list[str]) -> int:
+    from effcomm.errors import UsageError, interrupted_status
+    from effcomm.runs import RunError
+
     try:
         if args.command == "list":
             return _cmd_list()
@@ -392,12 +419,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, RunError) as e:
         print(f"effcomm: error: {e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         print(
             "effcomm: interrupted; finished files are complete, the rest were not written",
             file=sys.stderr,
         )
-        return 130
+        return interrupted_status(e)
     except BrokenPipeError:  # the reader went away (`effcomm status OUT | head`)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1

@@ -71,14 +71,18 @@ def _stamp(paths: list[Path]) -> dict[Path, tuple[int, int]]:
     return {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in paths}
 
 
-def _interrupt_after(cmd: list[str], out: Path, finished: int, sig: int) -> subprocess.Popen:
-    """Start ``cmd`` and send ``sig`` once ``finished`` points have results."""
+def _interrupt_after(
+    cmd: list[str], out: Path, finished: int, sig: int, background: bool = False
+) -> subprocess.Popen:
+    """Start ``cmd`` and send ``sig`` once ``finished`` points have results; ``background``:
+    as a shell's background job starts it, with SIGINT ignored."""
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
 
     def default_sigint() -> None:
         # A shell's background job starts with SIGINT ignored, and the child would inherit
-        # that: give it the disposition of a command typed at a terminal.
-        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        # that: give it the disposition of a command typed at a terminal (or of a background
+        # job's, when asked).
+        signal.signal(signal.SIGINT, signal.SIG_IGN if background else signal.SIG_DFL)
 
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env, preexec_fn=default_sigint)  # fmt: skip
@@ -119,6 +123,26 @@ def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path, capsys):
     out, cols = tmp_path / "o", ["OPT (HC)", "LB"]
     proc = _interrupt_after(_cli(out, "--jobs", "2", cols=cols), out, 2, signal.SIGINT)
     assert proc.returncode == 130
+    err = proc.stderr.read()
+    assert "interrupted" in err and "run the same command again to resume" in err
+    assert "Traceback" not in err
+    n = len(_results(out))
+    time.sleep(0.3)
+    assert len(_results(out)) == n  # the workers were stopped with the driver
+    assert f"points: {n} reused" in _rerun(capsys, out, cols)
+
+
+@pytest.mark.slow
+def test_sigterm_stops_a_background_sweep_and_its_workers_and_the_rerun_resumes(
+    tmp_path, capsys
+):
+    """``kill PID`` (SIGTERM, a scheduler's preemption) stops a sweep started in the background,
+    where SIGINT is ignored, as Ctrl-C does: exit status 143, one line, no traceback, no worker
+    left computing, and the rerun reuses the finished points."""
+    out, cols = tmp_path / "o", ["OPT (HC)", "LB"]
+    cmd = _cli(out, "--jobs", "2", cols=cols)
+    proc = _interrupt_after(cmd, out, 2, signal.SIGTERM, background=True)
+    assert proc.returncode == 143
     err = proc.stderr.read()
     assert "interrupted" in err and "run the same command again to resume" in err
     assert "Traceback" not in err

@@ -30,6 +30,7 @@ from typing import Any, TextIO
 from effcomm.channels import Channel, ChannelSpec
 from effcomm.channels.spec import PARSE_HELP
 from effcomm.checks import check_seed
+from effcomm.errors import interrupted_status
 
 __all__ = [
     "CLI_DEFAULTS",
@@ -396,7 +397,7 @@ def run_train(args: argparse.Namespace) -> int:
         if "teams" in str(e).split(" ")[0:2] or str(e).startswith("team "):
             raise ValueError(f"--teams: {e}") from None
         raise
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         state = Path(args.out) / STATE_FILE
         kept = (
             f"the last checkpoint is kept in {state}"
@@ -406,7 +407,7 @@ def run_train(args: argparse.Namespace) -> int:
         print(
             f"effcomm: interrupted; {kept}: run the same command again to resume", file=sys.stderr
         )
-        return 130
+        return interrupted_status(e)
     finally:
         if printer is not None:
             printer.close()
@@ -534,13 +535,13 @@ def _run_train_ppo(
             overwrite=args.force,
             progress=progress,
         )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         print(
             f"effcomm: interrupted; --algo {args.algo} keeps no checkpoint: run the command "
             "again to start over",
             file=sys.stderr,
         )
-        return 130
+        return interrupted_status(e)
     est = result.eval_return
     print(
         f"greedy return {est.value:.4g} +- {est.ci95:.2g} over {est.n} episodes "
