@@ -133,9 +133,7 @@ def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_sigterm_stops_a_background_sweep_and_its_workers_and_the_rerun_resumes(
-    tmp_path, capsys
-):
+def test_sigterm_stops_a_background_sweep_and_its_workers_and_the_rerun_resumes(tmp_path, capsys):
     """``kill PID`` (SIGTERM, a scheduler's preemption) stops a sweep started in the background,
     where SIGINT is ignored, as Ctrl-C does: exit status 143, one line, no traceback, no worker
     left computing, and the rerun reuses the finished points."""
