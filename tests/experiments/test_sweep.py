@@ -119,28 +119,21 @@ def test_kill_9_then_rerun_matches_an_uninterrupted_run_and_reuses_finished_poin
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_cleanly_and_the_rerun_resumes(tmp_path, capsys):
-    out, cols = tmp_path / "o", ["OPT (HC)", "LB"]
-    proc = _interrupt_after(_cli(out, "--jobs", "2", cols=cols), out, 2, signal.SIGINT)
-    assert proc.returncode == 130
-    err = proc.stderr.read()
-    assert "interrupted" in err and "run the same command again to resume" in err
-    assert "Traceback" not in err
-    n = len(_results(out))
-    time.sleep(0.3)
-    assert len(_results(out)) == n  # the workers were stopped with the driver
-    assert f"points: {n} reused" in _rerun(capsys, out, cols)
-
-
-@pytest.mark.slow
-def test_sigterm_stops_a_background_sweep_and_its_workers_and_the_rerun_resumes(tmp_path, capsys):
-    """``kill PID`` (SIGTERM, a scheduler's preemption) stops a sweep started in the background,
-    where SIGINT is ignored, as Ctrl-C does: exit status 143, one line, no traceback, no worker
-    left computing, and the rerun reuses the finished points."""
+@pytest.mark.parametrize(
+    ("sig", "background", "status"),
+    [(signal.SIGINT, False, 130), (signal.SIGTERM, True, 143)],
+    ids=["ctrl-c", "sigterm-background"],
+)
+def test_an_interrupt_stops_cleanly_and_the_rerun_resumes(
+    tmp_path, capsys, sig, background, status
+):
+    """Ctrl-C, and ``kill PID`` (SIGTERM, a scheduler's preemption) of a sweep started in the
+    background, where SIGINT is ignored: one line, no traceback, no worker left computing,
+    the shell's status (130 / 143), and the rerun reuses the finished points."""
     out, cols = tmp_path / "o", ["OPT (HC)", "LB"]
     cmd = _cli(out, "--jobs", "2", cols=cols)
-    proc = _interrupt_after(cmd, out, 2, signal.SIGTERM, background=True)
-    assert proc.returncode == 143
+    proc = _interrupt_after(cmd, out, 2, sig, background=background)
+    assert proc.returncode == status
     err = proc.stderr.read()
     assert "interrupted" in err and "run the same command again to resume" in err
     assert "Traceback" not in err
