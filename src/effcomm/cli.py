@@ -2,7 +2,8 @@
 ``train``, ``eval RUN``, ``plot RUN...``.
 
 Bad input exits with status 2 and one line on stderr, without a traceback; a sweep in which some
-points failed exits with status 1 after writing the others; Ctrl-C exits with status 130.
+points failed exits with status 1 after writing the others; Ctrl-C exits with status 130, and
+SIGTERM (``kill PID``) stops a run the same way with status 143.
 """
 
 from __future__ import annotations

@@ -87,14 +87,12 @@ def channel_spec(channel: Channel | None) -> str | None:
         text = f"bsc:{channel.p_e!r}"
     elif t is AWGN:
         text = f"awgn:{channel.snr_db!r}"
-    elif t is BurstNoise and channel.p_lh == channel.p_hh == channel.p_b:
-        text = f"bn:{channel.low_snr_db!r}:{channel.p_b!r}:{channel.sigma_b!r}"
-        if channel.time_scale != "use":
-            text += f":{channel.time_scale}"
-    elif t is BurstNoise:  # a Gilbert-Elliott chain; the repr check below keeps only exact ones
-        text = f"ge:{channel.low_snr_db!r}:{channel.p_b!r}:{channel.p_hh!r}:{channel.sigma_b!r}"
-        if channel.time_scale != "use":
-            text += f":{channel.time_scale}"
+    elif t is BurstNoise:  # the paper's chain, or Gilbert-Elliott (the repr check keeps exact ones)
+        paper = channel.p_lh == channel.p_hh == channel.p_b
+        memory = "" if paper else f"{channel.p_hh!r}:"
+        text = f"{'bn' if paper else 'ge'}:{channel.low_snr_db!r}:{channel.p_b!r}:{memory}"
+        scale = "" if channel.time_scale == "use" else f":{channel.time_scale}"
+        text += f"{channel.sigma_b!r}{scale}"
     elif t is Erasure and not channel.per_symbol:
         inner = channel.inner
         if inner is None:

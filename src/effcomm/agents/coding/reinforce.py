@@ -172,10 +172,11 @@ class ReinforceLearner(CodingLearner):
     def _paper_step(self, env) -> int:
         """The paper's schedule: one perturbed batch, the receiver's update, the transmitter's."""
         obs, m = env.observe_transmitter(), env.message
+        with torch.set_grad_enabled(self.tx_replay is None):  # its graph serves the update
+            mean = self.transmitter(obs)  # [N, M]
+        w = torch.randn(mean.shape, generator=self.generator, device=mean.device)
+        a = mean.detach() + math.sqrt(self.config.perturbation_var) * w
         with torch.no_grad():
-            mean = self.transmitter(obs)
-            w = torch.randn(mean.shape, generator=self.generator, device=mean.device)
-            a = mean + math.sqrt(self.config.perturbation_var) * w
             y = env.transmit(a)
             _, r, *_ = env.step(self.receiver.log_probs(y))  # r = log Pr(m | y)
         self.update_receiver(y, m)
@@ -183,7 +184,8 @@ class ReinforceLearner(CodingLearner):
             self.tx_replay.add(o=obs[None], m=m[None], a=a[None], r=r[None])
             b = self.tx_replay.sample(self.config.replay_batch, self.generator)
             obs, m, a, r = b["o"][0], b["m"][0], b["a"][0], b["r"][0]
-        self._update_transmitter(self.transmitter(obs), m, a, r)
+            mean = self.transmitter(obs)
+        self._update_transmitter(mean, m, a, r)
         return env.num_envs
 
     def step(self, env, episodes_done: int) -> int:
