@@ -3,9 +3,10 @@ PY ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-# dev: the test tools; docs, mpe and ray: so that the docs build, the MPE conformance tests and
-# the Ray backend test run instead of skipping.
-EXTRAS ?= dev,docs,mpe,ray
+# dev: the test tools; docs, mpe, ray, torchrl and sb3: so that the docs build, the MPE
+# conformance tests, the Ray backend tests, TorchRL's IPPO / MAPPO and the SuperSuit + SB3 path
+# run instead of skipping.
+EXTRAS ?= dev,docs,mpe,ray,torchrl,sb3
 
 .PHONY: demo test test-fast lint format bench docs clean
 

@@ -38,7 +38,8 @@ def test_example_runs(script, rows, tmp_path):
 def test_torchrl_example_runs(tmp_path):
     pytest.importorskip("torchrl", reason="pip install effcomm[torchrl]")
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    tiny = ["--pe", "0.1", "--episodes", "16", "--frames", "100", "--eval-episodes", "16"]
+    tiny = ["--pe", "0.1", "--episodes", "16", "--frames", "100", "--eval-episodes", "16",
+            "--algos", "dqn,mappo", "--seeds", "2"]  # fmt: skip
     script = ROOT / "examples" / "torchrl_speaker_listener.py"
     proc = subprocess.run(
         [sys.executable, str(script), *tiny, "--out", str(tmp_path)],
@@ -50,5 +51,8 @@ def test_torchrl_example_runs(tmp_path):
     assert proc.returncode == 0, proc.stderr
     with (tmp_path / "torchrl_speaker_listener.csv").open() as f:
         rows = list(csv.DictReader(f))
-    assert [r["algo"] for r in rows] == ["dqn", "ippo", "mappo"]
+    assert [(r["algo"], r["seed"]) for r in rows] == [
+        (a, s) for a in ("dqn", "mappo") for s in ("0", "1")
+    ]
+    assert proc.stdout.count("mean over 2 seeds") == 2
     assert all(float(r["best_code_ml"]) == pytest.approx(0.81, abs=0.001) for r in rows)

@@ -10,9 +10,11 @@ import dataclasses
 import functools
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -119,6 +121,128 @@ def test_run_folder(torchrl, tmp_path):
         run.evaluate(0, 0)
 
 
+def test_the_collection_loop_gives_torchrl_collector_s_batches(torchrl):
+    # train_ppo collects with its own loop (its state fits a checkpoint); it must give the
+    # batches TorchRL's Collector gives: same observations, actions, log-probs and rewards.
+    import warnings
+
+    from tensordict.nn import TensorDictModule
+    from torchrl.collectors import Collector
+    from torchrl.envs.libs.pettingzoo import PettingZooWrapper
+    from torchrl.modules import ProbabilisticActor
+
+    from effcomm.channels import BSC
+    from effcomm.comm.torchrl_ppo import _collect
+    from effcomm.comm.wrapper import with_noisy_comm
+
+    def make_env():
+        base = with_noisy_comm(TINY_GAME(), BSC(0.2), 1, "binary", LINK, False, True)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return PettingZooWrapper(base, use_mask=True, categorical_actions=True, seed=4)
+
+    def batches(collect):
+        env = make_env()
+        torch.manual_seed(0)
+        logits = torch.nn.Linear(env.observation_spec["listener", "observation"].shape[-1], 2)
+        policy = ProbabilisticActor(
+            TensorDictModule(logits, [("listener", "observation")], [("listener", "logits")]),
+            in_keys={"logits": ("listener", "logits")},
+            out_keys=[("listener", "action")],
+            distribution_class=torch.distributions.Categorical,
+            return_log_prob=True,
+            log_prob_key=("listener", "action_log_prob"),
+        )
+        speaker = TensorDictModule(  # a fixed message: the test is about the loop
+            lambda o: torch.zeros(*o.shape[:-1], 2, dtype=torch.long),
+            [("speaker", "observation")],
+            [("speaker", "action")],
+        )
+        from tensordict.nn import TensorDictSequential
+
+        return collect(env, TensorDictSequential(speaker, policy))
+
+    def ours(env, policy):
+        carrier, out = env.reset(), []
+        for _ in range(3):
+            batch, carrier = _collect(env, policy, carrier, 7, torch.device("cpu"))
+            out.append(batch)
+        return out
+
+    def theirs(env, policy):
+        c = Collector(env, policy, frames_per_batch=7, total_frames=21, env_device="cpu",
+                      auto_register_policy_transforms=False)  # fmt: skip
+        out = [b.clone() for b in c]
+        c.shutdown()
+        return out
+
+    keys = [("listener", "observation"), ("listener", "action"),
+            ("listener", "action_log_prob"), ("next", "listener", "reward"), ("next", "done"),
+            ("speaker", "observation")]  # fmt: skip
+    for a, b in zip(batches(ours), batches(theirs), strict=True):
+        for k in keys:
+            assert torch.equal(a[k], b[k]), k
+
+
+KILL_SCRIPT = """
+import functools, os, signal
+from effcomm.comm.torchrl_ppo import PPOConfig, train_ppo
+from effcomm.envs import speaker_listener_v0
+
+game = functools.partial(speaker_listener_v0.parallel_env, num_targets=2, max_cycles=3)
+cfg = PPOConfig(**{cfg!r})
+saved = []
+
+def note(line):
+    if line.startswith("checkpoint after"):
+        saved.append(line)
+        if len(saved) == 2:
+            os.kill(os.getpid(), signal.SIGKILL)  # kill -9 right after the second checkpoint
+
+train_ppo(game, "bsc:0.1", "mappo", M=2, topology=[("speaker_0", "listener_0")], config=cfg,
+          out={out!r}, on_note=note)
+"""
+#: 5 batches of 40 env steps; episodes of 3 steps, so batches end mid-episode.
+KILLED = dict(frames=200, frames_per_batch=40, minibatch_size=20, epochs=2, eval_episodes=20,
+              seed=6, checkpoint_batches=1)  # fmt: skip
+
+
+def test_resume_after_kill_9_is_bit_identical(torchrl, tmp_path):
+    # The uninterrupted run saves no checkpoint (checkpoint_batches=0); the killed one saves one
+    # per batch and is resumed with another period: the period does not change the run.
+    import subprocess
+
+    game = functools.partial(speaker_listener_v0.parallel_env, num_targets=2, max_cycles=3)
+
+    def run(out, checkpoint_batches, **kw):
+        cfg = PPOConfig(**{**KILLED, "checkpoint_batches": checkpoint_batches})
+        return train_ppo(game, "bsc:0.1", "mappo", M=2, topology=LINK, config=cfg, out=out, **kw)
+
+    whole = run(tmp_path / "whole", 0)
+    assert not (tmp_path / "whole/train_state.pt").exists()
+    killed = tmp_path / "killed"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "OMP_NUM_THREADS": "1"}
+    script = KILL_SCRIPT.format(cfg=KILLED, out=str(killed))
+    proc = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)
+    assert proc.returncode == -9, proc.stderr  # killed by SIGKILL, not finished
+    assert (killed / "train_state.pt").exists() and not (killed / "result.json").exists()
+    rows = (killed / "metrics.csv").read_text().splitlines()
+    assert len(rows) == 1 + 80 // 3  # the episodes finished in the first two batches
+    notes: list[str] = []
+    resumed = run(killed, 3, on_note=notes.append)
+    assert any("resuming from checkpoint" in n for n in notes)  # it did not start over
+    assert (killed / "metrics.csv").read_bytes() == (tmp_path / "whole/metrics.csv").read_bytes()
+    assert np.array_equal(resumed.returns, whole.returns) and len(whole.returns) == 200 // 3
+    assert resumed.eval_return == whole.eval_return
+    a = torch.load(killed / "checkpoint.pt", weights_only=True)
+    b = torch.load(tmp_path / "whole/checkpoint.pt", weights_only=True)
+    assert set(a) == set(b)
+    for name, sd in b.items():
+        for k, t in sd.items():
+            assert torch.equal(a[name][k], t), (name, k)
+    assert not (killed / "train_state.pt").exists()  # cleared when finished
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [
@@ -133,6 +257,7 @@ def test_run_folder(torchrl, tmp_path):
         (dict(entropy_coef=-1.0), r"entropy_coef must be a finite number >= 0"),
         (dict(hidden=(64, 0)), r"hidden must be a non-empty tuple of ints >= 1"),
         (dict(seed=-1), r"seed must be an integer \[0, "),
+        (dict(checkpoint_batches=-1), r"checkpoint_batches must be an integer >= 0, got -1"),
         (dict(device="tpu"), r"device must be cpu, cuda or cuda:N, got 'tpu'"),
     ],
 )
@@ -213,6 +338,40 @@ def test_cli_trains_ppo(torchrl, tmp_path, capsys):
     assert "use `effcomm eval` for this one" in capsys.readouterr().err
     assert main(["plot", run, "--out", str(tmp_path / "curve.png")]) == 0
     assert (tmp_path / "curve.png").stat().st_size > 1000
+
+
+def test_cli_ctrl_c_keeps_the_checkpoint_and_the_same_command_resumes(
+    torchrl, tmp_path, capsys, monkeypatch
+):
+    import effcomm.comm.torchrl_ppo as ppo
+    from effcomm.cli import main
+
+    args = ["train", *GAME_ARGS, "--channel", "bsc:0.1", "--algo", "ippo", "--frames", "150",
+            "--frames-per-batch", "50", "--minibatch-size", "25", "--epochs", "1",
+            "--eval-episodes", "20", "--checkpoint-batches", "1"]  # fmt: skip
+    assert main([*args, "--out", str(tmp_path / "whole")]) == 0
+    collect, calls = ppo._collect, []
+
+    def ctrl_c_in_the_third_batch(*a, **kw):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return collect(*a, **kw)
+
+    monkeypatch.setattr(ppo, "_collect", ctrl_c_in_the_third_batch)
+    run = tmp_path / "run"
+    capsys.readouterr()
+    assert main([*args, "--out", str(run)]) == 130
+    err = capsys.readouterr().err
+    assert "checkpoint after 100 of 150 frames" in err
+    assert "the last checkpoint is kept in" in err and "run the same command again" in err
+    monkeypatch.setattr(ppo, "_collect", collect)
+    assert main([*args, "--out", str(run)]) == 0
+    assert "resuming from checkpoint" in capsys.readouterr().err
+    whole = json.loads((tmp_path / "whole/result.json").read_text())
+    resumed = json.loads((run / "result.json").read_text())
+    assert resumed["eval_return"] == whole["eval_return"]
+    assert (run / "metrics.csv").read_bytes() == (tmp_path / "whole/metrics.csv").read_bytes()
 
 
 @pytest.mark.parametrize(

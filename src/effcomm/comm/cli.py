@@ -333,7 +333,7 @@ def run_train(args: argparse.Namespace) -> int:
         ValueError: naming the bad option, before any training.
     """
     from effcomm.comm.specs import ENV_SPEC_ATTR
-    from effcomm.comm.train import STATE_FILE, train_independent
+    from effcomm.comm.train import train_independent
     from effcomm.runs import is_finished
 
     factory = load_factory(args.env)
@@ -391,23 +391,14 @@ def run_train(args: argparse.Namespace) -> int:
             mask=args.mask,
             overwrite=args.force,
             progress=printer,
-            on_note=lambda line: print(f"note: {line}", file=sys.stderr, flush=True),
+            on_note=_note,
         )
     except ValueError as e:
         if "teams" in str(e).split(" ")[0:2] or str(e).startswith("team "):
             raise ValueError(f"--teams: {e}") from None
         raise
     except KeyboardInterrupt as e:
-        state = Path(args.out) / STATE_FILE
-        kept = (
-            f"the last checkpoint is kept in {state}"
-            if state.exists()
-            else "no checkpoint was reached yet"
-        )
-        print(
-            f"effcomm: interrupted; {kept}: run the same command again to resume", file=sys.stderr
-        )
-        return interrupted_status(e)
+        return _interrupted(args.out, e)
     finally:
         if printer is not None:
             printer.close()
@@ -464,6 +455,24 @@ def _ppo_config(args: argparse.Namespace) -> Any:
         if name and name.group(0) in flags:
             raise ValueError(flags[name.group(0)] + msg[len(name.group(0)) :]) from None
         raise ValueError(f"bad training settings: {msg}") from None
+
+
+def _note(line: str) -> None:
+    print(f"note: {line}", file=sys.stderr, flush=True)
+
+
+def _interrupted(out: str, e: KeyboardInterrupt) -> int:
+    """Say what an interrupted ``effcomm train`` kept; its exit status (130 or 143)."""
+    from effcomm.comm.train import STATE_FILE
+
+    state = Path(out) / STATE_FILE
+    kept = (
+        f"the last checkpoint is kept in {state}"
+        if state.exists()
+        else "no checkpoint was reached yet"
+    )
+    print(f"effcomm: interrupted; {kept}: run the same command again to resume", file=sys.stderr)
+    return interrupted_status(e)
 
 
 def _run_train_ppo(
@@ -534,14 +543,10 @@ def _run_train_ppo(
             mask=args.mask,
             overwrite=args.force,
             progress=progress,
+            on_note=_note,
         )
     except KeyboardInterrupt as e:
-        print(
-            f"effcomm: interrupted; --algo {args.algo} keeps no checkpoint: run the command "
-            "again to start over",
-            file=sys.stderr,
-        )
-        return interrupted_status(e)
+        return _interrupted(args.out, e)
     est = result.eval_return
     print(
         f"greedy return {est.value:.4g} +- {est.ci95:.2g} over {est.n} episodes "

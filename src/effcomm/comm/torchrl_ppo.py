@@ -2,10 +2,12 @@
 
 :func:`train_ppo` wraps ``env_factory()`` with :func:`~effcomm.comm.with_noisy_comm` (binary
 messages, ``flatten=True``), hands it to TorchRL as ``PettingZooWrapper(env, use_mask=True,
-categorical_actions=True)`` and trains it with TorchRL's own parts: a ``Collector``, one
+categorical_actions=True)`` and trains it with TorchRL's own parts: one
 ``ClipPPOLoss`` with ``GAE`` per agent group, ``MultiAgentMLP`` actors and critics. TorchRL groups
 the agents by the part of their name before ``_`` (``speaker_0`` -> group ``speaker``); the agents
-of a group share one actor (and one critic).
+of a group share one actor (and one critic). Batches are collected step by step as TorchRL's
+``Collector`` collects them (the same batches, bit for bit), by a loop whose state a checkpoint can
+hold.
 
 - ``algo="ippo"``: each agent's critic sees its own observation, ``[..., n_g, D_g] ->
   [..., n_g, 1]``.
@@ -23,11 +25,13 @@ After training the greedy policies (the mode of each categorical) are evaluated 
 envs, as :func:`~effcomm.comm.train.evaluate_records` does for the independent learners: the
 episode ``return`` is each step's rewards averaged over the agents, summed over the episode.
 
+A run with a folder saves its whole training state every ``checkpoint_batches`` batches and
+resumes from it bit for bit (:func:`train_ppo`'s ``out``). :func:`load_ppo_run` reloads a
+finished run's actors, env and settings.
+
 Limits: binary messages only (``Discrete`` / ``MultiDiscrete`` actions); the steps of an agent
 that has left the episode (TorchRL's mask is false) still enter its loss with zero observations,
-so games where agents leave early are not handled exactly (in speaker-listener nobody leaves);
-no checkpoints mid-run or resume (a run is minutes on a CPU). :func:`load_ppo_run` reloads a
-finished run's actors, env and settings.
+so games where agents leave early are not handled exactly (in speaker-listener nobody leaves).
 
 Example:
     >>> import functools
@@ -45,6 +49,7 @@ import copy
 import dataclasses
 import json
 import math
+import pickle
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -68,8 +73,18 @@ from effcomm.checks import (
 )
 from effcomm.comm.specs import resolve_channel, run_config_head
 from effcomm.comm.topology import TopologySpec
+from effcomm.comm.train import STATE_FILE
 from effcomm.comm.wrapper import with_noisy_comm
-from effcomm.runs import MetricsLog, is_finished, save_run
+from effcomm.io import atomic_write
+from effcomm.runs import (
+    CONFIG,
+    RESULT,
+    Checkpointer,
+    MetricsLog,
+    config_hash,
+    is_finished,
+    save_run,
+)
 from effcomm.seeding import sequence_seed
 from effcomm.stats import Estimate, mean_estimate
 
@@ -143,11 +158,16 @@ class PPOConfig:
     seed: int = 0
     #: torch device of the networks and the loss: cpu, cuda or cuda:N (the env runs on the CPU).
     device: str = "cpu"
+    #: collected batches between checkpoints of a run with a folder (0: none). A checkpoint
+    #: holds the whole training state (networks, optimiser, RNGs, the env mid-episode), so a
+    #: resumed run is bit for bit the uninterrupted one whatever this is.
+    checkpoint_batches: int = 10
 
     def __post_init__(self) -> None:
         for name in ("frames", "frames_per_batch", "epochs", "minibatch_size", "eval_episodes"):
             check_int(name, getattr(self, name), 1)
         check_int("minibatch_size", self.minibatch_size, 1, self.frames_per_batch)
+        check_int("checkpoint_batches", self.checkpoint_batches, 0)
         check_seed("seed", self.seed)
         for name in ("lr", "clip_epsilon", "max_grad_norm"):
             check_positive(name, getattr(self, name))
@@ -410,6 +430,7 @@ def train_ppo(
     mask: bool = False,
     overwrite: bool = False,
     progress: Callable[[PPOProgress], None] | None = None,
+    on_note: Callable[[str], None] | None = None,
 ) -> PPOResult:
     """Train IPPO or MAPPO (TorchRL) on ``env_factory()`` wrapped with ``channel``.
 
@@ -426,12 +447,17 @@ def train_ppo(
         config: budget, hyperparameters, seed and device.
         out: if given, a run folder, each file written atomically: ``config.json``,
             ``metrics.csv`` (one row per training episode: ``step``, ``return``,
-            ``return/<agent>``), ``checkpoint.pt`` (the actors' and critics' state dicts) and
-            ``result.json`` (the greedy evaluation). Refused if it holds a finished run, unless
-            ``overwrite``.
+            ``return/<agent>``; TensorBoard events in ``tb/`` when available), ``checkpoint.pt``
+            (the actors' and critics' state dicts) and ``result.json`` (the greedy
+            evaluation); while training, ``train_state.pt`` every ``config.checkpoint_batches``
+            batches. A folder holding a checkpoint of the same settings resumes from it, bit
+            for bit the uninterrupted run (also after kill -9): the checkpoint pickles the env
+            mid-episode, so load only checkpoints of your own runs. Refused if it holds a
+            finished run, unless ``overwrite``.
         mask: the wrapper's ``mask`` (``"heard"`` flags in the observations).
         overwrite: replace a finished run in ``out``.
         progress: called with a :class:`PPOProgress` after each batch.
+        on_note: called with one line for events worth reporting (resuming, checkpoints).
 
     Returns:
         A :class:`PPOResult`. The same arguments give the same result on the same device (the
@@ -474,11 +500,25 @@ def train_ppo(
         **dataclasses.asdict(cfg),
     }
     run_config = json.loads(json.dumps(run_config, default=str))
+    note = on_note or (lambda _line: None)
+    metrics = ckpt = None
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        if overwrite:
+            (out_dir / RESULT).unlink(missing_ok=True)
+            (out_dir / STATE_FILE).unlink(missing_ok=True)
+        blob = json.dumps({**run_config, "config_hash": config_hash(run_config)}, indent=2)
+        atomic_write(out_dir / CONFIG, lambda tmp: tmp.write_text(blob + "\n"))
+        metrics = MetricsLog(out_dir)
+        # the checkpoint period does not change the run, so a run resumes under another one
+        tag = config_hash({k: v for k, v in run_config.items() if k != "checkpoint_batches"})
+        ckpt = Checkpointer(out_dir / STATE_FILE, every_s=None, every_steps=1, tag=tag,
+                            on_note=note)  # fmt: skip
     t0 = time.perf_counter()
     devices = [device] if device.type == "cuda" else []
     with torch.random.fork_rng(devices=devices):
         torch.manual_seed(cfg.seed)
-        parts = _train(make, algo, cfg, device, progress)
+        parts = _train(make, algo, cfg, device, progress, ckpt, metrics, note)
     train_s = time.perf_counter() - t0
     actors, critics, group_map, layouts, records, frames, history = parts
     for m in actors.values():
@@ -504,8 +544,35 @@ def train_ppo(
         history=history,
     )
     if out_dir is not None:
-        _save(out_dir, result, records)
+        assert metrics is not None and ckpt is not None
+        metrics.close()
+        _save(out_dir, result)
+        ckpt.clear()
     return result
+
+
+def _collect(env: Any, policy: nn.Module, carrier: Any, steps: int, device: torch.device
+             ) -> tuple[Any, Any]:  # fmt: skip
+    """``steps`` env steps from ``carrier`` (the tensordict of the current observation, on the
+    CPU): ``(batch [steps] on device, the next carrier)``. As TorchRL's ``Collector`` does: the
+    policy samples (``ExplorationType.RANDOM``) and ``step_and_maybe_reset`` resets a finished
+    episode."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    out = []
+    with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
+        for _ in range(steps):
+            acted = policy(carrier.to(device))
+            if acted is not carrier:
+                carrier.update(acted.to("cpu"))
+            stepped, carrier = env.step_and_maybe_reset(carrier)
+            out.append(stepped.to(device))
+    return torch.stack(out), carrier
+
+
+def _snapshot(obj: Any) -> Tensor:
+    """``obj`` pickled into a uint8 tensor (a checkpoint loads with ``weights_only=True``)."""
+    return torch.frombuffer(bytearray(pickle.dumps(obj)), dtype=torch.uint8)
 
 
 def _train(
@@ -514,10 +581,13 @@ def _train(
     cfg: PPOConfig,
     device: torch.device,
     progress: Callable[[PPOProgress], None] | None,
+    ckpt: Checkpointer | None,
+    metrics: MetricsLog | None,
+    note: Callable[[str], None],
 ) -> tuple[Any, ...]:
-    """The TorchRL loop (under the caller's seeded global RNG)."""
-    from tensordict.nn import TensorDictModule
-    from torchrl.collectors import Collector
+    """The TorchRL loop (under the caller's seeded global RNG); with ``ckpt``, resumed from its
+    checkpoint and saved to it every ``cfg.checkpoint_batches`` batches."""
+    from tensordict.nn import TensorDictModule, TensorDictSequential
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
     from torchrl.modules import ProbabilisticActor
     from torchrl.objectives import ClipPPOLoss, ValueEstimators
@@ -579,29 +649,36 @@ def _train(
         loss.make_value_estimator(ValueEstimators.GAE, gamma=cfg.gamma, lmbda=cfg.lmbda)
         losses[g] = loss
 
-    from tensordict.nn import TensorDictSequential
-
     policy_all = TensorDictSequential(*policies)
     params = {id(p): p for loss in losses.values() for p in loss.parameters()}
     optim = torch.optim.Adam(list(params.values()), lr=cfg.lr)
-    total = cfg.batches * cfg.frames_per_batch
-    collector = Collector(
-        env,
-        policy_all,
-        frames_per_batch=cfg.frames_per_batch,
-        total_frames=total,
-        env_device="cpu",
-        policy_device=device,
-        storing_device=device,
-        auto_register_policy_transforms=False,
-    )
     records: list[dict[str, float]] = []
     history: list[dict[str, float]] = []
     acc: dict[str, float] = {}
-    frames = 0
+    frames = first = logged = 0
     gen = torch.Generator().manual_seed(cfg.seed)
-    collect_s, tick = 0.0, time.perf_counter()
-    for batch in collector:
+    carrier = env.reset()
+    cuda = [device] if device.type == "cuda" else []
+    state = ckpt.load() if ckpt is not None else None
+    if state is not None:
+        for g in group_map:
+            losses[g].load_state_dict(state["losses"][g])
+        optim.load_state_dict(state["optim"])
+        gen.set_state(state["generator"])
+        torch.set_rng_state(state["torch_rng"])
+        for d, rng in zip(cuda, state["cuda_rng"], strict=True):
+            torch.cuda.set_rng_state(rng, d)
+        env.close()
+        env, carrier = pickle.loads(state["env"].numpy().tobytes())
+        records, history, acc = state["records"], state["history"], state["acc"]
+        frames, first = int(state["frames"]), int(state["batch"]) + 1
+        logged = len(records)
+        if metrics is not None:
+            metrics.load_state(state["metrics"])
+    collect_s = 0.0
+    for k in range(first, cfg.batches):
+        tick = time.perf_counter()
+        batch, carrier = _collect(env, policy_all, carrier, cfg.frames_per_batch, device)
         collect_s += time.perf_counter() - tick
         frames += batch.numel()
         records += _episode_records(batch, group_map, acc)
@@ -630,7 +707,6 @@ def _train(
                 total_loss.backward()
                 torch.nn.utils.clip_grad_norm_(list(params.values()), cfg.max_grad_norm)
                 optim.step()
-        collector.update_policy_weights_()
         recent = [r["return"] for r in records[-100:]]
         mean = float(np.mean(recent)) if recent else math.nan
         history.append(
@@ -642,9 +718,31 @@ def _train(
             }
         )
         if progress is not None:
-            progress(PPOProgress(frames, total, len(records), mean))
-        tick = time.perf_counter()
-    collector.shutdown()
+            progress(PPOProgress(frames, cfg.batches * cfg.frames_per_batch, len(records), mean))
+        due = cfg.checkpoint_batches and (k + 1) % cfg.checkpoint_batches == 0
+        if ckpt is not None and metrics is not None and due and k + 1 < cfg.batches:
+            metrics.log_rows((i + 1, r) for i, r in enumerate(records[logged:], start=logged))
+            logged = len(records)
+            ckpt.save(
+                k,
+                {
+                    "losses": {g: loss.state_dict() for g, loss in losses.items()},
+                    "optim": optim.state_dict(),
+                    "generator": gen.get_state(),
+                    "torch_rng": torch.get_rng_state(),
+                    "cuda_rng": [torch.cuda.get_rng_state(d) for d in cuda],
+                    "env": _snapshot((env, carrier)),
+                    "records": records,
+                    "history": history,
+                    "acc": acc,
+                    "frames": frames,
+                    "batch": k,
+                    "metrics": metrics.state(),
+                },
+            )
+            note(f"checkpoint after {frames} of {cfg.batches * cfg.frames_per_batch} frames")
+    if metrics is not None:
+        metrics.log_rows((i + 1, r) for i, r in enumerate(records[logged:], start=logged))
     env.close()
     return actors, critics, group_map, layouts, records, frames, history
 
@@ -762,12 +860,7 @@ def evaluate_ppo_run(
     return load_ppo_run(run_dir, device).evaluate(episodes, seed)
 
 
-def _save(out: Path, result: PPOResult, records: list[dict[str, float]]) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "result.json").unlink(missing_ok=True)  # a run being rewritten is not finished
-    metrics = MetricsLog(out)
-    metrics.log_rows((k + 1, r) for k, r in enumerate(records))
-    metrics.close()
+def _save(out: Path, result: PPOResult) -> None:
     state = {
         **{f"actor/{g}": m.state_dict() for g, m in result.actors.items()},
         **{f"critic/{g}": m.state_dict() for g, m in result.critics.items()},

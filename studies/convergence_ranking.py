@@ -1,0 +1,71 @@
+"""Episodes to a BLER level at 5 dB, per seed and across seeds, from a ch_coding_convergence run.
+
+Reads the per-seed point folders of ``effcomm reproduce ch_coding_convergence --seeds N --out
+OUT`` (``OUT/runs/conv_ch_code/<column>/<fidelity>-s<seed>/task_result.json``: the BLER history
+and the episodes of each of its points) and prints, for each column and level, the episodes to
+the first history point at or below the level for every seed, their mean with a t-interval
+across seeds (seeds that never get there are counted apart), and each seed's fastest column.
+
+    OMP_NUM_THREADS=1 .venv/bin/python studies/convergence_ranking.py OUT --levels 2e-2,1e-2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+from pathlib import Path
+
+from effcomm.experiments.aggregate import seed_mean_ci
+
+
+def first_at_or_below(xs: list[float], bler: list[float], level: float) -> float:
+    """Episodes ``xs[k]`` of the first history point with BLER <= level (inf if none)."""
+    for x, b in zip(xs, bler, strict=True):
+        if math.isfinite(b) and b <= level:
+            return x
+    return math.inf
+
+
+def load(out: Path) -> dict[str, dict[int, tuple[list[float], list[float]]]]:
+    """column folder -> seed -> (episodes of each history point, BLER there)."""
+    runs: dict[str, dict[int, tuple[list[float], list[float]]]] = {}
+    for res in sorted((out / "runs" / "conv_ch_code").glob("*/*-s*/task_result.json")):
+        seed = int(re.search(r"-s(\d+)$", res.parent.name).group(1))
+        r = json.loads(res.read_text())["result"]
+        bler = [float(v[0]) for v in r["values"]]
+        runs.setdefault(res.parent.parent.name, {})[seed] = ([float(x) for x in r["xs"]], bler)
+    return runs
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", type=Path, help="the --out of the ch_coding_convergence run")
+    ap.add_argument("--levels", default="2e-2,1e-2", help="BLER levels, joined by commas")
+    args = ap.parse_args()
+    runs = load(args.out)
+    if not runs:
+        ap.error(f"{args.out}: no finished conv_ch_code point folder")
+    levels = [float(x) for x in args.levels.split(",")]
+    seeds = sorted({s for per in runs.values() for s in per})
+    for level in levels:
+        print(f"\nepisodes (millions) to BLER <= {level:g} at 5 dB")
+        print("| column | " + " | ".join(f"seed {s}" for s in seeds) + " | mean +- t95 | never |")
+        print("|---" * (len(seeds) + 3) + "|")
+        at: dict[str, dict[int, float]] = {}
+        for col, per in sorted(runs.items()):
+            at[col] = {s: first_at_or_below(*per[s], level) for s in per}
+            got = [v for v in at[col].values() if math.isfinite(v)]
+            mean, half = seed_mean_ci(got)
+            cells = [f"{at[col][s] / 1e6:.2f}" if s in at[col] else "-" for s in seeds]
+            print(f"| {col} | " + " | ".join(cells) + f" | {mean / 1e6:.2f} +- {half / 1e6:.2f} "
+                  f"| {len(at[col]) - len(got)} |")  # fmt: skip
+        for s in seeds:
+            here = {c: v[s] for c, v in at.items() if s in v}
+            best = min(here.values())
+            print(f"seed {s}: fastest " + ", ".join(c for c, v in here.items() if v == best))
+
+
+if __name__ == "__main__":
+    main()
