@@ -48,7 +48,7 @@ ENV = [
 ]
 
 KILL_SCRIPT = """
-import functools, os, signal
+import functools
 from effcomm.comm.train import TrainConfig, train_independent
 from effcomm.comm.learner import LearnerConfig
 from effcomm.envs import speaker_listener_v0
@@ -56,14 +56,6 @@ from effcomm.envs import speaker_listener_v0
 game = functools.partial(speaker_listener_v0.parallel_env, num_targets=2, max_cycles=3)
 cfg = TrainConfig(episodes=96, num_envs=8, eval_episodes=16, checkpoint_every=32, seed=2,
                   learner=LearnerConfig(batch_size=32))
-saved = []
-
-def note(line):
-    if line.startswith("checkpoint after"):
-        saved.append(line)
-        if len(saved) == 2:
-            os.kill(os.getpid(), signal.SIGKILL)  # kill -9 right after the second checkpoint
-
 train_independent(game, "bsc:0.1", "dqn", M=2, topology=[("speaker_0", "listener_0")],
                   config=cfg, out={out!r}, on_note=note)
 """
@@ -75,16 +67,10 @@ def _train(out, **kw):
     )
 
 
-def test_resume_after_kill_9_is_bit_identical(tmp_path):
+def test_resume_after_kill_9_is_bit_identical(tmp_path, killed_after_two_checkpoints):
     whole = _train(tmp_path / "whole")
     killed = tmp_path / "killed"
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "OMP_NUM_THREADS": "1"}
-    proc = subprocess.run(
-        [sys.executable, "-c", KILL_SCRIPT.format(out=str(killed))],
-        env=env,
-        capture_output=True,
-        text=True,
-    )
+    proc = killed_after_two_checkpoints(KILL_SCRIPT.format(out=str(killed)))
     assert proc.returncode == -9, proc.stderr  # killed by SIGKILL, not finished
     assert (killed / "train_state.pt").exists() and not (killed / "result.json").exists()
     assert len((killed / "metrics.csv").read_text().splitlines()) == 1 + 64  # two segments

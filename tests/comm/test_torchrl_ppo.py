@@ -10,7 +10,6 @@ import dataclasses
 import functools
 import json
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -185,33 +184,22 @@ def test_the_collection_loop_gives_torchrl_collector_s_batches(torchrl):
 
 
 KILL_SCRIPT = """
-import functools, os, signal
+import functools
 from effcomm.comm.torchrl_ppo import PPOConfig, train_ppo
 from effcomm.envs import speaker_listener_v0
 
 game = functools.partial(speaker_listener_v0.parallel_env, num_targets=2, max_cycles=3)
-cfg = PPOConfig(**{cfg!r})
-saved = []
-
-def note(line):
-    if line.startswith("checkpoint after"):
-        saved.append(line)
-        if len(saved) == 2:
-            os.kill(os.getpid(), signal.SIGKILL)  # kill -9 right after the second checkpoint
-
-train_ppo(game, "bsc:0.1", "mappo", M=2, topology=[("speaker_0", "listener_0")], config=cfg,
-          out={out!r}, on_note=note)
+train_ppo(game, "bsc:0.1", "mappo", M=2, topology=[("speaker_0", "listener_0")],
+          config=PPOConfig(**{cfg!r}), out={out!r}, on_note=note)
 """
 #: 5 batches of 40 env steps; episodes of 3 steps, so batches end mid-episode.
 KILLED = dict(frames=200, frames_per_batch=40, minibatch_size=20, epochs=2, eval_episodes=20,
               seed=6, checkpoint_batches=1)  # fmt: skip
 
 
-def test_resume_after_kill_9_is_bit_identical(torchrl, tmp_path):
+def test_resume_after_kill_9_is_bit_identical(torchrl, tmp_path, killed_after_two_checkpoints):
     # The uninterrupted run saves no checkpoint (checkpoint_batches=0); the killed one saves one
     # per batch and is resumed with another period: the period does not change the run.
-    import subprocess
-
     game = functools.partial(speaker_listener_v0.parallel_env, num_targets=2, max_cycles=3)
 
     def run(out, checkpoint_batches, **kw):
@@ -221,9 +209,7 @@ def test_resume_after_kill_9_is_bit_identical(torchrl, tmp_path):
     whole = run(tmp_path / "whole", 0)
     assert not (tmp_path / "whole/train_state.pt").exists()
     killed = tmp_path / "killed"
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "OMP_NUM_THREADS": "1"}
-    script = KILL_SCRIPT.format(cfg=KILLED, out=str(killed))
-    proc = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)
+    proc = killed_after_two_checkpoints(KILL_SCRIPT.format(cfg=KILLED, out=str(killed)))
     assert proc.returncode == -9, proc.stderr  # killed by SIGKILL, not finished
     assert (killed / "train_state.pt").exists() and not (killed / "result.json").exists()
     rows = (killed / "metrics.csv").read_text().splitlines()
