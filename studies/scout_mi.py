@@ -1,0 +1,104 @@
+"""Both agents learning with a listening bonus for the scout: the paper's BINARY recipe plus
+``w`` times the mutual information between the received word and the scout's move.
+
+`studies/joint_gap.py` found the paper's trained scouts answering the 128 words with 6-10 of the
+16 moves at p_e >= 0.15, a collapse no single agent's step undoes. This adds to the scout's DQN
+loss (per member, on its minibatch of received words ``y``)
+
+    - w * I(y; move),   I = H(mean_y pi(. | y)) - mean_y H(pi(. | y)),   pi = softmax(Q(y, .) / tau)
+
+the mutual-information form of Eccles et al. (2019)'s positive listening: high when the scout's
+move depends on the word and all moves are used. It changes what the scout learns from, so under
+the fidelity rule it could only be an opt-in column; this is a study. ``--w 0`` trains exactly
+what BINARY trains (the same numbers as ``studies/joint_default.py``).
+
+    OMP_NUM_THREADS=1 .venv/bin/python studies/scout_mi.py --fidelity default --p-e 0.1,0.2 --w 1
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import torch
+from torch import Tensor
+
+import effcomm.train.guided_robot as gr
+from effcomm.agents.nets import soft_update
+from effcomm.channels import ChannelSpec
+from effcomm.envs.guided_robot import message_index_to_symbols
+from effcomm.evaluation import episode_lengths
+from effcomm.seeding import sub_seed
+from effcomm.train.guided_robot.joint import JointLearners
+from effcomm.train.guided_robot.loop import run_training
+
+
+def mutual_information(q: Tensor, tau: float) -> Tensor:
+    """``[K]``: I(y; move) of ``pi = softmax(q / tau)`` over a minibatch, ``q: [K, B, A]``."""
+    logp = torch.log_softmax(q / tau, dim=-1)
+    p = logp.exp()
+    mean = p.mean(dim=1)  # [K, A]
+    h_mean = -(mean * mean.clamp_min(1e-12).log()).sum(-1)
+    h_each = -(p * logp).sum(-1).mean(-1)
+    return h_mean - h_each
+
+
+class ListeningLearners(JointLearners):
+    """JointLearners whose scout loss has the ``- w I(y; move)`` term (module docstring)."""
+
+    def __init__(self, c, gen, w: float, tau: float) -> None:
+        super().__init__(c, gen)
+        self.w, self.tau = w, tau
+
+    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
+        if self.w == 0.0 or self.central:
+            return super().update(episodes, active)
+        c, gen, table = self.c, self.gen, self.obs_table
+        b = self.gbuf.sample(self.guide_batch, gen)
+        self.guide.update(table[b["q"]], b["action"], b["reward"], table[b["next_q"]],
+                          b["done"], **self.guide_rng, active=active)  # fmt: skip
+        scout_on = (episodes >= c.scout_delay_episodes) & c.train_scout
+        if active is not None:
+            scout_on &= active
+        if not bool(scout_on.any()):
+            return
+        s = self.sbuf.sample(c.scout.batch_size, gen)
+        act = None if bool(scout_on.all()) else scout_on
+        sc = self.scout
+        loss = sc.loss(s["obs"], s["action"], s["reward"], s["next_obs"], s["done"])
+        loss = loss - self.w * mutual_information(sc.q(s["obs"]), self.tau)  # [K]
+        total = loss.sum() if act is None else (loss * act).sum()
+        sc.optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        sc.optimizer.step(active=act)
+        soft_update(sc.q_target, sc.q, sc.config.tau, act)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fidelity", default="default", choices=("quick", "default", "paper"))
+    ap.add_argument("--p-e", default="0.1,0.2", help="comma-separated members")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--w", type=float, default=1.0, help="weight of the listening term")
+    ap.add_argument("--tau", type=float, default=1.0, help="softmax temperature of Q")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    points = [float(x) for x in args.p_e.split(",")]
+    cfg = gr.default_joint_config(args.fidelity, channels=tuple(ChannelSpec("bsc", p_e=p)
+                                  for p in points), seed=args.seed)  # fmt: skip
+    gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
+    tj = run_training(cfg, ListeningLearners(cfg, gen, args.w, args.tau), gen)
+    words = message_index_to_symbols(torch.arange(2**cfg.M), cfg.M).float()
+    cells = []
+    for k, p in enumerate(points):
+        st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
+        with torch.no_grad():
+            moves = len(np.unique(tj[k].scout(words[None])[0].argmax(-1).numpy()))
+        cells.append(f"p_e={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} "
+                     f"({st.truncated} trunc, {moves} moves)")  # fmt: skip
+    print(f"w {args.w} tau {args.tau} {args.fidelity} seed {args.seed} {tj.wall_seconds:.0f}s "
+          f"{tj.updates} updates | " + " | ".join(cells))  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
