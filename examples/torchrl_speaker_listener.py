@@ -18,7 +18,8 @@ results/examples`` (about 13 minutes on a loaded 2-core machine). Writes (atomic
 ``torchrl_speaker_listener.csv``: one row per learner, p_e and seed with the accuracy, its 95%
 half-width over the greedy episodes, the best code's, the budget and the wall time. With
 ``--seeds N`` (seeds ``--seed`` .. ``--seed + N - 1``) it also prints, per learner and p_e, the
-mean accuracy over the seeds with its t-interval across seeds (``--name`` names the CSV).
+mean accuracy over the seeds with its t-interval across seeds (``--name`` names the CSV);
+``--summarize CSV [CSV ...]`` prints the same from CSVs already written, training nothing.
 """
 
 from __future__ import annotations
@@ -38,6 +39,21 @@ from effcomm.experiments.aggregate import seed_mean_ci
 from effcomm.io import atomic_write
 
 
+def summarize(files: list[str]) -> None:
+    """Mean accuracy over the seeds of ``files`` per learner and p_e, with its t-interval."""
+    groups: dict[tuple[str, str], list[tuple[int, float]]] = {}
+    for name in files:
+        with open(name, newline="") as f:
+            for r in csv.DictReader(f):
+                groups.setdefault((r["algo"], r["p_e"]), []).append(
+                    (int(r["seed"]), float(r["accuracy"]))
+                )
+    for (algo, p_e), rows in sorted(groups.items(), key=lambda kv: (float(kv[0][1]), kv[0][0])):
+        mean, half = seed_mean_ci([a for _, a in rows])
+        seeds = ", ".join(f"{a:.3f}" for _, a in sorted(rows))
+        print(f"{algo:>5} p_e={p_e:<5}: {mean:.3f} +- {half:.3f} over {len(rows)} seeds ({seeds})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="results/examples", help="output folder")
@@ -49,7 +65,13 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="first seed")
     parser.add_argument("--seeds", type=int, default=1, help="seeds per learner and p_e")
     parser.add_argument("--name", default="torchrl_speaker_listener", help="CSV file name")
+    parser.add_argument("--summarize", nargs="+", metavar="CSV",
+                        help="train nothing: print the mean accuracy over the seeds of these "
+                        "CSVs (written by this script) per learner and p_e")  # fmt: skip
     args = parser.parse_args()
+    if args.summarize:
+        summarize(args.summarize)
+        return
     torch.set_num_threads(1)
     algos = [a.strip() for a in args.algos.split(",") if a.strip()]
     unknown = set(algos) - {"dqn", "ippo", "mappo"}

@@ -55,4 +55,19 @@ def test_torchrl_example_runs(tmp_path):
         (a, s) for a in ("dqn", "mappo") for s in ("0", "1")
     ]
     assert proc.stdout.count("mean over 2 seeds") == 2
+    summary = subprocess.run(
+        [
+            sys.executable,
+            str(script),
+            "--summarize",
+            str(tmp_path / "torchrl_speaker_listener.csv"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+    assert summary.returncode == 0, summary.stderr
+    lines = summary.stdout.strip().splitlines()
+    assert len(lines) == 2 and all("over 2 seeds" in line for line in lines), lines
     assert all(float(r["best_code_ml"]) == pytest.approx(0.81, abs=0.001) for r in rows)
