@@ -4,7 +4,8 @@ Reads the per-seed point folders of ``effcomm reproduce ch_coding_convergence --
 OUT`` (``OUT/runs/conv_ch_code/<column>/<fidelity>-s<seed>/task_result.json``: the BLER history
 and the episodes of each of its points) and prints, for each column and level, the episodes to
 the first history point at or below the level for every seed, their mean with a t-interval
-across seeds (seeds that never get there are counted apart), and each seed's fastest column.
+across seeds (seeds that never get there are counted apart), each seed's fastest of the
+``--rank`` columns, and the paired difference of the ``--paired`` two.
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/convergence_ranking.py OUT --levels 2e-2,1e-2
 """
@@ -43,6 +44,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="the --out of the ch_coding_convergence run")
     ap.add_argument("--levels", default="2e-2,1e-2", help="BLER levels, joined by commas")
+    ap.add_argument("--rank", default="ddpg,reinforce,a2c",
+                    help="column folders among which each seed's fastest is named")  # fmt: skip
+    ap.add_argument("--paired", default="a2c,reinforce",
+                    help="two column folders: their per-seed difference, A - B, with its "
+                    "t-interval")  # fmt: skip
     args = ap.parse_args()
     runs = load(args.out)
     if not runs:
@@ -61,10 +67,19 @@ def main() -> None:
             cells = [f"{at[col][s] / 1e6:.2f}" if s in at[col] else "-" for s in seeds]
             print(f"| {col} | " + " | ".join(cells) + f" | {mean / 1e6:.2f} +- {half / 1e6:.2f} "
                   f"| {len(at[col]) - len(got)} |")  # fmt: skip
+        ranked = [c for c in args.rank.split(",") if c in at]
         for s in seeds:
-            here = {c: v[s] for c, v in at.items() if s in v}
-            best = min(here.values())
-            print(f"seed {s}: fastest " + ", ".join(c for c, v in here.items() if v == best))
+            here = {c: at[c][s] for c in ranked if s in at[c]}
+            if here:
+                best = min(here.values())
+                print(f"seed {s}: fastest of {', '.join(ranked)}: "
+                      + ", ".join(c for c, v in here.items() if v == best))  # fmt: skip
+        a, b = args.paired.split(",")
+        if a in at and b in at:
+            diff = [at[a][s] - at[b][s] for s in seeds if s in at[a] and s in at[b]]
+            mean, half = seed_mean_ci(diff)
+            print(f"{a} - {b}: {mean / 1e6:+.2f} +- {half / 1e6:.2f} M episodes over "
+                  f"{sum(math.isfinite(d) for d in diff)} seeds (paired)")  # fmt: skip
 
 
 if __name__ == "__main__":
