@@ -25,6 +25,8 @@ FIGURES = {
         "bsc_grid_world.csv": "bsc_grid_world_default.csv"}),
     "bsc_grid_world_default_learning.png": ("bsc_grid_world", {
         "bsc_grid_world.csv": "bsc_grid_world_default_learning.csv"}),
+    "bsc_grid_world_default_3seeds.png": ("bsc_grid_world", {
+        "bsc_grid_world.csv": "bsc_grid_world_default_3seeds.csv"}),
     "awgn_grid_world_default.png": ("awgn_grid_world", {
         "awgn_grid_world.csv": "awgn_grid_world_default.csv"}),
     "awgn_grid_world_default_learning.png": ("awgn_grid_world", {
