@@ -15,10 +15,10 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/pip install -q -c constraints.txt -e ".[$(EXTRAS)]"
 	touch $(STAMP)
 
-# The demo (4 min 44 s with the install, in a fresh clone on 2 cores with two trainings beside
-# it): a (7,4) code learned from the reward alone (A2C) against Hamming(7,4) and the
-# sphere-packing bound, then the BSC grid world's separate learning (a DQN guide that learns to
-# act, its moves sent with Hamming(7,4)) against OPT and LB. The whole grid-world figure, with
+# The demo (75 s after the install, about 1.5 min, in a fresh clone on 2 idle cores): a (7,4)
+# code learned from the reward alone (A2C) against Hamming(7,4) and the sphere-packing bound,
+# then the BSC grid world's separate learning (a DQN guide that learns to act, its moves sent
+# with Hamming(7,4)) against OPT and LB. The whole grid-world figure, with
 # the joint agents, is `effcomm reproduce bsc_grid_world --fidelity quick` (minutes).
 DEMO_CODING := HAMMING,A2C,SP59
 DEMO_COLUMNS := HAMMING (HC),HAMMING (RC),OPT (HC),OPT (RC),LB,OPT_NOISY (HC),OPT_NOISY (RC),LB_NOISY
