@@ -10,7 +10,8 @@ loss (per member, on its minibatch of received words ``y``)
 the mutual-information form of Eccles et al. (2019)'s positive listening: high when the scout's
 move depends on the word and all moves are used. It changes what the scout learns from, so under
 the fidelity rule it could only be an opt-in column; this is a study. ``--w 0`` trains exactly
-what BINARY trains (the same numbers as ``studies/joint_default.py``).
+what BINARY trains (the same numbers as ``studies/joint_default.py``). The term is added to the
+scout's own TD loss only (with the CTDE recipe's centralised target it is not applied).
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/scout_mi.py --fidelity default --p-e 0.1,0.2 --w 1
 """
@@ -50,28 +51,17 @@ class ListeningLearners(JointLearners):
         super().__init__(c, gen)
         self.w, self.tau = w, tau
 
-    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
+    def update_scout(self, s: dict[str, Tensor], active: Tensor | None) -> None:
         if self.w == 0.0 or self.central:
-            return super().update(episodes, active)
-        c, gen, table = self.c, self.gen, self.obs_table
-        b = self.gbuf.sample(self.guide_batch, gen)
-        self.guide.update(table[b["q"]], b["action"], b["reward"], table[b["next_q"]],
-                          b["done"], **self.guide_rng, active=active)  # fmt: skip
-        scout_on = (episodes >= c.scout_delay_episodes) & c.train_scout
-        if active is not None:
-            scout_on &= active
-        if not bool(scout_on.any()):
-            return
-        s = self.sbuf.sample(c.scout.batch_size, gen)
-        act = None if bool(scout_on.all()) else scout_on
+            return super().update_scout(s, active)
         sc = self.scout
         loss = sc.loss(s["obs"], s["action"], s["reward"], s["next_obs"], s["done"])
         loss = loss - self.w * mutual_information(sc.q(s["obs"]), self.tau)  # [K]
-        total = loss.sum() if act is None else (loss * act).sum()
+        total = loss.sum() if active is None else (loss * active).sum()
         sc.optimizer.zero_grad(set_to_none=True)
         total.backward()
-        sc.optimizer.step(active=act)
-        soft_update(sc.q_target, sc.q, sc.config.tau, act)
+        sc.optimizer.step(active=active)
+        soft_update(sc.q_target, sc.q, sc.config.tau, active)
 
 
 def main() -> None:

@@ -225,9 +225,13 @@ class JointLearners:
         if not bool(scout_on.any()):
             return
         s = self.sbuf.sample(c.scout.batch_size, gen)
-        active = None if bool(scout_on.all()) else scout_on
+        self.update_scout(s, None if bool(scout_on.all()) else scout_on)
+
+    def update_scout(self, s: dict[str, Tensor], active: Tensor | None) -> None:
+        """One scout step on its minibatch ``s`` (``[K, B, ...]`` each); ``active``: ``[K]`` bool
+        of the members that learn (None: all)."""
         if self.central:
-            y_t = self.guide.td_target(s["reward"], table[s["next_q"]], s["done"],
+            y_t = self.guide.td_target(s["reward"], self.obs_table[s["next_q"]], s["done"],
                                        **self.guide_rng)  # fmt: skip
             self.scout.update(s["obs"], s["action"], s["reward"], None, s["done"], active,
                               target=y_t)  # fmt: skip
