@@ -19,14 +19,7 @@ import re
 from pathlib import Path
 
 from effcomm.experiments.aggregate import seed_mean_ci
-
-
-def first_at_or_below(xs: list[float], bler: list[float], level: float) -> float:
-    """Episodes ``xs[k]`` of the first history point with BLER <= level (inf if none)."""
-    for x, b in zip(xs, bler, strict=True):
-        if math.isfinite(b) and b <= level:
-            return x
-    return math.inf
+from effcomm.experiments.report import first_step_below
 
 
 def load(out: Path) -> dict[str, dict[int, tuple[list[float], list[float]]]]:
@@ -61,7 +54,7 @@ def main() -> None:
         print("|---" * (len(seeds) + 3) + "|")
         at: dict[str, dict[int, float]] = {}
         for col, per in sorted(runs.items()):
-            at[col] = {s: first_at_or_below(*per[s], level) for s in per}
+            at[col] = {s: first_step_below(*per[s], level) for s in per}
             got = [v for v in at[col].values() if math.isfinite(v)]
             mean, half = seed_mean_ci(got)
             cells = [f"{at[col][s] / 1e6:.2f}" if s in at[col] else "-" for s in seeds]

@@ -73,12 +73,9 @@ from effcomm.checks import (
 )
 from effcomm.comm.specs import resolve_channel, run_config_head
 from effcomm.comm.topology import TopologySpec
-from effcomm.comm.train import STATE_FILE
+from effcomm.comm.train import open_run_folder
 from effcomm.comm.wrapper import with_noisy_comm
-from effcomm.io import atomic_write
 from effcomm.runs import (
-    CONFIG,
-    RESULT,
     Checkpointer,
     MetricsLog,
     config_hash,
@@ -503,17 +500,9 @@ def train_ppo(
     note = on_note or (lambda _line: None)
     metrics = ckpt = None
     if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        if overwrite:
-            (out_dir / RESULT).unlink(missing_ok=True)
-            (out_dir / STATE_FILE).unlink(missing_ok=True)
-        blob = json.dumps({**run_config, "config_hash": config_hash(run_config)}, indent=2)
-        atomic_write(out_dir / CONFIG, lambda tmp: tmp.write_text(blob + "\n"))
-        metrics = MetricsLog(out_dir)
         # the checkpoint period does not change the run, so a run resumes under another one
         tag = config_hash({k: v for k, v in run_config.items() if k != "checkpoint_batches"})
-        ckpt = Checkpointer(out_dir / STATE_FILE, every_s=None, every_steps=1, tag=tag,
-                            on_note=note)  # fmt: skip
+        metrics, ckpt = open_run_folder(out_dir, run_config, overwrite, tag, note)
     t0 = time.perf_counter()
     devices = [device] if device.type == "cuda" else []
     with torch.random.fork_rng(devices=devices):

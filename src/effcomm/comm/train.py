@@ -29,7 +29,15 @@ from effcomm.comm.specs import resolve_channel, run_config_head
 from effcomm.comm.topology import TopologySpec
 from effcomm.comm.wrapper import with_noisy_comm
 from effcomm.io import atomic_write
-from effcomm.runs import Checkpointer, MetricsLog, config_hash, is_finished, save_run
+from effcomm.runs import (
+    CONFIG,
+    RESULT,
+    Checkpointer,
+    MetricsLog,
+    config_hash,
+    is_finished,
+    save_run,
+)
 from effcomm.seeding import sequence_seed
 from effcomm.stats import Estimate, mean_estimate
 
@@ -39,6 +47,7 @@ __all__ = [
     "TrainResult",
     "evaluate",
     "evaluate_records",
+    "open_run_folder",
     "train_independent",
 ]
 
@@ -250,6 +259,23 @@ def add_team_returns(records: list[Record], teams: Mapping[str, Sequence[str]]) 
     ]
 
 
+def open_run_folder(
+    out: Path, run_config: dict[str, Any], overwrite: bool, tag: str, note: Callable[[str], None]
+) -> tuple[MetricsLog, Checkpointer]:
+    """Start (or resume) a training run in ``out``: its ``config.json`` written atomically, a
+    finished run's result and any checkpoint dropped if ``overwrite``; the run's metrics log and
+    its checkpointer (``STATE_FILE``, saved when the trainer says, ignored unless its ``tag``
+    matches)."""
+    out.mkdir(parents=True, exist_ok=True)
+    if overwrite:
+        (out / RESULT).unlink(missing_ok=True)
+        (out / STATE_FILE).unlink(missing_ok=True)
+    blob = json.dumps({**run_config, "config_hash": config_hash(run_config)}, indent=2)
+    atomic_write(out / CONFIG, lambda tmp: tmp.write_text(blob + "\n"))
+    ckpt = Checkpointer(out / STATE_FILE, every_s=None, every_steps=1, tag=tag, on_note=note)
+    return MetricsLog(out), ckpt
+
+
 def _segment_seeds(seed: int, segment: int, n: int) -> list[int]:
     """The env seeds of a segment's first episodes (segment 0: the seeds of a run in one
     segment; evaluation uses ``sequence_seed(seed, i, 1)``)."""
@@ -421,19 +447,8 @@ def train_independent(
     records: list[Record] = []
     first_segment = 0
     if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        if overwrite:
-            (out_dir / "result.json").unlink(missing_ok=True)
-            (out_dir / STATE_FILE).unlink(missing_ok=True)
-        blob = json.dumps({**run_config, "config_hash": config_hash(run_config)}, indent=2)
-        atomic_write(out_dir / "config.json", lambda tmp: tmp.write_text(blob + "\n"))
-        metrics = MetricsLog(out_dir)
-        ckpt = Checkpointer(
-            out_dir / STATE_FILE,
-            every_s=None,
-            every_steps=1,
-            tag=config_hash(run_config),
-            on_note=note,
+        metrics, ckpt = open_run_folder(
+            out_dir, run_config, overwrite, config_hash(run_config), note
         )
         state = ckpt.load() if resumable else None
         if state is not None:

@@ -40,6 +40,7 @@ __all__ = [
     "REPORT_FILE",
     "Claim",
     "evaluate_claims",
+    "first_step_below",
     "write_report",
 ]
 
@@ -560,7 +561,8 @@ def _gain_claims(data: _Data) -> list[Claim]:
     return claims + _paper_gain_claims(data)
 
 
-def _first_step_below(xs: list[float], ys: list[float], level: float) -> float:
+def first_step_below(xs: list[float], ys: list[float], level: float) -> float:
+    """The first ``x`` whose finite ``y`` is at or below ``level`` (``inf`` if none)."""
     for x, y in zip(xs, ys, strict=True):
         if math.isfinite(y) and y <= level:
             return x
@@ -581,7 +583,7 @@ def _convergence(data: _Data) -> Claim:
     xs, table = t
     # The BLER level every method reaches: the worst of the methods' best BLERs.
     level = max(min((v for v in table[c] if math.isfinite(v)), default=math.inf) for c in cols)
-    steps = {c: _first_step_below(xs, table[c], level) for c in cols}
+    steps = {c: first_step_below(xs, table[c], level) for c in cols}
     ok = math.isfinite(steps["A2C"]) and steps["A2C"] <= min(steps["DDPG"], steps["REINFORCE"])
     ours = f"episodes to BLER ≤ {level:.3g}: " + ", ".join(
         f"{c} {s:,.0f}" for c, s in steps.items()
