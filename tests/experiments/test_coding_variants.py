@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 
 import matplotlib.pyplot as plt
 import pytest
@@ -133,3 +134,40 @@ def test_the_a2c_to_ae_claim_reads_the_default_figures_only(tmp_path):
     )
     (claim,) = [c for c in evaluate_claims(tmp_path) if c.claim.startswith("A2C is within")]
     assert claim.status == "PASS" and "per_message" not in claim.ours
+
+
+PER_SNR = ("REINFORCE (PER SNR)", "A2C (PER SNR)", "AE (KNOWN CHANNEL, PER SNR)")
+
+
+def test_the_per_snr_columns_are_opt_in_with_a_task_per_row_of_the_snr_grids():
+    fig_csvs = [c for name in ("ch_coding_bler", "ch_coding_bler_bn") for c in REGISTRY[name].csvs]
+    quick = FIDELITIES["quick"]
+    for csv in fig_csvs:
+        cols = {c.name: c for c in csv.columns}
+        for name in PER_SNR:
+            col = cols[name]
+            assert col.opt_in and col.split_rows and col.extra
+            tasks = make_tasks(csv, col, 0, quick, "cpu")
+            assert [t.rows for t in tasks] == [(i,) for i in range(len(csv.points))]
+    # the convergence CSV trains at 5 dB only: no per-SNR column
+    (conv,) = REGISTRY["ch_coding_convergence"].csvs
+    assert not set(PER_SNR) & {c.name for c in conv.columns}
+
+
+def test_a_per_snr_column_trains_each_row_at_its_own_snr(tmp_path, set_budget):
+    """Each named row gets its own model, trained at that row's SNR only (its config says so),
+    and the other rows stay empty. Plumbing, not learning quality: the 5 dB model at 5 dB is
+    below the 0 dB model at 0 dB beyond both intervals."""
+    set_budget("quick", coding={"episodes": 100_000, "batch_size": 2_000, "eval_every": 50_000,
+                                "eval_blocks": 2_000})  # fmt: skip
+    name = "AE (KNOWN CHANNEL, PER SNR)"
+    rep.reproduce("ch_coding_bler", tmp_path, columns=[name], rows=[0.0, 5.0], progress=False)
+    _, xs, t = read_table(tmp_path / "Data" / "ch_coding_awgn.csv")
+    assert xs == [0, 1, 2, 3, 4, 5]
+    per, per_ci = t[name], t[name + "_CI95"]
+    assert all(v == v for v in (per[0], per[5])) and all(v != v for v in per[1:5])
+    assert per[5] + per_ci[5] < per[0] - per_ci[0]
+    base = tmp_path / "runs" / "ch_coding_awgn" / "ae_known_channel_per_snr" / "quick-s0"
+    for row, snr in ((0, 0.0), (5, 5.0)):
+        config = json.loads((base / f"row{row}" / "config.json").read_text())
+        assert config["train_snr_db"] == [snr] and config["method"] == "ae"

@@ -1,6 +1,7 @@
 """Learned channel-coding columns (DDPG, REINFORCE, A2C, AE (KNOWN CHANNEL)): one model per
 column, trained over the figure's SNR grid (0..5 dB cycled step by step), then its BLER measured
-at every row's SNR; the convergence CSV trains at 5 dB and records the BLER over training."""
+at every row's SNR; the convergence CSV trains at 5 dB and records the BLER over training. The
+opt-in (PER SNR) columns train a model per row, at that row's SNR only (one task per row)."""
 
 from __future__ import annotations
 
@@ -21,20 +22,30 @@ from effcomm.experiments.tasks import (
     burst_setting,
     make_channel,
     note,
-    run_dir,
+    task_folder,
 )
 from effcomm.runs import Checkpointer, MetricsLog, config_hash, save_run
 from effcomm.seeding import joined_seed
 from effcomm.stats import binomial_estimate
 from effcomm.train import channel_coding as cc
 
-__all__ = ["CODING_KINDS", "CONVERGENCE_SNR_DB", "coding_config", "learned_code", "trainer_key"]
+__all__ = [
+    "CODING_KINDS",
+    "CONVERGENCE_SNR_DB",
+    "PER_SNR_KINDS",
+    "coding_config",
+    "learned_code",
+    "trainer_key",
+]
 
 #: column kind -> the trainer's method.
 CODING_KINDS = {"DDPG": "ddpg", "REINFORCE": "reinforce", "A2C": "a2c", "AE": "ae",
-                "REINFORCE_ALT": "reinforce", "A2C_ALT": "a2c"}  # fmt: skip
+                "REINFORCE_ALT": "reinforce", "A2C_ALT": "a2c",
+                "REINFORCE_SNR": "reinforce", "A2C_SNR": "a2c", "AE_SNR": "ae"}  # fmt: skip
 #: the opt-in kinds on Aoudia & Hoydis' alternating schedule (the others: the paper's).
 _ALTERNATING = frozenset({"REINFORCE_ALT", "A2C_ALT"})
+#: the opt-in kinds that train a model per row, at the row's SNR (a task per row).
+PER_SNR_KINDS = frozenset({"REINFORCE_SNR", "A2C_SNR", "AE_SNR"})
 #: SNR of the convergence figure (paper: BLER at 5 dB over training).
 CONVERGENCE_SNR_DB = 5.0
 
@@ -68,15 +79,25 @@ def learned_code(task: Task) -> TaskResult:
     budget = task.fidelity.coding
     seed = joined_seed(task.seed, csv.file, task.column.seed_name or task.column.name, bits=32)
     convergence = not csv.points
+    per_snr = task.column.kind in PER_SNR_KINDS
+    if convergence:
+        train_snr: float | tuple[float, ...] = CONVERGENCE_SNR_DB
+    elif per_snr:
+        (row,) = task.rows
+        train_snr = float(csv.points[row])
+    else:
+        train_snr = cc.DEFAULT_TRAIN_SNR_DB
     # History points on multiples of two steps' episodes, so that every method (the
     # alternating REINFORCE and A2C play two batches per step) records at the same episode
     # counts: one shared x column.
     step = 2 * budget.batch_size
     eval_every = max(step, round(budget.eval_every / step) * step)
-    folder = run_dir(task)
+    folder = task_folder(task)
     # The checkpoint of another training config (budget, seed, device) is not resumed from.
     setting = {"method": method, "csv": csv.file, "channel": csv.channel, "p_b": csv.p_b,
                **burst_setting(csv)}  # fmt: skip
+    if per_snr:
+        setting["train_snr_db"] = train_snr
     budget_of = {"seed": seed, "budget": list(budget.__dict__.values()), "device": task.device}
     tag = config_hash({**setting, **budget_of, "fidelity": task.fidelity.name})
     checkpoint = Checkpointer(folder / TRAIN_STATE, every_s=CHECKPOINT_EVERY_S, tag=tag,
@@ -84,7 +105,7 @@ def learned_code(task: Task) -> TaskResult:
     metrics = MetricsLog(folder)
     code = cc.train_channel_code(
         method,
-        CONVERGENCE_SNR_DB if convergence else cc.DEFAULT_TRAIN_SNR_DB,
+        train_snr,
         channel_factory=factory,
         fidelity=task.fidelity,
         config=coding_config(task),

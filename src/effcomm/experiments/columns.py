@@ -41,8 +41,14 @@ def make_tasks(
     workdir: str = "results",
 ) -> list[Task]:
     """The tasks that compute ``column`` of ``csv``."""
-    if column.split_rows and column.kind not in JOINT_KINDS:
-        raise RuntimeError(f"column {column.name!r}: split_rows needs a joint-learning kind")
+    per_snr = column.kind in coding_columns.PER_SNR_KINDS
+    if column.split_rows != per_snr and column.kind not in JOINT_KINDS:
+        raise RuntimeError(
+            f"column {column.name!r}: split_rows needs a joint-learning kind or a (PER SNR) "
+            "coding kind, and a (PER SNR) kind needs split_rows"
+        )
+    if per_snr and not csv.points:
+        raise RuntimeError(f"column {column.name!r}: a (PER SNR) kind needs a CSV with SNR rows")
     rows = tuple(range(len(csv.points)))
     if column.kind in JOINT_KINDS and csv.x == "SNR":
         rows = rows[:: fidelity.joint_snr_stride]

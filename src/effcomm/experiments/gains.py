@@ -38,7 +38,11 @@ __all__ = [
 ]
 
 GAINS_FILE = "ch_coding_gains.csv"
-LEARNED_CODING_COLUMNS = ("DDPG", "REINFORCE", "A2C", "AE (KNOWN CHANNEL)")
+#: the learned columns a gains row is written for, where a CSV has them (the (PER SNR) ones
+#: are opt-in; GAP_TO_AE_DB is to the paper-recipe AE (KNOWN CHANNEL) for every column).
+LEARNED_CODING_COLUMNS = ("DDPG", "REINFORCE", "A2C", "AE (KNOWN CHANNEL)",
+                          "REINFORCE (PER SNR)", "A2C (PER SNR)",
+                          "AE (KNOWN CHANNEL, PER SNR)")  # fmt: skip
 
 
 class GainRow(NamedTuple):

@@ -37,9 +37,10 @@ class ColumnSpec:
         extra: True for our columns beyond the paper's (written after them).
         opt_in: True for a column computed only when named (``--columns``), never by default:
             its training costs far more than the fidelity's budget of the figure.
-        split_rows: True (joint-learning kinds only) to train each row as its own task, a
-            one-member ensemble, rather than all rows as one: ``--jobs`` workers and Ray nodes
-            then share the column, and an interrupted run keeps the rows it finished.
+        split_rows: True to train each row as its own task rather than all rows as one: a
+            one-member ensemble (joint-learning kinds), or a code trained at the row's SNR
+            (the (PER SNR) channel-coding kinds). ``--jobs`` workers and Ray nodes then share
+            the column, and an interrupted run keeps the rows it finished.
         label: the legend text, as in the paper.
         seed_name: the column whose name seeds this one's training, where it differs from
             ``name``: a recipe column shares the seed of the paper's column it varies (common
@@ -251,8 +252,9 @@ def _bsc_columns() -> tuple[ColumnSpec, ...]:
     return (*cols, *noisy, lb_noisy)
 
 
-def _coding_learned() -> tuple[ColumnSpec, ...]:
-    return (
+def _coding_learned(per_snr: bool = False) -> tuple[ColumnSpec, ...]:
+    """The learned columns; ``per_snr`` adds the opt-in (PER SNR) columns (SNR-grid CSVs)."""
+    cols = (
         ColumnSpec("DDPG", "DDPG", "DDPG"),
         ColumnSpec("REINFORCE", "REINFORCE", "REINFORCE"),
         ColumnSpec("A2C", "A2C", "Actor-Critic"),
@@ -263,6 +265,20 @@ def _coding_learned() -> tuple[ColumnSpec, ...]:
                      extra=True, opt_in=True, seed_name=name)
           for name, kind, label in (("REINFORCE", "REINFORCE", "REINFORCE"),
                                     ("A2C", "A2C", "Actor-Critic"))),
+    )  # fmt: skip
+    if not per_snr:
+        return cols
+    # beyond the paper, opt-in: a model per row, trained at that row's SNR only (the paper's
+    # columns train one model over the whole grid); 6x the training of its paper column
+    return cols + tuple(
+        ColumnSpec(name, f"{kind}_SNR", f"{label}: a model per SNR", extra=True, opt_in=True,
+                   split_rows=True, seed_name=paper)
+        for name, paper, kind, label in (
+            ("REINFORCE (PER SNR)", "REINFORCE", "REINFORCE", "REINFORCE"),
+            ("A2C (PER SNR)", "A2C", "A2C", "Actor-Critic"),
+            ("AE (KNOWN CHANNEL, PER SNR)", "AE (KNOWN CHANNEL)", "AE",
+             "Autoencoder (known channel)"),
+        )
     )  # fmt: skip
 
 
@@ -279,7 +295,7 @@ def _coding_columns(bn: bool = False) -> tuple[ColumnSpec, ...]:
     at = " (AWGN at the low-state SNR)" if bn else ""
     return (
         ColumnSpec("HAMMING", "HAMMING", "HAMMING"),
-        *_coding_learned(),
+        *_coding_learned(per_snr=True),
         ColumnSpec("HAMMING (SOFT)", "HAMMING_SOFT", "HAMMING (soft ML decoding)", extra=True),
         *(() if bn else (BEST_CODE_COLUMN,)),
         ColumnSpec("SP59", "SP59", f"SP59 sphere-packing bound, n = 7{at}", extra=True),

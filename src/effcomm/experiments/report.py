@@ -62,6 +62,8 @@ GAIN_READINGS = (
 PAPER_TIME_RATIO = 323 / 286
 #: our threshold for "close to the known-channel autoencoder" (dB).
 AE_GAP_DB = 1.0
+#: issue 22's target over bursty noise: A2C this close to AE (KNOWN CHANNEL) (dB).
+BN_AE_GAP_DB = 0.2
 #: our tolerance for "no scheme beats SP59" (dB; interpolation and Monte-Carlo error).
 SP59_TOLERANCE_DB = 0.1
 
@@ -678,6 +680,30 @@ def _beyond(data: _Data) -> list[Claim]:
     return claims
 
 
+def _bn_target(data: _Data, col: str) -> Claim:
+    """Issue 22's target over bursty noise for ``col``: below HAMMING at every SNR (point
+    estimates; the text counts the points whose intervals do not overlap) and within
+    :data:`BN_AE_GAP_DB` of AE (KNOWN CHANNEL) (horizontal gap), in both p_b CSVs."""
+    name = f"{col} below HAMMING at every SNR, within {BN_AE_GAP_DB:g} dB of AE (bursty noise)"
+    files = ("ch_coding_bn01.csv", "ch_coding_bn02.csv")
+    parts, ok = [], []
+    for file in files:
+        t = data.table(file)
+        if t is None or col not in t[1] or "HAMMING" not in t[1]:
+            continue
+        cols = t[1]
+        y, h = cols[col], cols["HAMMING"]
+        yc, hc = cols.get(f"{col}_CI95", [0.0] * len(y)), cols.get("HAMMING_CI95", [0.0] * len(h))
+        below = sum(a < b for a, b in zip(y, h, strict=True))
+        clear = sum(a + ca < b - cb for a, ca, b, cb in zip(y, yc, h, hc, strict=True))
+        gap = data.gains().get((file, col), {}).get("GAP_TO_AE_DB", math.nan)
+        parts.append(f"{file[10:14]}: below at {below}/{len(y)} SNRs ({clear} beyond the "
+                     f"intervals), gap to AE {gap:+.2f} dB")  # fmt: skip
+        ok.append(below == len(y) and math.isfinite(gap) and gap <= BN_AE_GAP_DB)
+    return Claim(name, ", ".join(files), "; ".join(parts) or "not run", "(beyond the paper)",
+                 _verdict(ok), beyond=True)  # fmt: skip
+
+
 #: "within 5%": the issue's tolerance for strong baselines and for the noiseless joint agents.
 WITHIN = 0.05
 
@@ -828,6 +854,7 @@ def evaluate_claims(out: str | Path, on_note: Callable[[str], None] | None = Non
         lambda: _beyond(data),
         lambda: _grid_beyond(data),
         lambda: _joint_targets(data),
+        lambda: [_bn_target(data, col) for col in ("A2C", "A2C (PER SNR)")],
     ]
     return [c for check in checks for c in check()]
 
