@@ -417,3 +417,25 @@ def test_a_sweep_note_is_printed_once(tmp_path, capsys):
     assert main(args) == 0
     out, err = capsys.readouterr()
     assert (out + err).count("is truncated or corrupt") == 1
+
+
+def test_every_column_name_can_be_named_in_columns():
+    """--columns splits at commas outside parentheses: names such as
+    "REAL (MAX TARGET, HAMMING SCOUT)" come through whole, in any list."""
+    from effcomm.cli import split_names
+
+    for fig in REGISTRY.values():
+        for spec in fig.csvs:
+            names = [c.name for c in spec.columns]
+            assert split_names(",".join(names)) == names
+            assert split_names(" , ".join(reversed(names)) + ",") == names[::-1]
+    assert split_names("LB,,OPT (HC)") == ["LB", "OPT (HC)"]
+
+
+def test_a_column_with_a_comma_in_its_name_passes_the_column_check(tmp_path, capsys):
+    # The columns are checked before --seeds: the one error left is the bad --seeds.
+    argv = ["reproduce", "awgn_grid_world", "--out", str(tmp_path / "o"), "--seeds", "0",
+            "--columns", f"LB,{REAL_MAX}"]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "--seeds" in err and "unknown column" not in err

@@ -37,7 +37,11 @@ def _build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "figure", help="the paper's figure label, e.g. bsc_grid_world (see `list`), or all"
     )
-    rep.add_argument("--columns", help='comma-separated columns, e.g. "OPT (HC),LB"')
+    rep.add_argument(
+        "--columns",
+        help='comma-separated columns, e.g. "OPT (HC),LB" (a comma '
+        "inside a name's parentheses does not split)",
+    )
     rep.add_argument(
         "--csv", help="comma-separated CSV files (panels) of the figure, e.g. awgn_grid_world.csv"
     )
@@ -178,6 +182,18 @@ def _parse_rows(text: str) -> list[float]:
     return values
 
 
+def split_names(text: str) -> list[str]:
+    """``--columns`` text -> names: split at the commas outside parentheses, so that
+    ``"LB,REAL (MAX TARGET, HAMMING SCOUT)"`` gives two names."""
+    names, depth, start = [], 0, 0
+    for i, ch in enumerate(text + ","):
+        depth += {"(": 1, ")": -1}.get(ch, 0)
+        if ch == "," and depth <= 0:
+            names.append(text[start:i].strip())
+            start, depth = i + 1, 0
+    return [n for n in names if n]
+
+
 def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
     from effcomm.errors import UsageError, interrupted_status
     from effcomm.experiments.reproduce import (
@@ -193,7 +209,7 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
 
     columns = csvs = None
     if args.columns is not None:
-        columns = [c.strip() for c in args.columns.split(",") if c.strip()]
+        columns = split_names(args.columns)
     if args.csv is not None:
         csvs = [c.strip() for c in args.csv.split(",") if c.strip()]
     rows = None if args.rows is None else _parse_rows(args.rows)

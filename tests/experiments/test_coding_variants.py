@@ -136,7 +136,7 @@ def test_the_a2c_to_ae_claim_reads_the_default_figures_only(tmp_path):
     assert claim.status == "PASS" and "per_message" not in claim.ours
 
 
-PER_SNR = ("REINFORCE (PER SNR)", "A2C (PER SNR)", "AE (KNOWN CHANNEL, PER SNR)")
+PER_SNR = ("REINFORCE (PER SNR)", "A2C (PER SNR)", "AE (KNOWN CHANNEL) (PER SNR)")
 
 
 def test_the_per_snr_columns_are_opt_in_with_a_task_per_row_of_the_snr_grids():
@@ -160,7 +160,7 @@ def test_a_per_snr_column_trains_each_row_at_its_own_snr(tmp_path, set_budget):
     below the 0 dB model at 0 dB beyond both intervals."""
     set_budget("quick", coding={"episodes": 100_000, "batch_size": 2_000, "eval_every": 50_000,
                                 "eval_blocks": 2_000})  # fmt: skip
-    name = "AE (KNOWN CHANNEL, PER SNR)"
+    name = "AE (KNOWN CHANNEL) (PER SNR)"
     rep.reproduce("ch_coding_bler", tmp_path, columns=[name], rows=[0.0, 5.0], progress=False)
     _, xs, t = read_table(tmp_path / "Data" / "ch_coding_awgn.csv")
     assert xs == [0, 1, 2, 3, 4, 5]

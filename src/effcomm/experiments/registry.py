@@ -271,14 +271,11 @@ def _coding_learned(per_snr: bool = False) -> tuple[ColumnSpec, ...]:
     # beyond the paper, opt-in: a model per row, trained at that row's SNR only (the paper's
     # columns train one model over the whole grid); 6x the training of its paper column
     return cols + tuple(
-        ColumnSpec(name, f"{kind}_SNR", f"{label}: a model per SNR", extra=True, opt_in=True,
-                   split_rows=True, seed_name=paper)
-        for name, paper, kind, label in (
-            ("REINFORCE (PER SNR)", "REINFORCE", "REINFORCE", "REINFORCE"),
-            ("A2C (PER SNR)", "A2C", "A2C", "Actor-Critic"),
-            ("AE (KNOWN CHANNEL, PER SNR)", "AE (KNOWN CHANNEL)", "AE",
-             "Autoencoder (known channel)"),
-        )
+        ColumnSpec(f"{paper} (PER SNR)", f"{kind}_SNR", f"{label}: a model per SNR",
+                   extra=True, opt_in=True, split_rows=True, seed_name=paper)
+        for paper, kind, label in (("REINFORCE", "REINFORCE", "REINFORCE"),
+                                   ("A2C", "A2C", "Actor-Critic"),
+                                   ("AE (KNOWN CHANNEL)", "AE", "Autoencoder (known channel)"))
     )  # fmt: skip
 
 
