@@ -18,7 +18,8 @@ paper's schedule) at one SNR, as the opt-in ``(PER SNR)`` columns train:
    and its distance to the best found code's crossing. The codebook's distance profile
    (:func:`effcomm.codes.distance_profile`) is printed beside Hamming's.
 
-    OMP_NUM_THREADS=1 PYTHONPATH=src:. .venv/bin/python studies/model_free_crossing.py --method a2c --train-snr 4.7 --seeds 0,1
+    OMP_NUM_THREADS=1 PYTHONPATH=src:. .venv/bin/python studies/model_free_crossing.py \
+        --method a2c --train-snr 4.7 --seeds 0,1
 
 The result is in studies/README.md ("A model-free code at the best code's crossing").
 """
@@ -32,13 +33,13 @@ from collections.abc import Callable
 
 import numpy as np
 import torch
+from studies.best_code_search import SNR_GRID, TARGET, crossing
 from torch import Tensor
 
 from effcomm.channels.base import noise_var_from_snr_db
 from effcomm.codes import Hamming74, best_found_code, distance_profile
 from effcomm.stats import binomial_estimate
 from effcomm.train import channel_coding as cc
-from studies.best_code_search import SNR_GRID, TARGET, crossing
 
 K, N = 16, 7
 Decoder = Callable[[Tensor], Tensor]
