@@ -317,3 +317,32 @@ def test_a_gains_file_without_the_ratio_reading_leaves_its_claims_not_run(tmp_pa
     assert _status(claims, f"DDPG's {hz}") == "PASS"  # 1.00 against 1.24: within 0.25
     assert _status(claims, f"A2C's {hz}") == "FAIL"  # 2.00 against 3.70
     assert _status(claims, "Under the horizontal reading") == "NOT RUN"  # no ch_coding_awgn.csv
+
+
+def test_the_bursty_noise_target_needs_every_snr_below_hamming_and_the_ae_gap(tmp_path):
+    data = tmp_path / "Data"
+    per = "A2C (PER SNR)"
+    for file in ("ch_coding_bn01.csv", "ch_coding_bn02.csv"):
+        cols = {"HAMMING": [0.30, 0.044], "A2C": [0.26, 0.056], per: [0.25, 0.040]}
+        cols |= {f"{c}_CI95": [0.002, 0.001] for c in list(cols)}
+        write_table(data / file, "SNR", [0.0, 5.0], cols)
+    (data / "ch_coding_gains.csv").write_text(
+        "FILE,COLUMN,GAIN_OVER_HAMMING_DB,GAIN_BLER_RATIO_DB,GAIN_BLER_RATIO_DB_CI95,"
+        "GAP_TO_SP59_DB,GAP_TO_AE_DB\n"
+        "ch_coding_bn01.csv,A2C,0.2,0.2,0.03,nan,0.10\n"
+        "ch_coding_bn02.csv,A2C,0.2,0.2,0.03,nan,0.10\n"
+        "ch_coding_bn01.csv,A2C (PER SNR),0.4,0.6,0.03,nan,0.01\n"
+        "ch_coding_bn02.csv,A2C (PER SNR),0.2,0.2,0.03,nan,0.21\n"
+    )
+    claims = evaluate_claims(tmp_path)
+    target = "below HAMMING at every SNR, within 0.2 dB of AE (bursty noise)"
+    (a2c,) = [c for c in claims if c.claim == f"A2C {target}"]
+    assert a2c.status == "FAIL" and a2c.beyond  # above HAMMING at 5 dB
+    assert "below at 1/2 SNRs (1 beyond the intervals)" in a2c.ours
+    # every SNR below, but 0.21 dB from AE at p_b = 0.2
+    assert _status(claims, f"{per} {target}") == "FAIL"
+    text = (data / "ch_coding_gains.csv").read_text().replace("nan,0.21", "nan,0.19")
+    (data / "ch_coding_gains.csv").write_text(text)
+    assert _status(evaluate_claims(tmp_path), f"{per} {target}") == "PASS"
+    (data / "ch_coding_bn02.csv").unlink()  # one p_b left: judged on what ran
+    assert _status(evaluate_claims(tmp_path), f"{per} {target}") == "PASS"
