@@ -267,10 +267,18 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
                 f"  {r.FILE:<22} {r.COLUMN:<20} {r.GAIN_OVER_HAMMING_DB:+7.2f} | "
                 f"{r.GAIN_BLER_RATIO_DB:+7.2f} | {r.GAP_TO_SP59_DB:+7.2f} | {r.GAP_TO_AE_DB:+7.2f}"
             )
+    if result.crossings:
+        print("SNR at the target BLER (dB, 95% interval) | gap to BEST FOUND CODE (ML) (dB, 95%)")
+        for c in result.crossings:
+            print(
+                f"  {c.COLUMN:<26} {c.SNR_DB:7.3f} [{c.SNR_CI95_LO:.3f}, {c.SNR_CI95_HI:.3f}] | "
+                f"{c.GAP_TO_BEST_DB:+.3f} [{c.GAP_CI95_LO:+.3f}, {c.GAP_CI95_HI:+.3f}]"
+            )
     for p in result.csv_paths:
         print(f"CSV: {p}")
-    if result.gains_path:
-        print(f"CSV: {result.gains_path}")
+    for extra in (result.gains_path, result.crossings_path):
+        if extra:
+            print(f"CSV: {extra}")
     for p in result.png_paths:
         print(f"PNG: {p}")
     failed = len(result.failures)

@@ -12,7 +12,7 @@ from effcomm.channels import BurstNoise
 from effcomm.codes import best_found_code, hc_mapping, rc_mapping
 from effcomm.envs import GuidedRobotVecEnv
 from effcomm.evaluation import episode_lengths
-from effcomm.experiments.tasks import GRID_L, GRID_T_MAX, Task, make_channel
+from effcomm.experiments.tasks import GRID_L, GRID_T_MAX, Task, bler_budget, make_channel
 from effcomm.stats import Estimate
 
 __all__ = ["best_code", "bound", "hamming", "lb", "opt"]
@@ -47,11 +47,12 @@ def hamming(task: Task, row: int) -> tuple[Estimate, dict]:
     """HAMMING / HAMMING (SOFT): Monte-Carlo BLER of Hamming(7,4) with BPSK."""
     device = torch.device(task.device)
     gen = torch.Generator(device=device).manual_seed(task.rng_seed(row))
+    max_errors, max_blocks = bler_budget(task)
     est = hamming_bler(
         make_channel(task.csv, row),
         soft=task.column.kind == "HAMMING_SOFT",
-        max_errors=task.fidelity.bler_max_errors,
-        max_blocks=task.fidelity.bler_max_blocks,
+        max_errors=max_errors,
+        max_blocks=max_blocks,
         generator=gen,
         device=device,
     )
@@ -76,8 +77,7 @@ def best_code(task: Task, row: int) -> tuple[Estimate, dict]:
         decode,
         channel,
         16,
-        task.fidelity.bler_max_errors,
-        task.fidelity.bler_max_blocks,
+        *bler_budget(task),
         generator=gen,
         device=device,
     )

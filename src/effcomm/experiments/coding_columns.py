@@ -1,7 +1,9 @@
 """Learned channel-coding columns (DDPG, REINFORCE, A2C, AE (KNOWN CHANNEL)): one model per
 column, trained over the figure's SNR grid (0..5 dB cycled step by step), then its BLER measured
 at every row's SNR; the convergence CSV trains at 5 dB and records the BLER over training. The
-opt-in (PER SNR) columns train a model per row, at that row's SNR only (one task per row)."""
+opt-in (PER SNR) columns train a model per row, at that row's SNR only (one task per row); the
+point-trained columns of the crossing figure train one model at its SNR
+(:data:`~effcomm.experiments.registry.CROSSING_TRAIN_SNR_DB`), one of them on more episodes."""
 
 from __future__ import annotations
 
@@ -13,12 +15,17 @@ import torch
 from effcomm.agents.coding import CodingConfig
 from effcomm.baselines.bler import simulate_bler
 from effcomm.channels import AWGN, Channel, ChannelSpec
-from effcomm.experiments.registry import CsvSpec
+from effcomm.experiments.registry import (
+    CROSSING_EPISODES_FACTOR,
+    CROSSING_TRAIN_SNR_DB,
+    CsvSpec,
+)
 from effcomm.experiments.tasks import (
     CHECKPOINT_EVERY_S,
     TRAIN_STATE,
     Task,
     TaskResult,
+    bler_budget,
     burst_setting,
     make_channel,
     note,
@@ -30,6 +37,7 @@ from effcomm.stats import binomial_estimate
 from effcomm.train import channel_coding as cc
 
 __all__ = [
+    "AT_CROSSING_KINDS",
     "CODING_KINDS",
     "CONVERGENCE_SNR_DB",
     "PER_SNR_KINDS",
@@ -41,11 +49,14 @@ __all__ = [
 #: column kind -> the trainer's method.
 CODING_KINDS = {"DDPG": "ddpg", "REINFORCE": "reinforce", "A2C": "a2c", "AE": "ae",
                 "REINFORCE_ALT": "reinforce", "A2C_ALT": "a2c",
-                "REINFORCE_SNR": "reinforce", "A2C_SNR": "a2c", "AE_SNR": "ae"}  # fmt: skip
+                "REINFORCE_SNR": "reinforce", "A2C_SNR": "a2c", "AE_SNR": "ae",
+                "A2C_AT": "a2c", "A2C_AT_LONG": "a2c"}  # fmt: skip
 #: the opt-in kinds on Aoudia & Hoydis' alternating schedule (the others: the paper's).
 _ALTERNATING = frozenset({"REINFORCE_ALT", "A2C_ALT"})
 #: the opt-in kinds that train a model per row, at the row's SNR (a task per row).
 PER_SNR_KINDS = frozenset({"REINFORCE_SNR", "A2C_SNR", "AE_SNR"})
+#: the kinds trained at :data:`CROSSING_TRAIN_SNR_DB` only -> their episodes over the budget's.
+AT_CROSSING_KINDS = {"A2C_AT": 1, "A2C_AT_LONG": CROSSING_EPISODES_FACTOR}
 #: SNR of the convergence figure (paper: BLER at 5 dB over training).
 CONVERGENCE_SNR_DB = 5.0
 
@@ -80,11 +91,14 @@ def learned_code(task: Task) -> TaskResult:
     seed = joined_seed(task.seed, csv.file, task.column.seed_name or task.column.name, bits=32)
     convergence = not csv.points
     per_snr = task.column.kind in PER_SNR_KINDS
+    factor = AT_CROSSING_KINDS.get(task.column.kind)
     if convergence:
         train_snr: float | tuple[float, ...] = CONVERGENCE_SNR_DB
     elif per_snr:
         (row,) = task.rows
         train_snr = float(csv.points[row])
+    elif factor is not None:
+        train_snr = CROSSING_TRAIN_SNR_DB
     else:
         train_snr = cc.DEFAULT_TRAIN_SNR_DB
     # History points on multiples of two steps' episodes, so that every method (the
@@ -96,8 +110,11 @@ def learned_code(task: Task) -> TaskResult:
     # The checkpoint of another training config (budget, seed, device) is not resumed from.
     setting = {"method": method, "csv": csv.file, "channel": csv.channel, "p_b": csv.p_b,
                **burst_setting(csv)}  # fmt: skip
-    if per_snr:
+    if per_snr or factor is not None:
         setting["train_snr_db"] = train_snr
+    episodes = budget.episodes * (factor or 1)
+    if factor is not None:
+        setting["episodes"] = episodes
     budget_of = {"seed": seed, "budget": list(budget.__dict__.values()), "device": task.device}
     tag = config_hash({**setting, **budget_of, "fidelity": task.fidelity.name})
     checkpoint = Checkpointer(folder / TRAIN_STATE, every_s=CHECKPOINT_EVERY_S, tag=tag,
@@ -108,6 +125,7 @@ def learned_code(task: Task) -> TaskResult:
         train_snr,
         channel_factory=factory,
         fidelity=task.fidelity,
+        episodes=episodes,
         config=coding_config(task),
         seed=seed,
         device=device,
@@ -132,8 +150,7 @@ def learned_code(task: Task) -> TaskResult:
                     code.decode,
                     make_channel(csv, row),
                     16,
-                    task.fidelity.bler_max_errors,
-                    task.fidelity.bler_max_blocks,
+                    *bler_budget(task),
                     generator=gen,
                     device=device,
                 )

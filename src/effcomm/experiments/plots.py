@@ -40,6 +40,8 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "REINFORCE_SNR": ("tab:cyan", "--", "^"),
     "A2C_SNR": ("tab:purple", "--", "s"),
     "AE_SNR": ("tab:brown", "--", "P"),
+    "A2C_AT": ("tab:purple", "--", "D"),
+    "A2C_AT_LONG": ("tab:purple", "-.", "*"),
     "AE": ("tab:brown", "-", "P"),
     "SP59": ("tab:red", "--", None),
     "NORMAL_APPROX": ("tab:gray", "-.", None),
@@ -136,6 +138,8 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
                        for v in table[c.name] if v > 0]  # fmt: skip
             if schemes:
                 ax.set_ylim(bottom=min(schemes) / 3)
+            if csv.crossing_bler is not None:
+                ax.axhline(csv.crossing_bler, color="dimgray", linewidth=0.8, linestyle=":")
         else:
             ax.set_ylabel("Average number of steps")
             _clip_grid_axis(ax, csv, cols, table)

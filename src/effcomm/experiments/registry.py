@@ -13,6 +13,9 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = [
+    "CROSSING_BLER",
+    "CROSSING_EPISODES_FACTOR",
+    "CROSSING_TRAIN_SNR_DB",
     "EXACT_KINDS",
     "JOINT_KINDS",
     "REGISTRY",
@@ -77,6 +80,11 @@ class CsvSpec:
             paper's) or per ``"message"`` (:data:`~effcomm.channels.burst.TIME_SCALES`).
         p_hh: None for the paper's chain (``p_lh = p_hh = p_b``), else the P(high -> high) of a
             Gilbert-Elliott chain with memory and stationary P(high) ``p_b``.
+        crossing_bler: None, or the target BLER of a crossing CSV: its points are fine SNR steps
+            around that BLER, every point measured on exactly the fidelity's
+            ``bler_max_blocks`` blocks (no stop at ``bler_max_errors``), and the SNR at which
+            each column crosses it goes to ``Data/ch_coding_crossings.csv``
+            (:mod:`effcomm.experiments.crossings`).
     """
 
     file: str
@@ -91,6 +99,7 @@ class CsvSpec:
     panel: str = ""
     time_scale: str = "use"
     p_hh: float | None = None
+    crossing_bler: float | None = None
 
 
 @dataclass(frozen=True)
@@ -279,11 +288,39 @@ def _coding_learned(per_snr: bool = False) -> tuple[ColumnSpec, ...]:
     )  # fmt: skip
 
 
+#: BLER and SNRs of the crossing figure (issue 22: the BLER 1e-2 operating point, where the best
+#: found code crosses at about 4.70 dB and soft-ML Hamming at 4.73 dB).
+CROSSING_BLER = 1e-2
+_SNR_CROSSING = tuple(round(4.4 + 0.1 * i, 1) for i in range(7))
+#: the training SNR of the crossing figure's point-trained columns, and how many times its
+#: fidelity's channel-coding episodes the longer of them trains.
+CROSSING_TRAIN_SNR_DB = 4.7
+CROSSING_EPISODES_FACTOR = 5
+
+
 #: the reference of ch_coding_bler: the best 16-point code of studies/best_code_search.py
 #: (:func:`effcomm.codes.best_found_code`), ML-decoded over the known channel.
 BEST_CODE_COLUMN = ColumnSpec(
     "BEST FOUND CODE (ML)", "BEST_CODE_ML", "Best 16-point code found (ML decoding)", extra=True
 )
+
+
+def _crossing_columns() -> tuple[ColumnSpec, ...]:
+    """ch_coding_crossing.csv: the references, the paper's A2C and AE (KNOWN CHANNEL), and
+    beyond the paper A2C trained at the crossing's SNR only, with the fidelity's budget and
+    with :data:`CROSSING_EPISODES_FACTOR` times it (seeded as A2C: the same initialisation)."""
+    snr, x = f"{CROSSING_TRAIN_SNR_DB:g}", CROSSING_EPISODES_FACTOR
+    return (
+        ColumnSpec("HAMMING (SOFT)", "HAMMING_SOFT", "HAMMING (soft ML decoding)", extra=True),
+        BEST_CODE_COLUMN,
+        ColumnSpec("A2C", "A2C", "Actor-Critic"),
+        ColumnSpec("AE (KNOWN CHANNEL)", "AE", "Autoencoder (known channel)", extra=True),
+        ColumnSpec(f"A2C ({snr} DB)", "A2C_AT", f"Actor-Critic trained at {snr} dB",
+                   extra=True, seed_name="A2C"),
+        ColumnSpec(f"A2C ({snr} DB, {x}X EPISODES)", "A2C_AT_LONG",
+                   f"Actor-Critic trained at {snr} dB, {x}x the episodes", extra=True,
+                   seed_name="A2C"),
+    )  # fmt: skip
 
 
 def _coding_columns(bn: bool = False) -> tuple[ColumnSpec, ...]:
@@ -480,6 +517,25 @@ REGISTRY: dict[str, FigureSpec] = {
             "scale (sigma_b = 2, stationary P(high) = p_b): state per channel use (the paper's "
             f"chain), per message, and a Gilbert-Elliott chain with p_hh = {GE_P_HH:g}.",
             _coding_bn_csvs(_BN_TIME_SCALES, titled=True),
+            opt_in=True,
+        ),
+        FigureSpec(
+            "ch_coding_crossing",
+            "Beyond the paper: BLER over AWGN around 1e-2 on a fixed number of blocks per point "
+            "(the fidelity's most), and the SNR at which each code crosses it "
+            "(Data/ch_coding_crossings.csv): can a model-free code reach the best code found?",
+            (
+                CsvSpec(
+                    "ch_coding_crossing.csv",
+                    "SNR",
+                    "coding",
+                    "awgn",
+                    _SNR_CROSSING,
+                    _crossing_columns(),
+                    panel="AWGN, BLER near $10^{-2}$",
+                    crossing_bler=CROSSING_BLER,
+                ),
+            ),
             opt_in=True,
         ),
         FigureSpec(

@@ -28,6 +28,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from effcomm.baselines.bounds import bler_ratio_gain_db, snr_gain_db
+from effcomm.experiments.crossings import CROSSINGS_FILE, REFERENCE_COLUMN, read_crossings
 from effcomm.experiments.csvio import read_table
 from effcomm.experiments.gains import GAINS_FILE
 from effcomm.experiments.registry import JOINT_KINDS, REGISTRY
@@ -64,6 +65,9 @@ PAPER_TIME_RATIO = 323 / 286
 AE_GAP_DB = 1.0
 #: issue 22's target over bursty noise: A2C this close to AE (KNOWN CHANNEL) (dB).
 BN_AE_GAP_DB = 0.2
+#: issue 22's target over AWGN: a model-free code this close to the best code found (dB), at
+#: the upper end of the gap's 95% interval.
+BEST_CODE_GAP_DB = 0.05
 #: our tolerance for "no scheme beats SP59" (dB; interpolation and Monte-Carlo error).
 SP59_TOLERANCE_DB = 0.1
 
@@ -704,6 +708,39 @@ def _bn_target(data: _Data, col: str) -> Claim:
                  _verdict(ok), beyond=True)  # fmt: skip
 
 
+def _model_free_at_best_code(data: _Data) -> Claim:
+    """Issue 22's target over AWGN: a model-free column of the crossing figure whose gap to
+    BEST FOUND CODE (ML) at BLER 1e-2 is within :data:`BEST_CODE_GAP_DB` at the upper end of
+    its 95% interval (``Data/ch_coding_crossings.csv``)."""
+    (spec,) = REGISTRY["ch_coding_crossing"].csvs
+    model_free = [c.name for c in spec.columns if c.kind.startswith("A2C")]
+    name = (f"A model-free code within {BEST_CODE_GAP_DB:g} dB of {REFERENCE_COLUMN} at BLER "
+            f"{spec.crossing_bler:g} (AWGN, the gap's 95% interval)")  # fmt: skip
+    path = data.dir / CROSSINGS_FILE
+    try:
+        rows = {r.COLUMN: r for r in read_crossings(path)}
+    except FileNotFoundError:
+        rows = {}
+    except (OSError, ValueError) as e:
+        data.on_note(f"{path} is unreadable ({e}): its claim is NOT RUN")
+        rows = {}
+    ref = rows.get(REFERENCE_COLUMN)
+    parts, ok = [], []
+    for col in model_free:
+        r = rows.get(col)
+        if r is None or ref is None:
+            continue
+        parts.append(f"{col} {r.SNR_DB:.3f} dB, gap {r.GAP_TO_BEST_DB:+.3f} "
+                     f"[{r.GAP_CI95_LO:+.3f}, {r.GAP_CI95_HI:+.3f}]")  # fmt: skip
+        ok.append(math.isfinite(r.GAP_CI95_HI) and r.GAP_CI95_HI <= BEST_CODE_GAP_DB)
+    if parts:
+        parts.insert(0, f"{REFERENCE_COLUMN} {ref.SNR_DB:.3f} dB")
+    # one model-free code is enough: the others are the budgets it is compared with
+    status = NOT_RUN if not ok else PASS if any(ok) else FAIL
+    return Claim(name, CROSSINGS_FILE, "; ".join(parts) or "not run", "(beyond the paper)",
+                 status, beyond=True)  # fmt: skip
+
+
 #: "within 5%": the issue's tolerance for strong baselines and for the noiseless joint agents.
 WITHIN = 0.05
 
@@ -855,6 +892,7 @@ def evaluate_claims(out: str | Path, on_note: Callable[[str], None] | None = Non
         lambda: _grid_beyond(data),
         lambda: _joint_targets(data),
         lambda: [_bn_target(data, col) for col in ("A2C", "A2C (PER SNR)")],
+        lambda: [_model_free_at_best_code(data)],
     ]
     return [c for check in checks for c in check()]
 

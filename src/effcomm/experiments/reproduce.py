@@ -18,6 +18,7 @@ from effcomm.errors import UsageError
 from effcomm.experiments.aggregate import column_values
 from effcomm.experiments.backends import BACKENDS, task_key
 from effcomm.experiments.columns import make_tasks
+from effcomm.experiments.crossings import CrossingRow, crossing_rows, write_crossings
 from effcomm.experiments.csvio import CI_SUFFIX, read_table, write_table
 from effcomm.experiments.gains import GainRow, gain_rows, write_gains
 from effcomm.experiments.registry import EXACT_KINDS, REGISTRY, ColumnSpec, CsvSpec, FigureSpec
@@ -52,6 +53,8 @@ class ReproduceResult:
     notes: list[str] = field(default_factory=list)
     gains_path: Path | None = None
     gains: list[GainRow] = field(default_factory=list)
+    crossings_path: Path | None = None
+    crossings: list[CrossingRow] = field(default_factory=list)
     png_paths: list[Path] = field(default_factory=list)
     failures: list[Failure] = field(default_factory=list)
     #: the notes of :attr:`notes` that the sweep already printed as they happened (as it prints
@@ -226,7 +229,8 @@ def check_options(
 def _write_figure(
     fig: FigureSpec, tasks: list[Task], sweep: SweepRun, out: Path, result: ReproduceResult
 ) -> None:
-    """Write the figure's CSVs (mean over seeds), gains and PNG from the sweep's results."""
+    """Write the figure's CSVs (mean over seeds), gains or crossings and PNG from the sweep's
+    results."""
     tables = {}
     for csv in fig.csvs:
         mine = [(t, sweep.results.get(task_key(t))) for t in tasks if t.csv is csv]
@@ -252,12 +256,21 @@ def _write_figure(
     gains = [
         row
         for csv in fig.csvs
-        if csv.problem == "coding" and csv.points
+        if csv.problem == "coding" and csv.points and csv.crossing_bler is None
         for row in gain_rows(csv.file, *tables[csv.file][1:])
     ]
     if gains:
         result.gains_path = write_gains(out / "Data", gains)
         result.gains += gains
+    crossings = [
+        row
+        for csv in fig.csvs
+        if csv.crossing_bler is not None
+        for row in crossing_rows(csv.file, *tables[csv.file][1:], csv.crossing_bler)
+    ]
+    if crossings:
+        result.crossings_path = write_crossings(out / "Data", crossings)
+        result.crossings += crossings
 
     from effcomm.experiments.plots import plot_figure
 

@@ -101,6 +101,8 @@ def task_config(task: Task) -> dict[str, Any]:
             "M": csv.M,
             "p_b": csv.p_b,
             **burst_setting(csv),
+            # absent for the other CSVs, so that their cache keys stay those written before it
+            **({} if csv.crossing_bler is None else {"crossing_bler": csv.crossing_bler}),
         },
         "column": {"name": col.name, "kind": col.kind, "mapping": col.mapping, "delta": col.delta},
         "rows": list(task.rows),

@@ -27,6 +27,7 @@ __all__ = [
     "TRAIN_STATE",
     "Task",
     "TaskResult",
+    "bler_budget",
     "burst_setting",
     "channel_spec",
     "make_channel",
@@ -113,6 +114,15 @@ def burst_setting(csv: CsvSpec) -> dict:
     if csv.p_hh is not None:
         out["p_hh"] = csv.p_hh
     return out
+
+
+def bler_budget(task: Task) -> tuple[int, int]:
+    """``(max_errors, max_blocks)`` of the task's BLER Monte Carlo: the fidelity's, or for a
+    crossing CSV exactly ``bler_max_blocks`` blocks (the errors never stop it)."""
+    blocks = task.fidelity.bler_max_blocks
+    if task.csv.crossing_bler is not None:
+        return blocks, blocks
+    return task.fidelity.bler_max_errors, blocks
 
 
 def make_channel(csv: CsvSpec, index: int) -> Channel:
