@@ -10,10 +10,18 @@ loss (per member, on its minibatch of received words ``y``)
 the mutual-information form of Eccles et al. (2019)'s positive listening: high when the scout's
 move depends on the word and all moves are used. It changes what the scout learns from, so under
 the fidelity rule it could only be an opt-in column; this is a study. ``--w 0`` trains exactly
-what BINARY trains (the same numbers as ``studies/joint_default.py``). The term is added to the
-scout's own TD loss only (with the CTDE recipe's centralised target it is not applied).
+what BINARY trains (the same numbers as ``studies/joint_default.py``). ``--scout-recipe ctde``
+trains the scout on the CTDE recipe's centralised target instead (what `BINARY (CTDE)` trains
+with ``--w 0``), the term added to that loss. ``--anneal F`` (2026-12-18) lowers ``w``
+linearly to 0 over the first share ``F`` of the budget (simulated-annealing style: a full
+vocabulary early, the return alone late); 0 keeps ``w`` fixed. ``--scout-updates N``
+(2026-12-18) gives the scout N steps, each on a fresh minibatch, per guide step: a fast
+follower (two time scales), whose decoder is near a best response to the guide's current code,
+so that the guide's words are valued after the scout's response.
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/scout_mi.py --fidelity default --p-e 0.1,0.2 --w 1
+    OMP_NUM_THREADS=1 .venv/bin/python studies/scout_mi.py --fidelity default --p-e 0.1,0.2 \
+        --w 1 --anneal 0.5 --scout-recipe ctde
 """
 
 from __future__ import annotations
@@ -47,15 +55,39 @@ def mutual_information(q: Tensor, tau: float) -> Tensor:
 class ListeningLearners(JointLearners):
     """JointLearners whose scout loss has the ``- w I(y; move)`` term (module docstring)."""
 
-    def __init__(self, c, gen, w: float, tau: float) -> None:
+    def __init__(self, c, gen, w: float, tau: float, anneal: float = 0.0,
+                 scout_updates: int = 1) -> None:  # fmt: skip
         super().__init__(c, gen)
-        self.w, self.tau = w, tau
+        self.w0, self.w, self.tau, self.span = w, w, tau, anneal
+        self.scout_updates = scout_updates
+
+    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
+        super().update(episodes, active)
+        c = self.c
+        scout_on = (episodes >= c.scout_delay_episodes) & c.train_scout
+        if active is not None:
+            scout_on &= active
+        for _ in range(self.scout_updates - 1):
+            if not bool(scout_on.any()):
+                return
+            s = self.sbuf.sample(c.scout.batch_size, self.gen)
+            self.update_scout(s, None if bool(scout_on.all()) else scout_on)
+
+    def anneal(self, budget_used: float) -> None:
+        super().anneal(budget_used)
+        if self.span > 0.0:
+            self.w = self.w0 * max(0.0, 1.0 - budget_used / self.span)
 
     def update_scout(self, s: dict[str, Tensor], active: Tensor | None) -> None:
-        if self.w == 0.0 or self.central:
+        if self.w == 0.0:
             return super().update_scout(s, active)
         sc = self.scout
-        loss = sc.loss(s["obs"], s["action"], s["reward"], s["next_obs"], s["done"])
+        if self.central:
+            y_t = self.guide.td_target(s["reward"], self.obs_table[s["next_q"]], s["done"],
+                                       **self.guide_rng)  # fmt: skip
+            loss = sc.loss(s["obs"], s["action"], s["reward"], None, s["done"], target=y_t)
+        else:
+            loss = sc.loss(s["obs"], s["action"], s["reward"], s["next_obs"], s["done"])
         loss = loss - self.w * mutual_information(sc.q(s["obs"]), self.tau)  # [K]
         total = loss.sum() if active is None else (loss * active).sum()
         sc.optimizer.zero_grad(set_to_none=True)
@@ -71,13 +103,27 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--w", type=float, default=1.0, help="weight of the listening term")
     ap.add_argument("--tau", type=float, default=1.0, help="softmax temperature of Q")
+    ap.add_argument(
+        "--anneal",
+        type=float,
+        default=0.0,
+        help="share of the budget over which w falls linearly to 0 (0: fixed)",
+    )
+    ap.add_argument("--scout-recipe", default="learning", choices=("learning", "ctde"))
+    ap.add_argument("--scout-updates", type=int, default=1, help="scout steps per guide step")
     args = ap.parse_args()
+    if args.scout_updates < 1:
+        raise SystemExit(f"--scout-updates must be >= 1, got {args.scout_updates}")
+    if not 0.0 <= args.anneal <= 1.0:
+        raise SystemExit(f"--anneal must be in [0, 1], got {args.anneal}")
     torch.set_num_threads(1)
     points = [float(x) for x in args.p_e.split(",")]
     cfg = gr.default_joint_config(args.fidelity, channels=tuple(ChannelSpec("bsc", p_e=p)
-                                  for p in points), seed=args.seed)  # fmt: skip
+                                  for p in points), seed=args.seed,
+                                  scout_recipe=args.scout_recipe)  # fmt: skip
     gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
-    tj = run_training(cfg, ListeningLearners(cfg, gen, args.w, args.tau), gen)
+    learners = ListeningLearners(cfg, gen, args.w, args.tau, args.anneal, args.scout_updates)
+    tj = run_training(cfg, learners, gen)
     words = message_index_to_symbols(torch.arange(2**cfg.M), cfg.M).float()
     cells = []
     for k, p in enumerate(points):
@@ -86,7 +132,9 @@ def main() -> None:
             moves = len(np.unique(tj[k].scout(words[None])[0].argmax(-1).numpy()))
         cells.append(f"p_e={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} "
                      f"({st.truncated} trunc, {moves} moves)")  # fmt: skip
-    print(f"w {args.w} tau {args.tau} {args.fidelity} seed {args.seed} {tj.wall_seconds:.0f}s "
+    print(f"w {args.w} tau {args.tau} anneal {args.anneal} {args.scout_recipe} "
+          f"scout-updates {args.scout_updates} {args.fidelity} "
+          f"seed {args.seed} {tj.wall_seconds:.0f}s "
           f"{tj.updates} updates | " + " | ".join(cells))  # fmt: skip
 
 
