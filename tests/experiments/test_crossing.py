@@ -157,3 +157,25 @@ def test_an_unreadable_crossings_file_is_not_run_with_a_note(tmp_path):
     (claim,) = [c for c in evaluate_claims(tmp_path, notes.append)
                 if f"{BEST_CODE_GAP_DB:g} dB of" in c.claim]  # fmt: skip
     assert claim.status == "NOT RUN" and any(CROSSINGS_FILE in n for n in notes)
+
+
+def test_the_figure_zooms_on_the_curves_and_gives_each_crossing_in_its_legend(
+    tmp_path, monkeypatch
+):
+    import matplotlib.pyplot as plt
+
+    from effcomm.experiments.plots import plot_figure
+
+    (csv,) = REGISTRY[FIG].csvs
+    xs = list(csv.points)
+    table = {REFERENCE_COLUMN: _curve(xs, at=4.63), "A2C": _curve(xs, at=4.71)}
+    drawn = []
+    monkeypatch.setattr(plt, "close", lambda f: drawn.append(f))
+    plot_figure(REGISTRY[FIG], {csv.file: ("SNR", xs, table)}, tmp_path / "x.png")
+    ax = drawn[0].axes[0]
+    labels = [ln.get_label() for ln in ax.get_lines()]
+    assert any(lb.endswith("(4.630 dB)") for lb in labels)
+    assert any(lb.endswith("(4.710 dB)") for lb in labels)
+    lo, hi = ax.get_ylim()  # a few percent around the curves, not a decade below them
+    assert lo > min(min(v) for v in table.values()) / 1.1 and hi < 1.1 * max(table["A2C"])
+    plt.close("all")

@@ -12,6 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from effcomm.experiments.crossings import crossing_rows
 from effcomm.experiments.csvio import CI_SUFFIX
 from effcomm.experiments.registry import ColumnSpec, CsvSpec, FigureSpec
 from effcomm.io import atomic_write
@@ -89,6 +90,13 @@ def _clip_grid_axis(ax, csv: CsvSpec, cols: list[ColumnSpec], table: dict) -> No
                 fontsize=6, va="top")  # fmt: skip
 
 
+def _crossings(csv: CsvSpec, xs: list[float], table: dict) -> dict[str, float]:
+    """Column -> the SNR at the CSV's target BLER, for a crossing CSV's legend ({} otherwise)."""
+    if csv.crossing_bler is None:
+        return {}
+    return {r.COLUMN: r.SNR_DB for r in crossing_rows(csv.file, xs, table, csv.crossing_bler)}
+
+
 def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
     """Draw ``fig`` from ``tables[file] = (x_name, xs, {column: values})`` and save it atomically.
 
@@ -105,6 +113,7 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
     )
     for ax, (title, csv, cols) in zip(axes.flat, panels, strict=False):
         x_name, xs, table = tables[csv.file]
+        crossed = _crossings(csv, xs, table)
         for col in cols:
             if col.name not in table:
                 continue
@@ -117,9 +126,10 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
             keep = [i for i, y in enumerate(table[col.name]) if not math.isnan(y)]
             px = [xs[i] for i in keep]
             ys = [table[col.name][i] for i in keep]
-            ax.plot(
-                px, ys, color=colour, linestyle=ls, marker=marker, markersize=4, label=col.label
-            )
+            label = col.label
+            if math.isfinite(crossed.get(col.name, math.nan)):
+                label += f" ({crossed[col.name]:.3f} dB)"
+            ax.plot(px, ys, color=colour, linestyle=ls, marker=marker, markersize=4, label=label)
             ci = table.get(col.name + CI_SUFFIX)
             if ci is not None:
                 ci = [0.0 if math.isnan(ci[i]) else ci[i] for i in keep]
@@ -136,10 +146,12 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
             # curves; let them run off the axes below a third of the lowest scheme's BLER.
             schemes = [v for c in cols if c.kind not in _BOUNDS and c.name in table
                        for v in table[c.name] if v > 0]  # fmt: skip
-            if schemes:
-                ax.set_ylim(bottom=min(schemes) / 3)
-            if csv.crossing_bler is not None:
+            if csv.crossing_bler is not None:  # curves within a few % of each other: zoom in
                 ax.axhline(csv.crossing_bler, color="dimgray", linewidth=0.8, linestyle=":")
+                if schemes:
+                    ax.set_ylim(min(schemes) / 1.05, max(schemes) * 1.05)
+            elif schemes:
+                ax.set_ylim(bottom=min(schemes) / 3)
         else:
             ax.set_ylabel("Average number of steps")
             _clip_grid_axis(ax, csv, cols, table)
