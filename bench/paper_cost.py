@@ -88,10 +88,11 @@ def noiseless_costs(seconds: float) -> tuple[float, float]:
 
 @functools.cache
 def coding_cost(method: str, episodes: int) -> float:
-    """Seconds per one-step episode of the paper's channel-coding algorithm."""
-    start = time.perf_counter()
+    """Seconds per one-step episode of the paper's channel-coding algorithm (CPU time of this
+    single-threaded process: what the episode costs on an idle core, even on a shared one)."""
+    start = time.process_time()
     train_channel_code(method, 5.0, fidelity="paper", episodes=episodes, eval_snr_db=None)
-    MEASURED[f"coding {method}"] = ((time.perf_counter() - start) / episodes,)
+    MEASURED[f"coding {method}"] = ((time.process_time() - start) / episodes,)
     return MEASURED[f"coding {method}"][0]
 
 
@@ -133,7 +134,7 @@ def main() -> None:
     seen: set = set()
     for name in args.figures.split(","):
         fig = REGISTRY[name]
-        tasks = [t for csv in fig.csvs for col in csv.columns if col.available
+        tasks = [t for csv in fig.csvs for col in csv.columns if not col.opt_in
                  for t in make_tasks(csv, col, 0, paper, "cpu")]  # fmt: skip
         bounds = []
         for t in tasks:

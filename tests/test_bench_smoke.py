@@ -1,0 +1,25 @@
+"""The benchmarks' own code paths still run (a rename in the library broke bench/paper_cost.py
+once without any test noticing): each script's cheapest path, a few episodes, no timing
+checked."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_paper_cost_bounds_a_channel_coding_figure():
+    out = subprocess.run(
+        [sys.executable, "bench/paper_cost.py", "--figures", "ch_coding_convergence",
+         "--episodes", "20"],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+        env={"PYTHONPATH": f"{ROOT / 'src'}:{ROOT}", "OMP_NUM_THREADS": "1", "PATH": ""},
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    (row,) = [ln for ln in out.stdout.splitlines() if ln.startswith("ch_coding_convergence")]
+    models, one, two = row.split()[1:]
+    assert int(models) == 4 and float(one) > 0 and float(two) > 0
+    assert "coding a2c:" in out.stdout
