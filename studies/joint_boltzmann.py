@@ -1,0 +1,114 @@
+"""Both agents learning with annealed Boltzmann policies: the learned analogue of the annealed
+logit dynamics of `studies/joint_anneal_exact.py`.
+
+That study found, on the exact model, that when guide and scout each play a softmax of their
+exact values at a temperature lowered slowly from 3 to 0.003, a random start ends at a code
+with all 16 moves, below OPT (HC) at p_e = 0.2, where exact descent from random starts ends
+above it. Here both DQNs of the paper's BINARY recipe (both learn from the team reward, random
+scout, raw channel output) act by ``softmax(Q / T)`` instead of epsilon-greedy, with ``T``
+falling geometrically from ``--t0`` to ``--t1`` over the first share ``--anneal`` of the budget
+(then held); with ``--soft-targets`` both bootstrap from the expected value of the next state
+under that softmax (expected SARSA: the values of the softmax policies, as the logit dynamics
+use) instead of the max. ``--scout-recipe ctde`` trains the scout on the centralised target of
+`BINARY (CTDE)`. It changes how both agents explore (and with soft targets what they learn), so
+under the fidelity rule it could only be an opt-in column; this is a study. Greedy evaluation on
+5,000 episodes, as the other studies.
+
+    OMP_NUM_THREADS=1 .venv/bin/python studies/joint_boltzmann.py --fidelity default --p-e 0.1,0.2
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import torch
+from torch import Tensor
+
+import effcomm.train.guided_robot as gr
+from effcomm.agents.dqn import DQN
+from effcomm.channels import ChannelSpec
+from effcomm.envs.guided_robot import message_index_to_symbols
+from effcomm.evaluation import episode_lengths
+from effcomm.seeding import sub_seed
+from effcomm.train.guided_robot.joint import JointLearners
+from effcomm.train.guided_robot.loop import run_training
+
+
+def boltzmann(q: Tensor, temperature: float, generator: torch.Generator) -> Tensor:
+    """``[K, N]`` actions drawn from ``softmax(q / T)``, ``q: [K, N, A]``."""
+    K, N, A = q.shape
+    p = torch.softmax(q / temperature, dim=-1).reshape(K * N, A)
+    return torch.multinomial(p, 1, generator=generator).reshape(K, N)
+
+
+class BoltzmannLearners(JointLearners):
+    """JointLearners whose DQNs act (and, with ``soft``, bootstrap) by ``softmax(Q / T)``."""
+
+    def __init__(self, c, gen, t0: float, t1: float, span: float, soft: bool) -> None:
+        super().__init__(c, gen)
+        self.t0, self.t1, self.span, self.T = t0, t1, span, t0
+        for net in (self.guide, self.scout):
+            net.act = self._act(net)
+            if soft:
+                net.td_target = self._soft_target(net)
+
+    def anneal(self, budget_used: float) -> None:
+        super().anneal(budget_used)
+        frac = min(budget_used / self.span, 1.0)
+        self.T = self.t0 * (self.t1 / self.t0) ** frac
+
+    def _act(self, net: DQN):
+        def act(obs: Tensor, epsilon=0.0, generator=None) -> Tensor:
+            with torch.no_grad():
+                return boltzmann(net.q(obs), self.T, self.gen)
+
+        return act
+
+    def _soft_target(self, net: DQN):
+        def td_target(reward: Tensor, next_obs: Tensor, done: Tensor) -> Tensor:
+            with torch.no_grad():
+                q_next = net.q_target(next_obs)  # [K, B, A]
+                v = (torch.softmax(q_next / self.T, -1) * q_next).sum(-1)
+                return reward + net.config.gamma * v * (~done.bool())
+
+        return td_target
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fidelity", default="default", choices=("quick", "default", "paper"))
+    ap.add_argument("--p-e", default="0.1,0.2", help="comma-separated members")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--t0", type=float, default=3.0, help="first temperature (Q units)")
+    ap.add_argument("--t1", type=float, default=0.01, help="last temperature")
+    ap.add_argument("--anneal", type=float, default=0.8, help="share of the budget to reach t1")
+    ap.add_argument("--soft-targets", action="store_true", help="expected-SARSA targets")
+    ap.add_argument("--scout-recipe", default="learning", choices=("learning", "ctde"))
+    args = ap.parse_args()
+    if not (args.t0 >= args.t1 > 0 and 0 < args.anneal <= 1):
+        raise SystemExit("need --t0 >= --t1 > 0 and --anneal in (0, 1]")
+    torch.set_num_threads(1)
+    points = [float(x) for x in args.p_e.split(",")]
+    cfg = gr.default_joint_config(args.fidelity, channels=tuple(ChannelSpec("bsc", p_e=p)
+                                  for p in points), seed=args.seed,
+                                  scout_recipe=args.scout_recipe)  # fmt: skip
+    gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
+    learners = BoltzmannLearners(cfg, gen, args.t0, args.t1, args.anneal, args.soft_targets)
+    tj = run_training(cfg, learners, gen)
+    words = message_index_to_symbols(torch.arange(2**cfg.M), cfg.M).float()
+    cells = []
+    for k, p in enumerate(points):
+        st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
+        with torch.no_grad():
+            moves = len(np.unique(tj[k].scout(words[None])[0].argmax(-1).numpy()))
+        cells.append(f"p_e={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} "
+                     f"({st.truncated} trunc, {moves} moves)")  # fmt: skip
+    soft = "soft" if args.soft_targets else "max"
+    print(f"boltzmann T {args.t0:g}->{args.t1:g} over {args.anneal:g}, {soft} targets, "
+          f"{args.scout_recipe} {args.fidelity} seed {args.seed} {tj.wall_seconds:.0f}s "
+          f"{tj.updates} updates, final T {learners.T:.3g} | " + " | ".join(cells))  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
