@@ -48,10 +48,10 @@ def softmax(x: np.ndarray, axis: int = -1) -> np.ndarray:
 
 def anneal(
     p_e: float, seed: int, t0: float, t1: float, steps: int, damping: float
-) -> tuple[np.ndarray, list[tuple[float, float, int]]]:
-    """The logit dynamics from a random start; returns the decoder ``[W, 16]`` probabilities
-    and ``(T, exact expected steps of the stochastic pair, moves in the argmax decoder)`` every
-    tenth of the run."""
+) -> tuple[np.ndarray, np.ndarray, list[tuple[float, float, int]]]:
+    """The logit dynamics from a random start; returns the decoder ``[W, 16]`` and guide
+    ``[C, C, W]`` probabilities and ``(T, exact expected steps of the stochastic pair, moves in
+    the argmax decoder)`` every tenth of the run."""
     m = _Model(p_e, 0.0, 8, 7)
     rng = np.random.default_rng(seed)
     C, W = m.C, m.W
@@ -75,7 +75,7 @@ def anneal(
         if i % max(steps // 10, 1) == 0 or i == steps - 1:
             moves = len(np.unique(pi_s.argmax(-1)))
             trace.append((float(T), m.mean(V), moves))
-    return pi_s, trace
+    return pi_s, pi_g, trace
 
 
 def main() -> None:
@@ -95,14 +95,20 @@ def main() -> None:
         opt_hc = m.mean(evaluate_joint(opt_hc_words(p_e), hamming_decoder(), p_e))
         for seed in (int(s) for s in args.seeds.split(",")):
             t = time.process_time()
-            pi_s, trace = anneal(p_e, seed, args.t0, args.t1, args.steps, args.damping)
+            pi_s, pi_g, trace = anneal(p_e, seed, args.t0, args.t1, args.steps, args.damping)
             decoder = pi_s.argmax(-1)
-            _, V = m.guide_response(decoder, None)
+            # policy iteration from the annealed guide's argmax (value iteration, the fallback
+            # for an improper start, converges slowly at p_e = 0.3)
+            try:
+                _, V = m.guide_response(decoder, pi_g.argmax(-1))
+                response = f"{m.mean(V):.3f}"
+            except RuntimeError as e:  # p_e = 0.3: value iteration's 100K sweeps run out
+                response = f"not computed ({e})"
             polish = ""
             if args.polish:
                 sol = joint_descent(decoder, p_e)
                 polish = f", polished {sol.mean_steps:.3f} ({len(np.unique(sol.decoder))} moves)"
-            print(f"p_e {p_e:g} seed {seed}: annealed argmax + guide response {m.mean(V):.3f} "
+            print(f"p_e {p_e:g} seed {seed}: annealed argmax + guide response {response} "
                   f"({len(np.unique(decoder))} moves){polish}; OPT (HC) {opt_hc:.3f}; "
                   f"{time.process_time() - t:.0f} CPU s", flush=True)  # fmt: skip
             print("   T / stochastic pair's steps / moves: " + ", ".join(

@@ -270,9 +270,14 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
     if result.crossings:
         print("SNR at the target BLER (dB, 95% interval) | gap to BEST FOUND CODE (ML) (dB, 95%)")
         for c in result.crossings:
+            gap = (
+                f"{c.GAP_TO_BEST_DB:+.3f} [{c.GAP_CI95_LO:+.3f}, {c.GAP_CI95_HI:+.3f}]"
+                if c.GAP_TO_BEST_DB == c.GAP_TO_BEST_DB
+                else "-"
+            )
             print(
                 f"  {c.COLUMN:<26} {c.SNR_DB:7.3f} [{c.SNR_CI95_LO:.3f}, {c.SNR_CI95_HI:.3f}] | "
-                f"{c.GAP_TO_BEST_DB:+.3f} [{c.GAP_CI95_LO:+.3f}, {c.GAP_CI95_HI:+.3f}]"
+                + gap
             )
     for p in result.csv_paths:
         print(f"CSV: {p}")

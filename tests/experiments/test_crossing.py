@@ -179,3 +179,24 @@ def test_the_figure_zooms_on_the_curves_and_gives_each_crossing_in_its_legend(
     lo, hi = ax.get_ylim()  # a few percent around the curves, not a decade below them
     assert lo > min(min(v) for v in table.values()) / 1.1 and hi < 1.1 * max(table["A2C"])
     plt.close("all")
+
+
+def test_the_cli_prints_each_crossing_and_the_crossings_file(tmp_path, capsys, monkeypatch):
+    from effcomm.cli import main
+    from effcomm.experiments.crossings import CrossingRow
+
+    rows = [
+        CrossingRow("c.csv", REFERENCE_COLUMN, 0.01, 4.7067, 4.7035, 4.7098, *[math.nan] * 3),
+        CrossingRow("c.csv", LONG, 0.01, 4.7403, 4.7372, 4.7435, 0.0336, 0.0291, 0.0382),
+    ]
+    path = tmp_path / "Data" / CROSSINGS_FILE
+
+    def fake(*args, **kwargs):
+        return rep.ReproduceResult(crossings=rows, crossings_path=path)
+
+    monkeypatch.setattr(rep, "reproduce", fake)
+    assert main(["reproduce", FIG, "--out", str(tmp_path), "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert f"{REFERENCE_COLUMN}" in out and "4.707 [4.704, 4.710] | -" in out
+    assert "4.740 [4.737, 4.744] | +0.034 [+0.029, +0.038]" in out
+    assert f"CSV: {path}" in out
