@@ -21,15 +21,13 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
 import torch
+from studies.scout_mi import member_cells
 from torch import Tensor
 
 import effcomm.train.guided_robot as gr
 from effcomm.agents.dqn import DQN
 from effcomm.channels import ChannelSpec
-from effcomm.envs.guided_robot import message_index_to_symbols
-from effcomm.evaluation import episode_lengths
 from effcomm.seeding import sub_seed
 from effcomm.train.guided_robot.joint import JointLearners
 from effcomm.train.guided_robot.loop import run_training
@@ -96,14 +94,7 @@ def main() -> None:
     gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
     learners = BoltzmannLearners(cfg, gen, args.t0, args.t1, args.anneal, args.soft_targets)
     tj = run_training(cfg, learners, gen)
-    words = message_index_to_symbols(torch.arange(2**cfg.M), cfg.M).float()
-    cells = []
-    for k, p in enumerate(points):
-        st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
-        with torch.no_grad():
-            moves = len(np.unique(tj[k].scout(words[None])[0].argmax(-1).numpy()))
-        cells.append(f"p_e={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} "
-                     f"({st.truncated} trunc, {moves} moves)")  # fmt: skip
+    cells = member_cells(tj, points)
     soft = "soft" if args.soft_targets else "max"
     print(f"boltzmann T {args.t0:g}->{args.t1:g} over {args.anneal:g}, {soft} targets, "
           f"{args.scout_recipe} {args.fidelity} seed {args.seed} {tj.wall_seconds:.0f}s "

@@ -8,16 +8,17 @@ loss (per member, on its minibatch of received words ``y``)
     - w * I(y; move),   I = H(mean_y pi(. | y)) - mean_y H(pi(. | y)),   pi = softmax(Q(y, .) / tau)
 
 the mutual-information form of Eccles et al. (2019)'s positive listening: high when the scout's
-move depends on the word and all moves are used. It changes what the scout learns from, so under
-the fidelity rule it could only be an opt-in column; this is a study. ``--w 0`` trains exactly
-what BINARY trains (the same numbers as ``studies/joint_default.py``). ``--scout-recipe ctde``
-trains the scout on the CTDE recipe's centralised target instead (what `BINARY (CTDE)` trains
-with ``--w 0``), the term added to that loss. ``--anneal F`` (2026-12-18) lowers ``w``
-linearly to 0 over the first share ``F`` of the budget (simulated-annealing style: a full
-vocabulary early, the return alone late); 0 keeps ``w`` fixed. ``--scout-updates N``
-(2026-12-18) gives the scout N steps, each on a fresh minibatch, per guide step: a fast
-follower (two time scales), whose decoder is near a best response to the guide's current code,
-so that the guide's words are valued after the scout's response.
+move depends on the word and all moves are used. It changes what the scout learns from, so
+under the fidelity rule it could only be an opt-in column; this is a study (studies/README.md,
+"The learned versions": not a column, its gain did not hold at a second seed).
+``--w 0`` trains exactly what BINARY trains (the same numbers as ``studies/joint_default.py``).
+``--scout-recipe ctde`` trains the scout on the CTDE recipe's centralised target instead (what
+`BINARY (CTDE)` trains with ``--w 0``), the term added to that loss. ``--anneal F`` (2026-12-18)
+lowers ``w`` linearly to 0 over the first share ``F`` of the budget (simulated-annealing style:
+a full vocabulary early, the return alone late); 0 keeps ``w`` fixed. ``--scout-updates N``
+(2026-12-18) gives the scout N steps, each on a fresh minibatch, per guide step: a fast follower
+(two time scales), whose decoder is near a best response to the guide's current code, so that
+the guide's words are valued after the scout's response.
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/scout_mi.py --fidelity default --p-e 0.1,0.2 --w 1
     OMP_NUM_THREADS=1 .venv/bin/python studies/scout_mi.py --fidelity default --p-e 0.1,0.2 \
@@ -96,6 +97,22 @@ class ListeningLearners(JointLearners):
         soft_update(sc.q_target, sc.q, sc.config.tau, active)
 
 
+def member_cells(tj, points: list[float]) -> list[str]:
+    """Per member of a trained ensemble ``tj`` (p_e ``points``): its greedy mean steps on
+    5,000 episodes with the 95% half-width, the episodes at t_max and the scout's moves over
+    the 2^M words."""
+    M = tj.config.M
+    words = message_index_to_symbols(torch.arange(2**M), M).float()
+    cells = []
+    for k, p in enumerate(points):
+        st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
+        with torch.no_grad():
+            moves = len(np.unique(tj[k].scout(words[None])[0].argmax(-1).numpy()))
+        cells.append(f"p_e={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} "
+                     f"({st.truncated} trunc, {moves} moves)")  # fmt: skip
+    return cells
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fidelity", default="default", choices=("quick", "default", "paper"))
@@ -124,14 +141,7 @@ def main() -> None:
     gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
     learners = ListeningLearners(cfg, gen, args.w, args.tau, args.anneal, args.scout_updates)
     tj = run_training(cfg, learners, gen)
-    words = message_index_to_symbols(torch.arange(2**cfg.M), cfg.M).float()
-    cells = []
-    for k, p in enumerate(points):
-        st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
-        with torch.no_grad():
-            moves = len(np.unique(tj[k].scout(words[None])[0].argmax(-1).numpy()))
-        cells.append(f"p_e={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} "
-                     f"({st.truncated} trunc, {moves} moves)")  # fmt: skip
+    cells = member_cells(tj, points)
     print(f"w {args.w} tau {args.tau} anneal {args.anneal} {args.scout_recipe} "
           f"scout-updates {args.scout_updates} {args.fidelity} "
           f"seed {args.seed} {tj.wall_seconds:.0f}s "
