@@ -56,7 +56,8 @@ def test_a_log_linear_curve_crosses_where_it_was_drawn_through():
 
 def test_the_crossing_interval_covers_the_true_crossing_95_percent_of_the_time():
     """Binomial BLERs on 10^5 blocks around an exactly log-linear curve: the bootstrap
-    interval of :func:`crossing_rows` covers the true 4.655 dB in 95% of 400 replications. With
+    interval of :func:`crossing_rows` (1,000 draws) covers the true 4.655 dB in 95% of 400
+    replications. With
     400, the coverage's standard error is sqrt(0.95 * 0.05 / 400) = 0.011; we accept 3 of them
     (0.917..0.983). The curve's log-linearity makes the interpolation exact, so the interval's
     coverage is the bootstrap's alone."""
@@ -67,7 +68,8 @@ def test_the_crossing_interval_covers_the_true_crossing_95_percent_of_the_time()
     for i in range(reps):
         p = rng.binomial(n, true_p) / n
         ci = 1.96 * np.sqrt(p * (1 - p) / n)
-        (row,) = crossing_rows("f.csv", xs, {"X": list(p), "X_CI95": list(ci)}, 1e-2, seed=i)
+        table = {"X": list(p), "X_CI95": list(ci)}
+        (row,) = crossing_rows("f.csv", xs, table, 1e-2, seed=i, draws=1000)
         covered += row.SNR_CI95_LO <= 4.655 <= row.SNR_CI95_HI
     se = math.sqrt(0.95 * 0.05 / reps)
     assert abs(covered / reps - 0.95) <= 3 * se

@@ -122,14 +122,16 @@ def _interval(v: np.ndarray) -> tuple[float, float]:
 
 
 def crossing_rows(
-    file: str, xs: list[float], table: dict[str, list[float]], target: float, seed: int = 0
-) -> list[CrossingRow]:
+    file: str, xs: list[float], table: dict[str, list[float]], target: float, seed: int = 0,
+    draws: int = DRAWS,
+) -> list[CrossingRow]:  # fmt: skip
     """A row per column of one crossing CSV's table (``table``: column -> ``[n]`` BLERs, with
-    ``<name>_CI95``), the reference's first; the same ``seed`` gives the same rows."""
+    ``<name>_CI95``), the reference's first, each interval from ``draws`` bootstrap draws; the
+    same ``seed`` gives the same rows."""
     rng = np.random.default_rng(seed)
     names = [c for c in table if not c.endswith("_CI95")]
     names.sort(key=lambda c: c != REFERENCE_COLUMN)
-    crossed = {c: crossing_draws(xs, table[c], table.get(f"{c}_CI95"), target, rng)
+    crossed = {c: crossing_draws(xs, table[c], table.get(f"{c}_CI95"), target, rng, draws)
                for c in names}  # fmt: skip
     ref = crossed.get(REFERENCE_COLUMN)
     rows = []
