@@ -202,3 +202,15 @@ def test_the_cli_prints_each_crossing_and_the_crossings_file(tmp_path, capsys, m
     assert f"{REFERENCE_COLUMN}" in out and "4.707 [4.704, 4.710] | -" in out
     assert "4.740 [4.737, 4.744] | +0.034 [+0.029, +0.038]" in out
     assert f"CSV: {path}" in out
+
+
+def test_draws_that_leave_the_range_widen_the_interval_instead_of_voiding_it():
+    """A curve that crosses just inside the grid on few blocks: some draws' fits never reach
+    the target on the range. They count as beyond its end (+inf), so the lower end of the
+    interval stays finite and the upper end is infinite, instead of the whole row going NaN."""
+    xs = [4.4, 4.5, 4.6, 4.7, 4.8, 4.9, 5.0]
+    p = _curve(xs, at=4.98)
+    half = [0.3 * v for v in p]  # very noisy points
+    (row,) = crossing_rows("f.csv", xs, {"X": p, "X_CI95": half}, 1e-2)
+    assert pytest.approx(4.98, abs=1e-6) == row.SNR_DB
+    assert math.isfinite(row.SNR_CI95_LO) and math.inf == row.SNR_CI95_HI

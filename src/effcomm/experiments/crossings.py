@@ -6,7 +6,8 @@ crossing is where a quadratic in SNR, fitted to log BLER over all the CSV's poin
 least squares, weights 1 / var(log BLER)), first reaches the target: over a few tenths of a dB
 the curves are nearly log-linear, and a fit over every point is far less noisy than the two
 points that bracket the target (on 10^5 blocks their log difference over 0.1 dB is a third
-noise, and the interval of that ratio undercovers: 91% in tests/experiments/test_crossing.py).
+noise: the two-point bootstrap covered the true crossing in 91% of 400 replications when we
+tried it; tests/experiments/test_crossing.py checks the fit's 95%).
 Its 95% interval is a parametric bootstrap of every point, each drawn from a normal law with
 the CSV's ``_CI95`` half-width (binomial for one seed, the t-interval over seeds for several),
 refitted per draw. ``GAP_TO_BEST_DB`` is the distance to the reference column
@@ -63,7 +64,9 @@ CROSSINGS_HEADER = list(CrossingRow._fields)
 def _fit_crossing(x: np.ndarray, logp: np.ndarray, w: np.ndarray, target: float) -> np.ndarray:
     """First SNR at which the weighted least-squares quadratic (a line under 4 points) of
     ``logp`` on ``x`` reaches ``log(target)``, per column of ``logp`` (``x``, ``w``: ``[n]``;
-    ``logp``: ``[n, draws]``); NaN where the fit stays above it on ``x``'s range."""
+    ``logp``: ``[n, draws]``); ``+inf`` where the fit stays above it on ``x``'s range,
+    ``-inf`` where it is already below at the first point (so that percentiles of draws that
+    leave the range stay on the right side)."""
     u = x - x.mean()
     degree = 2 if x.size >= 4 else 1
     design = np.stack([u**k for k in range(degree + 1)], 1)  # [n, degree + 1]
@@ -73,7 +76,7 @@ def _fit_crossing(x: np.ndarray, logp: np.ndarray, w: np.ndarray, target: float)
     f = np.stack([grid**k for k in range(degree + 1)], 1) @ coef - math.log(target)  # [G, d]
     below = f <= 0
     first = below.argmax(0)
-    out = np.full(f.shape[1], math.nan)
+    out = np.where(below.any(0), -math.inf, math.inf)
     cols = np.flatnonzero(below.any(0) & (first > 0))
     j = first[cols]
     f0, f1 = f[j - 1, cols], f[j, cols]
@@ -95,7 +98,8 @@ def crossing_draws(
 
     Returns:
         ``(snr, replicates [draws])``; ``(nan, [nan] * draws)`` unless the computed points lie
-        on both sides of ``target`` (a replicate whose fit does not reach it is NaN too).
+        on both sides of ``target``; a replicate whose fit does not reach the target on the
+        range is ``+inf`` (``-inf``: below it at the first point).
     """
     if not 0.0 < target < 1.0:
         raise ValueError(f"target must be in (0, 1), got {target}")
@@ -109,15 +113,20 @@ def crossing_draws(
     rel = sd / p
     w = 1.0 / np.maximum(rel, 1e-6) ** 2 if (rel > 0).all() else np.ones_like(p)
     snr = float(_fit_crossing(x, np.log(p)[:, None], w, target)[0])
+    snr = snr if math.isfinite(snr) else math.nan
     tiny = 1e-12  # a draw at or below zero would put log BLER at -inf
     d = np.maximum(rng.normal(p[:, None], sd[:, None], (p.size, draws)), tiny)
     return snr, _fit_crossing(x, np.log(d), w, target)
 
 
 def _interval(v: np.ndarray) -> tuple[float, float]:
-    if not np.isfinite(v).all():
+    """The 2.5 and 97.5 percentiles of ``v`` (infinite where draws leave the range; NaN if any
+    draw is NaN)."""
+    if np.isnan(v).any():
         return math.nan, math.nan
-    lo, hi = np.percentile(v, [2.5, 97.5])
+    # order statistics, not interpolation between them (inf - inf would be NaN): the outer ones
+    lo = np.percentile(v, 2.5, method="lower")
+    hi = np.percentile(v, 97.5, method="higher")
     return float(lo), float(hi)
 
 
