@@ -19,16 +19,11 @@ under the fidelity rule it could only be an opt-in column; this is a study. Gree
 
 from __future__ import annotations
 
-import argparse
-
 import torch
-from studies.scout_mi import member_cells
+from studies.scout_mi import bsc_ensemble, ensemble_parser, member_cells
 from torch import Tensor
 
-import effcomm.train.guided_robot as gr
 from effcomm.agents.dqn import DQN
-from effcomm.channels import ChannelSpec
-from effcomm.seeding import sub_seed
 from effcomm.train.guided_robot.joint import JointLearners
 from effcomm.train.guided_robot.loop import run_training
 
@@ -74,24 +69,15 @@ class BoltzmannLearners(JointLearners):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--fidelity", default="default", choices=("quick", "default", "paper"))
-    ap.add_argument("--p-e", default="0.1,0.2", help="comma-separated members")
-    ap.add_argument("--seed", type=int, default=0)
+    ap = ensemble_parser(__doc__.splitlines()[0])
     ap.add_argument("--t0", type=float, default=3.0, help="first temperature (Q units)")
     ap.add_argument("--t1", type=float, default=0.01, help="last temperature")
     ap.add_argument("--anneal", type=float, default=0.8, help="share of the budget to reach t1")
     ap.add_argument("--soft-targets", action="store_true", help="expected-SARSA targets")
-    ap.add_argument("--scout-recipe", default="learning", choices=("learning", "ctde"))
     args = ap.parse_args()
     if not (args.t0 >= args.t1 > 0 and 0 < args.anneal <= 1):
         raise SystemExit("need --t0 >= --t1 > 0 and --anneal in (0, 1]")
-    torch.set_num_threads(1)
-    points = [float(x) for x in args.p_e.split(",")]
-    cfg = gr.default_joint_config(args.fidelity, channels=tuple(ChannelSpec("bsc", p_e=p)
-                                  for p in points), seed=args.seed,
-                                  scout_recipe=args.scout_recipe)  # fmt: skip
-    gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
+    points, cfg, gen = bsc_ensemble(args)
     learners = BoltzmannLearners(cfg, gen, args.t0, args.t1, args.anneal, args.soft_targets)
     tj = run_training(cfg, learners, gen)
     cells = member_cells(tj, points)

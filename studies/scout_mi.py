@@ -113,11 +113,29 @@ def member_cells(tj, points: list[float]) -> list[str]:
     return cells
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def ensemble_parser(description: str) -> argparse.ArgumentParser:
+    """The options every two-member BSC screen shares: fidelity, members, seed, scout recipe."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--fidelity", default="default", choices=("quick", "default", "paper"))
     ap.add_argument("--p-e", default="0.1,0.2", help="comma-separated members")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--scout-recipe", default="learning", choices=("learning", "ctde"))
+    return ap
+
+
+def bsc_ensemble(args: argparse.Namespace) -> tuple[list[float], gr.JointConfig, torch.Generator]:
+    """``(p_e of each member, the fidelity's joint config over BSCs, the agents' generator)``
+    from :func:`ensemble_parser`'s options; sets one torch thread."""
+    torch.set_num_threads(1)
+    points = [float(x) for x in args.p_e.split(",")]
+    cfg = gr.default_joint_config(args.fidelity, channels=tuple(ChannelSpec("bsc", p_e=p)
+                                  for p in points), seed=args.seed,
+                                  scout_recipe=args.scout_recipe)  # fmt: skip
+    return points, cfg, torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
+
+
+def main() -> None:
+    ap = ensemble_parser(__doc__.splitlines()[0])
     ap.add_argument("--w", type=float, default=1.0, help="weight of the listening term")
     ap.add_argument("--tau", type=float, default=1.0, help="softmax temperature of Q")
     ap.add_argument(
@@ -126,19 +144,13 @@ def main() -> None:
         default=0.0,
         help="share of the budget over which w falls linearly to 0 (0: fixed)",
     )
-    ap.add_argument("--scout-recipe", default="learning", choices=("learning", "ctde"))
     ap.add_argument("--scout-updates", type=int, default=1, help="scout steps per guide step")
     args = ap.parse_args()
     if args.scout_updates < 1:
         raise SystemExit(f"--scout-updates must be >= 1, got {args.scout_updates}")
     if not 0.0 <= args.anneal <= 1.0:
         raise SystemExit(f"--anneal must be in [0, 1], got {args.anneal}")
-    torch.set_num_threads(1)
-    points = [float(x) for x in args.p_e.split(",")]
-    cfg = gr.default_joint_config(args.fidelity, channels=tuple(ChannelSpec("bsc", p_e=p)
-                                  for p in points), seed=args.seed,
-                                  scout_recipe=args.scout_recipe)  # fmt: skip
-    gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "agents"))
+    points, cfg, gen = bsc_ensemble(args)
     learners = ListeningLearners(cfg, gen, args.w, args.tau, args.anneal, args.scout_updates)
     tj = run_training(cfg, learners, gen)
     cells = member_cells(tj, points)
