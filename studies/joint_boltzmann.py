@@ -80,7 +80,7 @@ def main() -> None:
     points, cfg, gen = bsc_ensemble(args)
     learners = BoltzmannLearners(cfg, gen, args.t0, args.t1, args.anneal, args.soft_targets)
     tj = run_training(cfg, learners, gen)
-    cells = member_cells(tj, points)
+    cells = member_cells(tj, points, args.save)
     soft = "soft" if args.soft_targets else "max"
     print(f"boltzmann T {args.t0:g}->{args.t1:g} over {args.anneal:g}, {soft} targets, "
           f"{args.scout_recipe} {args.fidelity} seed {args.seed} {tj.wall_seconds:.0f}s "

@@ -28,6 +28,7 @@ the guide's words are valued after the scout's response.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -41,6 +42,7 @@ from effcomm.evaluation import episode_lengths
 from effcomm.seeding import sub_seed
 from effcomm.train.guided_robot.joint import JointLearners
 from effcomm.train.guided_robot.loop import run_training
+from effcomm.train.guided_robot.run_folder import save_joint
 
 
 def mutual_information(q: Tensor, tau: float) -> Tensor:
@@ -97,15 +99,18 @@ class ListeningLearners(JointLearners):
         soft_update(sc.q_target, sc.q, sc.config.tau, active)
 
 
-def member_cells(tj, points: list[float]) -> list[str]:
+def member_cells(tj, points: list[float], save: Path | None = None) -> list[str]:
     """Per member of a trained ensemble ``tj`` (p_e ``points``): its greedy mean steps on
     5,000 episodes with the 95% half-width, the episodes at t_max and the scout's moves over
-    the 2^M words."""
+    the 2^M words. With ``save``, member ``k`` is also saved as the run folder
+    ``save/row{k}`` (what `studies/joint_gap.py` reads)."""
     M = tj.config.M
     words = message_index_to_symbols(torch.arange(2**M), M).float()
     cells = []
     for k, p in enumerate(points):
         st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
+        if save is not None:
+            save_joint(save / f"row{k}", tj[k], {"mean_steps": st.mean.value})
         with torch.no_grad():
             moves = len(np.unique(tj[k].scout(words[None])[0].argmax(-1).numpy()))
         cells.append(f"p_e={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} "
@@ -120,6 +125,8 @@ def ensemble_parser(description: str) -> argparse.ArgumentParser:
     ap.add_argument("--p-e", default="0.1,0.2", help="comma-separated members")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scout-recipe", default="learning", choices=("learning", "ctde"))
+    ap.add_argument("--save", type=Path, default=None,
+                    help="save each trained member as the run folder SAVE/row<k>")  # fmt: skip
     return ap
 
 
@@ -153,7 +160,7 @@ def main() -> None:
     points, cfg, gen = bsc_ensemble(args)
     learners = ListeningLearners(cfg, gen, args.w, args.tau, args.anneal, args.scout_updates)
     tj = run_training(cfg, learners, gen)
-    cells = member_cells(tj, points)
+    cells = member_cells(tj, points, args.save)
     print(f"w {args.w} tau {args.tau} anneal {args.anneal} {args.scout_recipe} "
           f"scout-updates {args.scout_updates} {args.fidelity} "
           f"seed {args.seed} {tj.wall_seconds:.0f}s "
