@@ -15,7 +15,7 @@ from effcomm.experiments import reproduce as rep
 from effcomm.experiments.columns import make_tasks
 from effcomm.experiments.csvio import read_table
 from effcomm.experiments.plots import plot_figure
-from effcomm.experiments.registry import GE_P_HH, REGISTRY
+from effcomm.experiments.registry import CROSSING_EPISODES_FACTOR, GE_P_HH, REGISTRY
 from effcomm.experiments.store import task_config
 from effcomm.experiments.tasks import make_channel, x_value
 from effcomm.fidelity import FIDELITIES
@@ -136,7 +136,8 @@ def test_the_a2c_to_ae_claim_reads_the_default_figures_only(tmp_path):
     assert claim.status == "PASS" and "per_message" not in claim.ours
 
 
-PER_SNR = ("REINFORCE (PER SNR)", "A2C (PER SNR)", "AE (KNOWN CHANNEL) (PER SNR)")
+LONG_PER_SNR = f"A2C (PER SNR, {CROSSING_EPISODES_FACTOR}X EPISODES)"
+PER_SNR = ("REINFORCE (PER SNR)", "A2C (PER SNR)", "AE (KNOWN CHANNEL) (PER SNR)", LONG_PER_SNR)
 
 
 def test_the_per_snr_columns_are_opt_in_with_a_task_per_row_of_the_snr_grids():
@@ -171,3 +172,24 @@ def test_a_per_snr_column_trains_each_row_at_its_own_snr(tmp_path, set_budget):
     for row, snr in ((0, 0.0), (5, 5.0)):
         config = json.loads((base / f"row{row}" / "config.json").read_text())
         assert config["train_snr_db"] == [snr] and config["method"] == "ae"
+
+
+def test_the_long_per_snr_a2c_trains_each_row_at_its_snr_on_the_episodes_factor(
+    tmp_path, set_budget
+):
+    """The opt-in A2C (PER SNR, 5X EPISODES): its row's SNR only, CROSSING_EPISODES_FACTOR x
+    the fidelity's episodes, seeded as A2C (the same initialisation as A2C (PER SNR))."""
+    set_budget("quick", coding={"episodes": 8_000, "batch_size": 2_000, "eval_every": 4_000,
+                                "eval_blocks": 2_000})  # fmt: skip
+    (csv,) = [c for c in REGISTRY["ch_coding_bler_bn"].csvs if c.file == "ch_coding_bn01.csv"]
+    cols = {c.name: c for c in csv.columns}
+    assert cols[LONG_PER_SNR].seed_name == cols["A2C (PER SNR)"].seed_name == "A2C"
+    rep.reproduce("ch_coding_bler_bn", tmp_path, csvs=["ch_coding_bn01.csv"],
+                  columns=[LONG_PER_SNR], rows=[5.0], progress=False)  # fmt: skip
+    _, _, t = read_table(tmp_path / "Data" / "ch_coding_bn01.csv")
+    assert t[LONG_PER_SNR][5] == t[LONG_PER_SNR][5] and all(v != v for v in t[LONG_PER_SNR][:5])
+    run = tmp_path / "runs" / "ch_coding_bn01" / "a2c_per_snr_5x_episodes" / "quick-s0" / "row5"
+    config = json.loads((run / "config.json").read_text())
+    assert config["train_snr_db"] == [5.0] and config["method"] == "a2c"
+    summary = json.loads((run / "result.json").read_text())
+    assert summary["episodes"] == CROSSING_EPISODES_FACTOR * 8_000

@@ -40,6 +40,7 @@ __all__ = [
     "AT_CROSSING_KINDS",
     "CODING_KINDS",
     "CONVERGENCE_SNR_DB",
+    "EPISODES_FACTOR",
     "PER_SNR_KINDS",
     "coding_config",
     "learned_code",
@@ -50,13 +51,16 @@ __all__ = [
 CODING_KINDS = {"DDPG": "ddpg", "REINFORCE": "reinforce", "A2C": "a2c", "AE": "ae",
                 "REINFORCE_ALT": "reinforce", "A2C_ALT": "a2c",
                 "REINFORCE_SNR": "reinforce", "A2C_SNR": "a2c", "AE_SNR": "ae",
-                "A2C_AT": "a2c", "A2C_AT_LONG": "a2c"}  # fmt: skip
+                "A2C_AT": "a2c", "A2C_AT_LONG": "a2c", "A2C_SNR_LONG": "a2c"}  # fmt: skip
 #: the opt-in kinds on Aoudia & Hoydis' alternating schedule (the others: the paper's).
 _ALTERNATING = frozenset({"REINFORCE_ALT", "A2C_ALT"})
 #: the opt-in kinds that train a model per row, at the row's SNR (a task per row).
-PER_SNR_KINDS = frozenset({"REINFORCE_SNR", "A2C_SNR", "AE_SNR"})
+PER_SNR_KINDS = frozenset({"REINFORCE_SNR", "A2C_SNR", "AE_SNR", "A2C_SNR_LONG"})
 #: the kinds trained at :data:`CROSSING_TRAIN_SNR_DB` only -> their episodes over the budget's.
 AT_CROSSING_KINDS = {"A2C_AT": 1, "A2C_AT_LONG": CROSSING_EPISODES_FACTOR}
+#: the kinds whose episodes are a multiple of the budget's -> that multiple (their cache key
+#: records the episodes).
+EPISODES_FACTOR = {**AT_CROSSING_KINDS, "A2C_SNR_LONG": CROSSING_EPISODES_FACTOR}
 #: SNR of the convergence figure (paper: BLER at 5 dB over training).
 CONVERGENCE_SNR_DB = 5.0
 
@@ -91,13 +95,13 @@ def learned_code(task: Task) -> TaskResult:
     seed = joined_seed(task.seed, csv.file, task.column.seed_name or task.column.name, bits=32)
     convergence = not csv.points
     per_snr = task.column.kind in PER_SNR_KINDS
-    factor = AT_CROSSING_KINDS.get(task.column.kind)
+    factor = EPISODES_FACTOR.get(task.column.kind)
     if convergence:
         train_snr: float | tuple[float, ...] = CONVERGENCE_SNR_DB
     elif per_snr:
         (row,) = task.rows
         train_snr = float(csv.points[row])
-    elif factor is not None:
+    elif task.column.kind in AT_CROSSING_KINDS:
         train_snr = CROSSING_TRAIN_SNR_DB
     else:
         train_snr = cc.DEFAULT_TRAIN_SNR_DB

@@ -42,7 +42,7 @@ GAINS_FILE = "ch_coding_gains.csv"
 #: are opt-in; GAP_TO_AE_DB is to the paper-recipe AE (KNOWN CHANNEL) for every column).
 LEARNED_CODING_COLUMNS = ("DDPG", "REINFORCE", "A2C", "AE (KNOWN CHANNEL)",
                           "REINFORCE (PER SNR)", "A2C (PER SNR)",
-                          "AE (KNOWN CHANNEL) (PER SNR)")  # fmt: skip
+                          "AE (KNOWN CHANNEL) (PER SNR)", "A2C (PER SNR, 5X EPISODES)")  # fmt: skip
 
 
 class GainRow(NamedTuple):

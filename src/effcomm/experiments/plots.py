@@ -43,6 +43,7 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "AE_SNR": ("tab:brown", "--", "P"),
     "A2C_AT": ("tab:purple", "--", "D"),
     "A2C_AT_LONG": ("tab:purple", "-.", "*"),
+    "A2C_SNR_LONG": ("tab:purple", "-.", "*"),
     "AE": ("tab:brown", "-", "P"),
     "SP59": ("tab:red", "--", None),
     "NORMAL_APPROX": ("tab:gray", "-.", None),

@@ -278,13 +278,19 @@ def _coding_learned(per_snr: bool = False) -> tuple[ColumnSpec, ...]:
     if not per_snr:
         return cols
     # beyond the paper, opt-in: a model per row, trained at that row's SNR only (the paper's
-    # columns train one model over the whole grid); 6x the training of its paper column
+    # columns train one model over the whole grid); 6x the training of its paper column, and
+    # A2C's also on CROSSING_EPISODES_FACTOR times the fidelity's episodes (30x)
+    x = CROSSING_EPISODES_FACTOR
     return cols + tuple(
         ColumnSpec(f"{paper} (PER SNR)", f"{kind}_SNR", f"{label}: a model per SNR",
                    extra=True, opt_in=True, split_rows=True, seed_name=paper)
         for paper, kind, label in (("REINFORCE", "REINFORCE", "REINFORCE"),
                                    ("A2C", "A2C", "Actor-Critic"),
                                    ("AE (KNOWN CHANNEL)", "AE", "Autoencoder (known channel)"))
+    ) + (
+        ColumnSpec(f"A2C (PER SNR, {x}X EPISODES)", "A2C_SNR_LONG",
+                   f"Actor-Critic: a model per SNR, {x}x the episodes", extra=True,
+                   opt_in=True, split_rows=True, seed_name="A2C"),
     )  # fmt: skip
 
 

@@ -891,7 +891,9 @@ def evaluate_claims(out: str | Path, on_note: Callable[[str], None] | None = Non
         lambda: _beyond(data),
         lambda: _grid_beyond(data),
         lambda: _joint_targets(data),
-        lambda: [_bn_target(data, col) for col in ("A2C", "A2C (PER SNR)")],
+        lambda: [
+            _bn_target(data, col) for col in ("A2C", "A2C (PER SNR)", "A2C (PER SNR, 5X EPISODES)")
+        ],
         lambda: [_model_free_at_best_code(data)],
     ]
     return [c for check in checks for c in check()]
