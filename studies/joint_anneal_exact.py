@@ -46,12 +46,37 @@ def softmax(x: np.ndarray, axis: int = -1) -> np.ndarray:
     return e / e.sum(axis=axis, keepdims=True)
 
 
+def _response(cost: np.ndarray, level: float, rule: str) -> np.ndarray:
+    """The policy an agent moves towards, over the last axis of its exact ``cost``: the softmax
+    of ``-cost / level`` ("logit"; level 0: the best response), or the best response mixed with
+    the uniform policy at weight ``level`` ("epsilon", what an epsilon-greedy learner plays)."""
+    if rule == "logit" and level > 0.0:
+        return softmax(-cost / level)
+    best = np.zeros_like(cost)
+    np.put_along_axis(best, cost.argmin(-1)[..., None], 1.0, axis=-1)
+    if rule == "logit":
+        return best
+    return (1.0 - level) * best + level / cost.shape[-1]
+
+
 def anneal(
-    p_e: float, seed: int, t0: float, t1: float, steps: int, damping: float
+    p_e: float,
+    seed: int,
+    t0: float,
+    t1: float,
+    steps: int,
+    damping: float,
+    rule: str = "logit",
+    scale: tuple[float, float] = (1.0, 1.0),
+    damping_scout: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray, list[tuple[float, float, int]]]:
     """The logit dynamics from a random start; returns the decoder ``[W, 16]`` and guide
     ``[C, C, W]`` probabilities and ``(T, exact expected steps of the stochastic pair, moves in
-    the argmax decoder)`` every tenth of the run."""
+    the argmax decoder)`` every tenth of the run. ``rule="epsilon"``: each agent moves towards
+    its epsilon-greedy response instead, epsilon falling from ``t0`` to ``t1``. ``scale``:
+    (guide, scout) multipliers of the level (0: that agent plays its best response);
+    ``damping_scout``: the scout's own step (None: ``damping``)."""
+    damping_s = damping if damping_scout is None else damping_scout
     m = _Model(p_e, 0.0, 8, 7)
     rng = np.random.default_rng(seed)
     C, W = m.C, m.W
@@ -70,8 +95,8 @@ def anneal(
         weight = d[..., None] * (pi_g @ m.channel)  # [C, C, W]: visits receiving y
         score = weight.reshape(-1, W).T @ Q.reshape(-1, 16)  # [W, 16]
         score /= np.maximum(weight.sum((0, 1)), 1e-300)[:, None]
-        pi_g = (1 - damping) * pi_g + damping * softmax(-q_guide / T)
-        pi_s = (1 - damping) * pi_s + damping * softmax(-score / T)
+        pi_g = (1 - damping) * pi_g + damping * _response(q_guide, T * scale[0], rule)
+        pi_s = (1 - damping_s) * pi_s + damping_s * _response(score, T * scale[1], rule)
         if i % max(steps // 10, 1) == 0 or i == steps - 1:
             moves = len(np.unique(pi_s.argmax(-1)))
             trace.append((float(T), m.mean(V), moves))
@@ -87,15 +112,30 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--damping", type=float, default=0.3)
     ap.add_argument("--polish", action="store_true", help="then joint_descent (minutes each)")
+    ap.add_argument("--rule", default="logit", choices=("logit", "epsilon"),
+                    help="epsilon: epsilon-greedy responses, from --t0 to --t1")  # fmt: skip
+    ap.add_argument("--scale-guide", type=float, default=1.0,
+                    help="the guide's temperature (epsilon) over T; 0: best response")  # fmt: skip
+    ap.add_argument("--scale-scout", type=float, default=1.0, help="the scout's, likewise")
+    ap.add_argument("--damping-scout", type=float, default=None,
+                    help="the scout's step (default: --damping)")  # fmt: skip
     args = ap.parse_args()
     if not (args.t0 > args.t1 > 0 and args.steps >= 2 and 0 < args.damping <= 1):
         raise SystemExit("need --t0 > --t1 > 0, --steps >= 2 and --damping in (0, 1]")
+    if args.rule == "epsilon" and args.t0 > 1:
+        raise SystemExit(f"--rule epsilon needs --t0 <= 1 (an epsilon), got {args.t0}")
+    if args.scale_guide < 0 or args.scale_scout < 0:
+        raise SystemExit("--scale-guide and --scale-scout must be >= 0")
+    if args.damping_scout is not None and not 0 < args.damping_scout <= 1:
+        raise SystemExit(f"--damping-scout must be in (0, 1], got {args.damping_scout}")
     for p_e in (float(x) for x in args.p_e.split(",")):
         m = _Model(p_e, 0.0, 8, 7)
         opt_hc = m.mean(evaluate_joint(opt_hc_words(p_e), hamming_decoder(), p_e))
         for seed in (int(s) for s in args.seeds.split(",")):
             t = time.process_time()
-            pi_s, pi_g, trace = anneal(p_e, seed, args.t0, args.t1, args.steps, args.damping)
+            pi_s, pi_g, trace = anneal(p_e, seed, args.t0, args.t1, args.steps, args.damping,
+                                       args.rule, (args.scale_guide, args.scale_scout),
+                                       args.damping_scout)  # fmt: skip
             decoder = pi_s.argmax(-1)
             # policy iteration from the annealed guide's argmax (value iteration, the fallback
             # for an improper start, converges slowly at p_e = 0.3)
