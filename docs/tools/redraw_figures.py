@@ -48,6 +48,9 @@ FIGURES = {
     "bw_affec_default.png": ("bw_affec", {
         "awgn_grid_world.csv": "awgn_grid_world_default.csv",
         "awgn_grid_world_m10.csv": "awgn_grid_world_m10_default.csv"}),
+    "bw_affec_default_learning.png": ("bw_affec", {
+        "awgn_grid_world.csv": "awgn_grid_world_default_learning.csv",
+        "awgn_grid_world_m10.csv": "awgn_grid_world_m10_default_learning.csv"}),
     "ch_coding_bler_bn_per_snr_default.png": ("ch_coding_bler_bn", {
         "ch_coding_bn01.csv": "ch_coding_bn01_per_snr_default.csv",
         "ch_coding_bn02.csv": "ch_coding_bn02_per_snr_default.csv"}),
