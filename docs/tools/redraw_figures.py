@@ -54,6 +54,9 @@ FIGURES = {
     "ch_coding_bler_bn_per_snr_default.png": ("ch_coding_bler_bn", {
         "ch_coding_bn01.csv": "ch_coding_bn01_per_snr_default.csv",
         "ch_coding_bn02.csv": "ch_coding_bn02_per_snr_default.csv"}),
+    "ch_coding_bler_bn_per_snr_5x_default.png": ("ch_coding_bler_bn", {
+        "ch_coding_bn01.csv": "ch_coding_bn01_per_snr_5x_default.csv",
+        "ch_coding_bn02.csv": "ch_coding_bn02_per_snr_5x_default.csv"}),
     "ch_coding_crossing_default.png": ("ch_coding_crossing", {
         "ch_coding_crossing.csv": "ch_coding_crossing_default.csv"}),
     "ch_coding_bler_bn_time_scales_default.png": ("ch_coding_bler_bn_time_scales", {
