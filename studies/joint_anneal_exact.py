@@ -22,6 +22,12 @@ the decoder's argmax, the guide's exact best response to it, then ``joint_descen
 local search as JOINT OPT) polishes it with ``--polish``; both are printed beside OPT (HC).
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/joint_anneal_exact.py --p-e 0.1,0.2 --seeds 0,1
+
+Which part of a recipe selects the code (2026-12-18): ``--rule epsilon`` moves each agent
+towards its epsilon-greedy response instead (epsilon from ``--t0`` to ``--t1``, the exact limit
+of the DQN recipes), ``--scale-guide`` / ``--scale-scout`` scale one agent's temperature (0: it
+best-responds while the other anneals) and ``--damping-scout`` gives the scout its own step
+(studies/README.md, "What selects the code").
 """
 
 from __future__ import annotations
