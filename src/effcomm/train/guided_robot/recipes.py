@@ -50,8 +50,9 @@ _FAST_DQN = DQNConfig(init_std=None, batch_size=256, double_q=True)
 #:   of the next full state, which it never sees when it acts). Measured at the `default`
 #:   budget with the 30K-episode warm-up (studies/README.md, "The opt-in CTDE recipe with
 #:   today's trainer"): 3.139 / 5.082 steps at p_e = 0.1 / 0.2, against 3.626 / 6.330 of
-#:   "warm-up" (seed 0); without the warm-up, as the columns train, 3.148 / 5.324 and 3.133 /
-#:   4.927 at seeds 0 and 1 (studies/README.md, "The learned versions").
+#:   "warm-up" (seed 0); without the warm-up, as the columns train, 3.148 / 5.324, 3.133 /
+#:   4.927 and 3.139 / 5.065 at seeds 0, 1 and 2 (studies/README.md, "The learned versions"
+#:   and "What selects the code").
 SCOUT_RECIPES = ("learning", "warm-up", "hamming", "ctde")
 #: the recipes whose scout waits for the fidelity's ``scout_delay_episodes``: "warm-up", and
 #: "hamming", whose scout never learns (the delay changes nothing there and keeps the config,
