@@ -15,11 +15,14 @@ valued exactly (no Monte Carlo; no t_max):
                    improvements and joint moves until none helps): the local optimum the
                    learned team sits in the basin of, with the moves its decoder uses
     moves used     distinct moves of the trained scout's decoder over the 128 words
+    alternating    (``--alternate``) joint_opt.joint_descent from the trained pair without joint
+                   moves: the guide's exact best response and the scout's improvement in turn
+                   until neither changes (coordinate descent; seconds)
 
 So "learned - guide BR" is what the guide leaves on the table for its partner, "learned - scout
 impr." what the scout does, and "descent" says whether the pair is near a good joint design.
 
-    OMP_NUM_THREADS=1 .venv/bin/python studies/joint_gap.py RUN [RUN ...] [--descent]
+    OMP_NUM_THREADS=1 .venv/bin/python studies/joint_gap.py RUN [RUN ...] [--descent] [--alternate]
 
 RUN: ``OUT/runs/bsc_grid_world/binary/default-s0/row2`` (p_e = 0.1), and so on.
 """
@@ -60,10 +63,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--descent", action="store_true", help="also the joint descent (minutes)")
+    ap.add_argument("--alternate", action="store_true",
+                    help="also alternating best responses, no joint moves")  # fmt: skip
     args = ap.parse_args()
     torch.set_num_threads(1)
-    print("| run | p_e | greedy (MC) | learned | guide BR | scout impr. | descent | moves used |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    alt_head = " alternating (moves) |" if args.alternate else ""
+    print("| run | p_e | greedy (MC) | learned | guide BR | scout impr. | descent | moves used |"
+          + alt_head)  # fmt: skip
+    print("|---|---:|---:|---:|---:|---:|---:|---:|" + ("---:|" if args.alternate else ""))
     for run in args.runs:
         t0 = time.perf_counter()
         policy, decoder, p_e, mc = tables(run)
@@ -79,9 +86,13 @@ def main() -> None:
         if args.descent:
             sol = joint_descent(decoder, p_e, policy=policy)
             desc = f"{sol.mean_steps:.3f} ({len(np.unique(sol.decoder))} moves)"
+        alt = ""
+        if args.alternate:
+            sol = joint_descent(decoder, p_e, policy=policy, joint_moves=False)
+            alt = f" {sol.mean_steps:.3f} ({len(np.unique(sol.decoder))}) |"
         name = "/".join(run.parts[-3:])
         print(f"| {name} | {p_e:g} | {mc:.3f} | {learned:.3f} | {guide_br:.3f} | {scout:.3f} | "
-              f"{desc} | {len(np.unique(decoder))} | ({time.perf_counter() - t0:.0f} s)",
+              f"{desc} | {len(np.unique(decoder))} |{alt} ({time.perf_counter() - t0:.0f} s)",
               flush=True)  # fmt: skip
 
 
