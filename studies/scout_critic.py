@@ -26,7 +26,7 @@ from __future__ import annotations
 from typing import Any
 
 import torch
-from studies.scout_mi import bsc_ensemble, ensemble_parser, member_cells
+from studies.scout_mi import bsc_ensemble, ensemble_parser, extra_scout_updates, member_cells
 from torch import Tensor
 
 from effcomm.agents.dqn import DQN
@@ -89,15 +89,7 @@ class CriticLearners(JointLearners):
 
     def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
         super().update(episodes, active)
-        c = self.c
-        scout_on = (episodes >= c.scout_delay_episodes) & c.train_scout
-        if active is not None:
-            scout_on &= active
-        for _ in range(self.scout_updates - 1):
-            if not bool(scout_on.any()):
-                return
-            s = self.sbuf.sample(c.scout.batch_size, self.gen)
-            self.update_scout(s, None if bool(scout_on.all()) else scout_on)
+        extra_scout_updates(self, episodes, active, self.scout_updates - 1)
 
     def update_scout(self, s: dict[str, Tensor], active: Tensor | None) -> None:
         table = self.obs_table

@@ -55,6 +55,22 @@ def mutual_information(q: Tensor, tau: float) -> Tensor:
     return h_mean - h_each
 
 
+def extra_scout_updates(
+    learners: JointLearners, episodes: Tensor, active: Tensor | None, n: int
+) -> None:
+    """``n`` more scout steps, each on a fresh minibatch, for the members whose scout learns
+    (``episodes: [K]``, ``active: [K]`` or None): the fast follower of ``--scout-updates``."""
+    c = learners.c
+    scout_on = (episodes >= c.scout_delay_episodes) & c.train_scout
+    if active is not None:
+        scout_on &= active
+    for _ in range(n):
+        if not bool(scout_on.any()):
+            return
+        s = learners.sbuf.sample(c.scout.batch_size, learners.gen)
+        learners.update_scout(s, None if bool(scout_on.all()) else scout_on)
+
+
 class ListeningLearners(JointLearners):
     """JointLearners whose scout loss has the ``- w I(y; move)`` term (module docstring)."""
 
@@ -66,15 +82,7 @@ class ListeningLearners(JointLearners):
 
     def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
         super().update(episodes, active)
-        c = self.c
-        scout_on = (episodes >= c.scout_delay_episodes) & c.train_scout
-        if active is not None:
-            scout_on &= active
-        for _ in range(self.scout_updates - 1):
-            if not bool(scout_on.any()):
-                return
-            s = self.sbuf.sample(c.scout.batch_size, self.gen)
-            self.update_scout(s, None if bool(scout_on.all()) else scout_on)
+        extra_scout_updates(self, episodes, active, self.scout_updates - 1)
 
     def anneal(self, budget_used: float) -> None:
         super().anneal(budget_used)
