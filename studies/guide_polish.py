@@ -11,15 +11,19 @@ budget from its trained weights (a fresh replay and Adam state; its epsilon held
 of joint training would take back; such a phase changes what is frozen, so under the fidelity
 rule it could only be an opt-in column. Each polished point is saved as ``OUT/<name>``, and
 the team after phase ``i`` as ``OUT/<name>-phase<i>``, for `studies/joint_gap.py`.
-``--rounds R`` repeats R times: a guide phase as above, then a scout phase of
-``--scout-share`` of the budget (the guide frozen and greedy, the scout on the CTDE target of
-the frozen guide, its epsilon ``--epsilon``): the learned form of the exact alternation
-(`joint_opt.joint_descent` without joint moves) that comes within 1-3% of HAMMING (HC) from
-the learned fast-scout teams (studies/README.md, "From a learned team to a better one").
+``--rounds R`` adds R rounds after that guide phase, each a scout phase of ``--scout-share``
+of the budget (the guide frozen and greedy, the scout on the CTDE target of the frozen guide,
+its epsilon ``--epsilon``) and a guide phase; ``--start scout`` leaves the first guide phase
+out, to go on from a polished team. It is the learned form of the exact alternation
+(`joint_opt.joint_descent` without joint moves) that ends 0-3% above HAMMING (HC) at p_e = 0.2
+from the learned fast-scout teams (studies/README.md, "From a learned team to a better one").
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/guide_polish.py RUN [RUN ...] --out OUT [--share 0.2]
     OMP_NUM_THREADS=1 .venv/bin/python studies/guide_polish.py RUN --out OUT --rounds 2 \
         --scout-share 0.1
+    # R more rounds from a polished team OUT/<name>-phase<i> (a guide phase last):
+    OMP_NUM_THREADS=1 .venv/bin/python studies/guide_polish.py OUT/<name>-phase<i> --out OUT2 \
+        --rounds R --start scout
 """
 
 from __future__ import annotations
@@ -83,6 +87,8 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=0,
                     help="then this many rounds of a guide phase and a scout phase")  # fmt: skip
     ap.add_argument("--scout-share", type=float, default=0.1, help="share of a scout phase")
+    ap.add_argument("--start", choices=("guide", "scout"), default="guide",
+                    help="scout: no first guide phase (to go on from a polished team)")  # fmt: skip
     ap.add_argument("--updates-per-step", type=float, default=None,
                     help="gradient steps per vector step (default: the team's)")  # fmt: skip
     args = ap.parse_args()
@@ -93,8 +99,9 @@ def main() -> None:
             )
     if not 0.0 <= args.epsilon <= 1.0:
         raise SystemExit(f"--epsilon must be in [0, 1], got {args.epsilon}")
-    if args.rounds < 0:
-        raise SystemExit(f"--rounds must be >= 0, got {args.rounds}")
+    if args.rounds < (1 if args.start == "scout" else 0):
+        raise SystemExit(f"--rounds must be >= {int(args.start == 'scout')} with --start "
+                         f"{args.start}, got {args.rounds}")  # fmt: skip
     torch.set_num_threads(1)
     for run in args.runs:
         t0 = time.perf_counter()
@@ -104,10 +111,8 @@ def main() -> None:
             raise SystemExit(f"{run}: not a BINARY joint run")
         name = "_".join(run.parts[-2:])
         cells = [f"before {float(loaded.result['mean_steps']):.3f}"]
-        plan = [("guide", args.share)] + [
-            ("scout", args.scout_share),
-            ("guide", args.share),
-        ] * args.rounds
+        rounds = [("scout", args.scout_share), ("guide", args.share)] * args.rounds
+        plan = rounds if args.start == "scout" else [("guide", args.share), *rounds]
         for i, (learn, share) in enumerate(plan):
             team = phase(team, learn, share, args.epsilon, f"{i}", args.updates_per_step)
             st = episode_lengths(team.make_env(5000, seed=123), team.act)
