@@ -83,7 +83,7 @@ def main() -> None:
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--share", type=float, default=0.2, help="share of the env-step budget")
-    ap.add_argument("--epsilon", type=float, default=0.05, help="the guide's epsilon")
+    ap.add_argument("--epsilon", type=float, default=0.05, help="the learning agent's epsilon")
     ap.add_argument("--rounds", type=int, default=0,
                     help="then this many rounds of a guide phase and a scout phase")  # fmt: skip
     ap.add_argument("--scout-share", type=float, default=0.1, help="share of a scout phase")
