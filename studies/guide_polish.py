@@ -17,6 +17,8 @@ its epsilon ``--epsilon``) and a guide phase; ``--start scout`` leaves the first
 out, to go on from a polished team. It is the learned form of the exact alternation
 (`joint_opt.joint_descent` without joint moves) that ends 0-3% above HAMMING (HC) at p_e = 0.2
 from the learned fast-scout teams (studies/README.md, "From a learned team to a better one").
+Its phases are those of the opt-in column `BINARY (CTDE, FAST SCOUT, ALTERNATING)`
+(`JointConfig.alternation_rounds`), which runs them inside its checkpointed training.
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/guide_polish.py RUN [RUN ...] --out OUT [--share 0.2]
     OMP_NUM_THREADS=1 .venv/bin/python studies/guide_polish.py RUN --out OUT --rounds 2 \
@@ -34,23 +36,13 @@ from dataclasses import replace
 from pathlib import Path
 
 import torch
-from torch import Tensor
 
-from effcomm.agents.exploration import EpsilonSchedule
 from effcomm.evaluation import episode_lengths
-from effcomm.seeding import sub_seed
-from effcomm.train.guided_robot.joint import JointLearners
+from effcomm.train.guided_robot.alternation import phase_config
+from effcomm.train.guided_robot.joint import phase_learners
 from effcomm.train.guided_robot.loop import run_training
 from effcomm.train.guided_robot.run_folder import load_trained, save_joint
 from effcomm.train.guided_robot.trained import TrainedJoint
-
-
-class ScoutPhase(JointLearners):
-    """JointLearners whose guide is frozen: each update is the scout's alone."""
-
-    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
-        s = self.sbuf.sample(self.c.scout.batch_size, self.gen)
-        self.update_scout(s, active)
 
 
 def phase(agent: TrainedJoint, learn: str, share: float, epsilon: float, tag: str,
@@ -58,23 +50,14 @@ def phase(agent: TrainedJoint, learn: str, share: float, epsilon: float, tag: st
     """``agent`` trained on for ``share`` of its env-step budget, only its guide (``learn =
     "guide"``: the scout frozen and greedy) or only its scout (``"scout"``: the guide frozen and
     greedy, the scout on the CTDE target); a fresh replay and Adam state; ``updates_per_step``
-    (None: the team's) sets the update-to-data ratio."""
+    (None: the team's) sets the update-to-data ratio. The phase of the opt-in column's trainer
+    (:mod:`effcomm.train.guided_robot.alternation`), seeded by ``tag``."""
     c = agent.config
     if c.env_steps is None:
         raise SystemExit("the team's config has no env-step budget to take a share of")
-    eps, greedy = EpsilonSchedule(epsilon, epsilon, 1.0), EpsilonSchedule(0.0, 0.0, 1.0)
-    guide_phase = learn == "guide"
-    cfg = replace(c, train_scout=not guide_phase, scout_target="guide",
-                  epsilon=eps if guide_phase else greedy,
-                  scout_epsilon=greedy if guide_phase else eps,
-                  env_steps=max(1, int(share * c.env_steps)),
-                  scout_delay_episodes=0, noise_curriculum=0.0,
+    cfg = replace(phase_config(replace(c, alternation_epsilon=epsilon), learn, share),
                   updates_per_step=updates_per_step or c.updates_per_step)  # fmt: skip
-    gen = torch.Generator().manual_seed(sub_seed(cfg.seed, "polish", tag))
-    learners = JointLearners(cfg, gen) if guide_phase else ScoutPhase(cfg, gen)
-    for net, trained in ((learners.guide, agent.guide), (learners.scout, agent.scout)):
-        net.q.load_state_dict(trained.state_dict())
-        net.q_target.load_state_dict(trained.state_dict())
+    learners, gen = phase_learners(cfg, learn, agent.state(), int(tag))
     return replace(run_training(cfg, learners, gen), config=c)  # the next share from c's budget
 
 

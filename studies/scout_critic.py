@@ -23,10 +23,11 @@ scout learns from, so under the fidelity rule it could only be an opt-in column.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import torch
-from studies.scout_mi import bsc_ensemble, ensemble_parser, extra_scout_updates, member_cells
+from studies.scout_mi import bsc_ensemble, ensemble_parser, member_cells
 from torch import Tensor
 
 from effcomm.agents.dqn import DQN
@@ -60,7 +61,7 @@ class CriticLearners(JointLearners):
     every move (module docstring). ``blend`` in [0, 1] mixes in the sampled CTDE loss of the tried
     move (0: all-action only)."""
 
-    def __init__(self, c, gen, blend: float = 0.0, scout_updates: int = 1) -> None:  # fmt: skip
+    def __init__(self, c, gen, blend: float = 0.0) -> None:
         super().__init__(c, gen)
         if not self.central:
             raise SystemExit("the critic recipe needs --scout-recipe ctde (the centralised target)")
@@ -77,7 +78,7 @@ class CriticLearners(JointLearners):
         )  # fmt: skip
         moves = GuidedRobotVecEnv.num_moves
         self.critic = DQN(2 * c.L * c.L, moves, c.scout, K, gen)
-        self.blend, self.scout_updates = blend, scout_updates
+        self.blend = blend
         self.step_state: Tensor | None = None
 
     def optimizers(self) -> list[tuple[torch.optim.Optimizer, float]]:
@@ -86,10 +87,6 @@ class CriticLearners(JointLearners):
     def step(self, eps: Tensor, episodes: Tensor) -> Tensor:
         self.step_state = torch.stack([pair_ids(e) for e in self.envs])  # [K, N], as the base
         return super().step(eps, episodes)
-
-    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
-        super().update(episodes, active)
-        extra_scout_updates(self, episodes, active, self.scout_updates - 1)
 
     def update_scout(self, s: dict[str, Tensor], active: Tensor | None) -> None:
         table = self.obs_table
@@ -122,7 +119,8 @@ def main() -> None:
     if args.scout_updates < 1:
         raise SystemExit(f"--scout-updates must be >= 1, got {args.scout_updates}")
     points, cfg, gen = bsc_ensemble(args)
-    learners = CriticLearners(cfg, gen, args.blend, args.scout_updates)
+    cfg = replace(cfg, scout_updates=args.scout_updates)
+    learners = CriticLearners(cfg, gen, args.blend)
     tj = run_training(cfg, learners, gen)
     cells = member_cells(tj, points, args.save)
     print(f"critic blend {args.blend} scout-updates {args.scout_updates} {args.fidelity} "

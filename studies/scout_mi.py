@@ -18,7 +18,8 @@ lowers ``w`` linearly to 0 over the first share ``F`` of the budget (simulated-a
 a full vocabulary early, the return alone late); 0 keeps ``w`` fixed. ``--scout-updates N``
 (2026-12-18) gives the scout N steps, each on a fresh minibatch, per guide step: a fast follower
 (two time scales), whose decoder is near a best response to the guide's current code, so that
-the guide's words are valued after the scout's response.
+the guide's words are valued after the scout's response (``JointConfig.scout_updates``, which
+the opt-in column `BINARY (CTDE, FAST SCOUT, ALTERNATING)` trains with).
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/scout_mi.py --fidelity default --p-e 0.1,0.2 --w 1
     OMP_NUM_THREADS=1 .venv/bin/python studies/scout_mi.py --fidelity default --p-e 0.1,0.2 \
@@ -28,6 +29,7 @@ the guide's words are valued after the scout's response.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -55,34 +57,12 @@ def mutual_information(q: Tensor, tau: float) -> Tensor:
     return h_mean - h_each
 
 
-def extra_scout_updates(
-    learners: JointLearners, episodes: Tensor, active: Tensor | None, n: int
-) -> None:
-    """``n`` more scout steps, each on a fresh minibatch, for the members whose scout learns
-    (``episodes: [K]``, ``active: [K]`` or None): the fast follower of ``--scout-updates``."""
-    c = learners.c
-    scout_on = (episodes >= c.scout_delay_episodes) & c.train_scout
-    if active is not None:
-        scout_on &= active
-    for _ in range(n):
-        if not bool(scout_on.any()):
-            return
-        s = learners.sbuf.sample(c.scout.batch_size, learners.gen)
-        learners.update_scout(s, None if bool(scout_on.all()) else scout_on)
-
-
 class ListeningLearners(JointLearners):
     """JointLearners whose scout loss has the ``- w I(y; move)`` term (module docstring)."""
 
-    def __init__(self, c, gen, w: float, tau: float, anneal: float = 0.0,
-                 scout_updates: int = 1) -> None:  # fmt: skip
+    def __init__(self, c, gen, w: float, tau: float, anneal: float = 0.0) -> None:
         super().__init__(c, gen)
         self.w0, self.w, self.tau, self.span = w, w, tau, anneal
-        self.scout_updates = scout_updates
-
-    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
-        super().update(episodes, active)
-        extra_scout_updates(self, episodes, active, self.scout_updates - 1)
 
     def anneal(self, budget_used: float) -> None:
         super().anneal(budget_used)
@@ -166,7 +146,8 @@ def main() -> None:
     if not 0.0 <= args.anneal <= 1.0:
         raise SystemExit(f"--anneal must be in [0, 1], got {args.anneal}")
     points, cfg, gen = bsc_ensemble(args)
-    learners = ListeningLearners(cfg, gen, args.w, args.tau, args.anneal, args.scout_updates)
+    cfg = replace(cfg, scout_updates=args.scout_updates)
+    learners = ListeningLearners(cfg, gen, args.w, args.tau, args.anneal)
     tj = run_training(cfg, learners, gen)
     cells = member_cells(tj, points, args.save)
     print(f"w {args.w} tau {args.tau} anneal {args.anneal} {args.scout_recipe} "

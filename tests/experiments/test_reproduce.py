@@ -118,6 +118,32 @@ def test_trained_grid_columns_run_save_and_reload(tmp_path, tiny_grid_budget, ca
     assert "sent" in capsys.readouterr().out
 
 
+@pytest.mark.slow
+def test_the_alternating_column_runs_its_phases_and_its_run_folders_say_so(
+    tmp_path, tiny_grid_budget
+):
+    """Plumbing of BINARY (CTDE, FAST SCOUT, ALTERNATING) (its phases are tested in
+    tests/train/test_alternation.py): every row evaluated, each row's config.json records the
+    recipe, the metrics log goes through the 9 phases, and no checkpoint is left."""
+    import csv
+
+    from effcomm.train.guided_robot import load_trained
+
+    col = "BINARY (CTDE, FAST SCOUT, ALTERNATING)"
+    res = reproduce("bsc_grid_world", tmp_path, columns=[col], csvs=["bsc_grid_world.csv"],
+                    progress=False)  # fmt: skip
+    assert res.computed == 1 and not res.failures
+    _, _, table = read_table(tmp_path / "Data" / "bsc_grid_world.csv")
+    assert all(1 <= v <= 200 for v in table[col])
+    base = tmp_path / "runs" / "bsc_grid_world" / "binary_ctde_fast_scout_alternating" / "quick-s0"
+    cfg = load_trained(base / "row3").agent.config
+    assert (cfg.scout_updates, cfg.alternation_rounds, cfg.scout_target) == (4, 4, "guide")
+    with (base / "metrics.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert sorted({int(float(r["phase"])) for r in rows}) == list(range(10))
+    assert not (base / "train_state.pt").exists()
+
+
 def test_mdp_convergence_curve(tmp_path, tiny_grid_budget):
     reproduce("mdp_convergence", tmp_path, columns=["BPSK BSC"], progress=False)
     x_name, xs, table = read_table(tmp_path / "Data" / "conv_mdp.csv")
@@ -188,8 +214,9 @@ def test_a_default_selection_notes_the_opt_in_columns_it_leaves_out():
     assert notes["bsc_grid_world"] == [
         "bsc_grid_world: opt-in columns not computed (name them in --columns): "
         "BINARY (HAMMING SCOUT), BINARY (SCOUT WARM-UP), BINARY (CTDE), BINARY (CTDE, NOISE "
-        "CURRICULUM), BINARY_NOISY (HAMMING SCOUT), BINARY_NOISY (SCOUT WARM-UP), "
-        "BINARY_NOISY (CTDE), BINARY_NOISY (CTDE, NOISE CURRICULUM)"
+        "CURRICULUM), BINARY (CTDE, FAST SCOUT, ALTERNATING), BINARY_NOISY (HAMMING SCOUT), "
+        "BINARY_NOISY (SCOUT WARM-UP), BINARY_NOISY (CTDE), BINARY_NOISY (CTDE, NOISE "
+        "CURRICULUM), BINARY_NOISY (CTDE, FAST SCOUT, ALTERNATING)"
     ]
 
 

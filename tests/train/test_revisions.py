@@ -126,20 +126,27 @@ def test_the_key_holds_the_revision_not_the_config(monkeypatch):
 
 
 def test_the_ctde_columns_vary_only_the_scout_s_target_and_the_training_channel():
-    """BINARY (CTDE) is BINARY with a centrally trained scout, and BINARY (CTDE, NOISE
-    CURRICULUM) adds the curriculum over half the budget: the same seed, nothing else."""
+    """BINARY (CTDE) is BINARY with a centrally trained scout, BINARY (CTDE, NOISE
+    CURRICULUM) adds the curriculum over half the budget, and BINARY (CTDE, FAST SCOUT,
+    ALTERNATING) four scout steps per guide step and four rounds of alternating phases: the
+    same seed, nothing else."""
     csv = REGISTRY["bsc_grid_world"].csvs[0]
     cols = {c.name: c for c in csv.columns}
     quick = FIDELITIES["quick"]
     cfg = {n: grid_columns.joint_config(columns.make_tasks(csv, cols[n], 0, quick, "cpu")[0])
            for n in ("BINARY", "BINARY (CTDE)", "BINARY (CTDE, NOISE CURRICULUM)",
-                     "BINARY_NOISY", "BINARY_NOISY (CTDE)")}  # fmt: skip
+                     "BINARY (CTDE, FAST SCOUT, ALTERNATING)", "BINARY_NOISY",
+                     "BINARY_NOISY (CTDE)")}  # fmt: skip
     paper = cfg["BINARY"]
     assert (paper.scout_target, paper.noise_curriculum) == ("own", 0.0)
     assert cfg["BINARY (CTDE)"] == dataclasses.replace(paper, scout_target="guide")
     assert cfg["BINARY (CTDE, NOISE CURRICULUM)"] == dataclasses.replace(
         paper, scout_target="guide", noise_curriculum=0.5
     )
+    assert cfg["BINARY (CTDE, FAST SCOUT, ALTERNATING)"] == dataclasses.replace(
+        paper, scout_target="guide", scout_updates=4, alternation_rounds=4
+    )
+    assert (paper.scout_updates, paper.alternation_rounds) == (1, 0)
     assert cfg["BINARY_NOISY (CTDE)"] == dataclasses.replace(cfg["BINARY_NOISY"],
                                                              scout_target="guide")  # fmt: skip
     assert all(cols[n].opt_in for n in cfg if "CTDE" in n)

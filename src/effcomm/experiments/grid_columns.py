@@ -92,6 +92,8 @@ def joint_config(task: Task) -> gr.JointConfig:
         real_recipe=kind.real_recipe,
         scout_recipe=kind.scout_recipe,
         noise_curriculum=kind.noise_curriculum,
+        scout_updates=kind.scout_updates,
+        alternation_rounds=kind.alternation_rounds,
     )
 
 

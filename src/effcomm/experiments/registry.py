@@ -144,6 +144,7 @@ _JOINT_REAL = "Joint learning and communication (Real, $M=7$)"
 _HAMMING_SCOUT = ": fixed Hamming scout"
 _CTDE = ": centrally trained scout"
 _CURRICULUM = ", noise curriculum"
+_ALTERNATING = ": centrally trained fast scout, alternating phases"
 _WARM_UP = ": scout warm-up"
 _JOINT_REAL_MAX = f"{_JOINT_REAL}: max target, 256-256 critic{_HAMMING_SCOUT}"
 _SEP = "Separate learning and communication / {}"
@@ -168,13 +169,18 @@ class JointKind(NamedTuple):
     scout_recipe: str
     #: ``JointConfig.noise_curriculum`` (0: the paper's fixed channel).
     noise_curriculum: float = 0.0
+    #: ``JointConfig.scout_updates`` (1: the paper's one scout step per guide step).
+    scout_updates: int = 1
+    #: ``JointConfig.alternation_rounds`` (0: no alternating phases, the paper).
+    alternation_rounds: int = 0
 
 
 #: column kind -> :class:`JointKind` of the joint-learning columns. The paper's (BINARY, REAL)
 #: train both agents as the paper does; the others are opt-in, beyond the paper
 #: (docs/design.md): the ``_WU`` kinds freeze the scout for a warm-up, the ``_HS`` kinds and
 #: REAL_MAX keep the scout a fixed Hamming decoder, and the ``_CTDE`` kinds train the scout
-#: centrally, one of them on a noise curriculum.
+#: centrally, one of them on a noise curriculum, one with a fast scout (four scout steps per
+#: guide step) and then alternating guide-only and scout-only phases.
 JOINT_KINDS: dict[str, JointKind] = {
     "BINARY": JointKind("binary", "paper-ddpg", "learning"),
     "REAL": JointKind("real", "paper-ddpg", "learning"),
@@ -186,6 +192,11 @@ JOINT_KINDS: dict[str, JointKind] = {
     "BINARY_CTDE": JointKind("binary", "paper-ddpg", "ctde"),
     # the curriculum's half of the budget, as measured (studies/joint_schedules.py curr0.5)
     "BINARY_CTDE_CURR": JointKind("binary", "paper-ddpg", "ctde", noise_curriculum=0.5),
+    # as measured (studies/README.md, "From a learned team to a better one"): 9 phases on
+    # 140% more env steps
+    "BINARY_CTDE_FAST_ALT": JointKind(
+        "binary", "paper-ddpg", "ctde", scout_updates=4, alternation_rounds=4
+    ),
 }
 
 
@@ -206,12 +217,17 @@ def _warm_up(col: ColumnSpec) -> ColumnSpec:
                    seed_name=col.name)  # fmt: skip
 
 
-def _ctde(col: ColumnSpec, curriculum: bool) -> ColumnSpec:
+def _ctde(col: ColumnSpec, variant: str = "") -> ColumnSpec:
     """An opt-in centrally trained scout's column of the paper's BINARY column ``col``:
-    ``NAME (CTDE)``, or ``NAME (CTDE, NOISE CURRICULUM)``; seeded as ``col``."""
+    ``NAME (CTDE)``, ``NAME (CTDE, NOISE CURRICULUM)`` (``variant="curriculum"``) or
+    ``NAME (CTDE, FAST SCOUT, ALTERNATING)`` (``"alternating"``); seeded as ``col``."""
     what, kind, label = ("CTDE", "_CTDE", _CTDE)
-    if curriculum:
+    if variant == "curriculum":
         what, kind, label = f"{what}, NOISE CURRICULUM", f"{kind}_CURR", label + _CURRICULUM
+    elif variant == "alternating":
+        what, kind, label = f"{what}, FAST SCOUT, ALTERNATING", f"{kind}_FAST_ALT", _ALTERNATING
+    elif variant:
+        raise ValueError(f"variant must be '', 'curriculum' or 'alternating', got {variant!r}")
     return replace(col, name=f"{col.name} ({what})", kind=col.kind + kind,
                    label=col.label + label, extra=True, opt_in=True,
                    seed_name=col.name)  # fmt: skip
@@ -230,7 +246,7 @@ def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
     if warm_up:
         cols += map(_warm_up, paper)
     if ctde:
-        cols += [_ctde(paper[0], curriculum=False), _ctde(paper[0], curriculum=True)]
+        cols += [_ctde(paper[0]), _ctde(paper[0], "curriculum"), _ctde(paper[0], "alternating")]
     if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time, a task per SNR
         cols.append(ColumnSpec("REAL (MAX TARGET, HAMMING SCOUT)", "REAL_MAX", _JOINT_REAL_MAX,
                                delta=delta, extra=True, opt_in=True, split_rows=True,

@@ -10,6 +10,8 @@ Modules, in the order the data flows:
 - :mod:`.observations`: what the agents observe, as the trainers store it;
 - :mod:`.loop`: the training loop both trainers share (schedule, updates, checkpoints);
 - :mod:`.joint` and :mod:`.noiseless`: the two trainers' agents;
+- :mod:`.alternation`: the phases of alternating best responses after a joint team's training
+  (``JointConfig.alternation_rounds``, an opt-in column's recipe);
 - :mod:`.trained`: the trained agents (:class:`TrainedJoint`, :class:`TrainedNoiseless`);
 - :mod:`.run_folder`: a trained run on disk (save, load, evaluate, play).
 """

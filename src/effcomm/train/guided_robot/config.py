@@ -162,10 +162,39 @@ class JointConfig(TrainingSchedule):
     #: learn on, so it is an opt-in column's recipe (``BINARY (CTDE, NOISE CURRICULUM)``), never
     #: the paper's.
     noise_curriculum: float = 0.0
+    #: the scout's gradient steps per update of the guide, each on its own minibatch (1: the
+    #: paper). More makes the scout a fast follower that keeps up with the guide's code
+    #: (studies/README.md, "What selects the code"); an opt-in column's recipe.
+    scout_updates: int = 1
+    #: alternating best responses after the budget (0: none, the paper): a guide phase, then
+    #: this many rounds of a scout phase and a guide phase (:mod:`.alternation`). In a guide
+    #: phase the scout is frozen and greedy and the guide learns for
+    #: ``alternation_guide_share`` of the budget; in a scout phase the guide is frozen and
+    #: greedy and the scout learns, on the frozen guide's value (CTDE), for
+    #: ``alternation_scout_share``; the learning agent's epsilon is ``alternation_epsilon``.
+    #: It changes what is frozen, so it is an opt-in column's recipe, never the paper's.
+    alternation_rounds: int = 0
+    alternation_guide_share: float = 0.2
+    alternation_scout_share: float = 0.1
+    alternation_epsilon: float = 0.05
 
     def __post_init__(self) -> None:
         super().__post_init__()
         check_int("scout_delay_episodes", self.scout_delay_episodes, 0)
+        check_int("scout_updates", self.scout_updates, 1)
+        check_int("alternation_rounds", self.alternation_rounds, 0)
+        for name in ("alternation_guide_share", "alternation_scout_share"):
+            if not 0.0 < getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in (0, 1], got {getattr(self, name)!r}")
+        if not 0.0 <= self.alternation_epsilon <= 1.0:
+            raise ValueError(
+                f"alternation_epsilon must be in [0, 1], got {self.alternation_epsilon!r}"
+            )
+        if self.alternation_rounds and (self.guide != "binary" or not self.train_scout):
+            raise ValueError(
+                "alternation_rounds > 0 needs guide='binary' and train_scout=True, got "
+                f"guide={self.guide!r}, train_scout={self.train_scout!r}"
+            )
         if not 0.0 <= self.noise_curriculum <= 1.0:
             raise ValueError(f"noise_curriculum must be in [0, 1], got {self.noise_curriculum!r}")
         if self.noise_curriculum > 0 and any(c.kind not in ("bsc", "awgn") for c in self.channels):
@@ -260,6 +289,17 @@ _NESTED = {
 }
 
 
+#: fields added after JOINT_REVISION 3, left out of the dict at their neutral default: the
+#: dict's hash tags a run's checkpoint, so runs in progress resume across the change.
+_LATER_FIELDS: dict[str, Any] = {
+    "scout_updates": 1,
+    "alternation_rounds": 0,
+    "alternation_guide_share": 0.2,
+    "alternation_scout_share": 0.1,
+    "alternation_epsilon": 0.05,
+}
+
+
 def _tuples(v: Any) -> Any:
     return tuple(_tuples(x) for x in v) if isinstance(v, list) else v
 
@@ -268,6 +308,9 @@ def config_to_dict(config: JointConfig | NoiselessConfig) -> dict[str, Any]:
     """JSON-ready dict: every field, ``"type"``, and each channel by
     :meth:`~effcomm.channels.ChannelSpec.to_dict`."""
     d = asdict(config)
+    for name, neutral in _LATER_FIELDS.items():
+        if name in d and d[name] == neutral:
+            del d[name]
     d["type"] = type(config).__name__
     if isinstance(config, JointConfig):
         d["channels"] = [ch.to_dict() for ch in config.channels]

@@ -42,6 +42,7 @@ from effcomm.codes.initial_codes import (
 from effcomm.envs.guided_robot import GuidedRobotVecEnv, message_index_to_symbols
 from effcomm.runs import Checkpointer, MetricsLog, capture_state, restore_state
 from effcomm.seeding import sub_seed
+from effcomm.train.guided_robot.alternation import train_alternating
 from effcomm.train.guided_robot.config import JointConfig
 from effcomm.train.guided_robot.loop import History, run_training
 from effcomm.train.guided_robot.observations import (
@@ -52,7 +53,7 @@ from effcomm.train.guided_robot.observations import (
 )
 from effcomm.train.guided_robot.trained import TrainedJoint
 
-__all__ = ["train_joint"]
+__all__ = ["JointLearners", "ScoutPhaseLearners", "phase_learners", "train_joint"]
 
 
 def _fit_initial_code(
@@ -222,10 +223,11 @@ class JointLearners:
         scout_on = (episodes >= c.scout_delay_episodes) & c.train_scout  # [K], per member
         if active is not None:
             scout_on &= active
-        if not bool(scout_on.any()):
-            return
-        s = self.sbuf.sample(c.scout.batch_size, gen)
-        self.update_scout(s, None if bool(scout_on.all()) else scout_on)
+        for _ in range(c.scout_updates):  # each on a fresh minibatch (a fast follower if > 1)
+            if not bool(scout_on.any()):
+                return
+            s = self.sbuf.sample(c.scout.batch_size, gen)
+            self.update_scout(s, None if bool(scout_on.all()) else scout_on)
 
     def update_scout(self, s: dict[str, Tensor], active: Tensor | None) -> None:
         """One scout step on its minibatch ``s`` (``[K, B, ...]`` each); ``active``: ``[K]`` bool
@@ -266,6 +268,29 @@ class JointLearners:
                             seconds, env_steps, updates)  # fmt: skip
 
 
+class ScoutPhaseLearners(JointLearners):
+    """:class:`JointLearners` whose guide is frozen: each update is the scout's alone (a scout
+    phase of :mod:`.alternation`)."""
+
+    def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
+        s = self.sbuf.sample(self.c.scout.batch_size, self.gen)
+        self.update_scout(s, active)
+
+
+def phase_learners(
+    c: JointConfig, learn: str, team: dict[str, Any], index: int
+) -> tuple[JointLearners, torch.Generator]:
+    """The learners of alternation phase ``index`` (config ``c``, ``learn`` "guide" or
+    "scout"), both online and target networks set to ``team``'s ``{"guide", "scout"}`` state
+    dicts: :data:`~effcomm.train.guided_robot.alternation.PhaseFactory`."""
+    gen = torch.Generator().manual_seed(sub_seed(c.seed, "polish", f"{index}"))
+    learners = JointLearners(c, gen) if learn == "guide" else ScoutPhaseLearners(c, gen)
+    for net, sd in ((learners.guide, team["guide"]), (learners.scout, team["scout"])):
+        net.q.load_state_dict(sd)
+        net.q_target.load_state_dict(sd)
+    return learners, gen
+
+
 def train_joint(
     config: JointConfig,
     progress: Any = None,
@@ -281,7 +306,12 @@ def train_joint(
         metrics: as ``run_training``.
 
     Returns:
-        :class:`TrainedJoint` with the online networks.
+        :class:`TrainedJoint` with the online networks (after the alternation phases of
+        :mod:`.alternation` when ``config.alternation_rounds > 0``).
     """
     gen = torch.Generator().manual_seed(sub_seed(config.seed, "agents"))
-    return run_training(config, JointLearners(config, gen), gen, progress, checkpoint, metrics)
+    learners = JointLearners(config, gen)
+    if config.alternation_rounds:
+        return train_alternating(config, learners, gen, phase_learners, progress, checkpoint,
+                                 metrics)  # fmt: skip
+    return run_training(config, learners, gen, progress, checkpoint, metrics)
