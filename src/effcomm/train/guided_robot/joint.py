@@ -283,6 +283,7 @@ def phase_learners(
     """The learners of alternation phase ``index`` (config ``c``, ``learn`` "guide" or
     "scout"), both online and target networks set to ``team``'s ``{"guide", "scout"}`` state
     dicts: :data:`~effcomm.train.guided_robot.alternation.PhaseFactory`."""
+    # the stream of studies/guide_polish.py, so that the study's phases stay those it measured
     gen = torch.Generator().manual_seed(sub_seed(c.seed, "polish", f"{index}"))
     learners = JointLearners(c, gen) if learn == "guide" else ScoutPhaseLearners(c, gen)
     for net, sd in ((learners.guide, team["guide"]), (learners.scout, team["scout"])):
