@@ -289,15 +289,15 @@ _NESTED = {
 }
 
 
-#: fields added after JOINT_REVISION 3, left out of the dict at their neutral default: the
-#: dict's hash tags a run's checkpoint, so runs in progress resume across the change.
-_LATER_FIELDS: dict[str, Any] = {
-    "scout_updates": 1,
-    "alternation_rounds": 0,
-    "alternation_guide_share": 0.2,
-    "alternation_scout_share": 0.1,
-    "alternation_epsilon": 0.05,
-}
+#: JointConfig fields added after JOINT_REVISION 3, left out of the dict at their (neutral)
+#: default: the dict's hash tags a run's checkpoint, so runs in progress resume across the change.
+_LATER_FIELDS = (
+    "scout_updates",
+    "alternation_rounds",
+    "alternation_guide_share",
+    "alternation_scout_share",
+    "alternation_epsilon",
+)
 
 
 def _tuples(v: Any) -> Any:
@@ -305,12 +305,14 @@ def _tuples(v: Any) -> Any:
 
 
 def config_to_dict(config: JointConfig | NoiselessConfig) -> dict[str, Any]:
-    """JSON-ready dict: every field, ``"type"``, and each channel by
-    :meth:`~effcomm.channels.ChannelSpec.to_dict`."""
+    """JSON-ready dict: every field (but those of ``_LATER_FIELDS`` at their default),
+    ``"type"``, and each channel by :meth:`~effcomm.channels.ChannelSpec.to_dict`."""
     d = asdict(config)
-    for name, neutral in _LATER_FIELDS.items():
-        if name in d and d[name] == neutral:
-            del d[name]
+    if isinstance(config, JointConfig):
+        defaults = {f.name: f.default for f in fields(JointConfig)}
+        for name in _LATER_FIELDS:
+            if d[name] == defaults[name]:
+                del d[name]
     d["type"] = type(config).__name__
     if isinstance(config, JointConfig):
         d["channels"] = [ch.to_dict() for ch in config.channels]
