@@ -74,12 +74,12 @@ def _table_mean(table: torch.Tensor, seed: int = 7) -> float:
 
 @pytest.fixture(scope="module")
 def noiseless():
-    return train_noiseless_dqn(_small_noiseless())  # about 40 s on one core
+    return train_noiseless_dqn(_small_noiseless())  # 38 s on one idle core (2026-12-18)
 
 
 @pytest.fixture(scope="module")
 def joint():
-    # L = 3 keeps this at about 30 s on one idle core (both agents learning); see
+    # L = 3 keeps this at 53 s on one idle core (both agents learning, 2026-12-18); see
     # test_joint_binary_noiseless_channel_near_lb.
     return train_joint(_small_joint(L=3, episodes=30_000, scout_delay_episodes=3_000))
 
