@@ -35,9 +35,11 @@ def test_make_test_runs_the_slow_tests_too():
     recipes = {
         name: body for name, body in re.findall(r"^([\w-]+):[^\n]*\n((?:\t[^\n]*\n)+)", make, re.M)
     }
-    pytest_lines = [ln.strip() for ln in recipes["test"].splitlines() if "pytest" in ln]
-    assert pytest_lines == ["$(BIN)/pytest -q"]
-    assert '-m "not slow"' in recipes["test-fast"]
+    (pytest_cmd,) = re.findall(r"^PYTEST :?= (.*)$", make, re.M)
+    assert "$(BIN)/pytest" in pytest_cmd and "-m" not in pytest_cmd.split()
+    pytest_lines = [ln.strip() for ln in recipes["test"].splitlines() if "PYTEST" in ln]
+    assert pytest_lines == ["$(PYTEST)"]
+    assert '$(PYTEST) -m "not slow"' in recipes["test-fast"]
     pyproject = tomllib.loads((README.parent / "pyproject.toml").read_text())
     ini = pyproject["tool"]["pytest"]["ini_options"]
     assert "-m" not in str(ini.get("addopts", "")).split()
