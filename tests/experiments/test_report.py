@@ -112,6 +112,28 @@ def test_claims_pass_fail_and_not_run(tmp_path):
     assert "joint 3.50 vs separate 4.25 steps" in c.ours  # mean over PE > 0
 
 
+def test_a2c_converges_fastest_only_beyond_the_intervals(tmp_path):
+    # Level 0.1 (DDPG's best): the point estimates reach it at 20 (A2C) and 30 (the others).
+    out = _out(tmp_path)
+    curves = {
+        "DDPG": [0.9, 0.5, 0.2, 0.1],
+        "REINFORCE": [0.9, 0.6, 0.3, 0.08],
+        "A2C": [0.9, 0.2, 0.05, 0.01],
+    }
+
+    def with_ci(a2c: list[float], reinforce: list[float]) -> str:
+        ci = {"DDPG_CI95": [0.0] * 4, "REINFORCE_CI95": reinforce, "A2C_CI95": a2c}
+        write_table(out / "Data" / "conv_ch_code.csv", "Step", [0, 10, 20, 30], curves | ci)
+        (c,) = [c for c in evaluate_claims(out) if c.claim.startswith("A2C converges fastest")]
+        return c.status
+
+    # REINFORCE's lower bound reaches the level at 20, A2C's upper bound there too: a tie, first.
+    assert with_ci([0.0, 0.01, 0.01, 0.01], [0.0, 0.0, 0.25, 0.0]) == "PASS"
+    # A2C's upper bound only at 30: first on the point estimates, not beyond the intervals.
+    assert with_ci([0.0, 0.1, 0.06, 0.0], [0.0, 0.0, 0.25, 0.0]) == "FAIL"
+    assert with_ci([0.0, 0.1, 0.06, 0.0], [0.0, 0.0, 0.0, 0.0]) == "PASS"
+
+
 def test_timing_claim_reads_the_bench_file(tmp_path):
     out = _out(tmp_path)
     (out / "bench").mkdir()

@@ -1,13 +1,14 @@
 """``effcomm report OUT``: ``OUT/REPORT.md``, every figure of OUT and the paper's claims checked
 against OUT's CSVs, each PASS, FAIL or NOT RUN.
 
-Every check compares point estimates averaged over the x grid (the rows where both curves have a
-value); the table gives the numbers behind each verdict. A claim is NOT RUN when a CSV or column
-it needs is missing, and PASS only when every panel that was run passes. Grid-world values are
-average steps (lower is better); channel-coding gains are average gains in dB from
-``Data/ch_coding_gains.csv`` (:mod:`effcomm.experiments.gains`). The paper's gain figures are
-checked under both readings of "gain", each its own claim: the horizontal one (SNR saved at equal
-BLER, ``GAIN_OVER_HAMMING_DB``) and the vertical one (BLER ratio at equal SNR,
+Most checks compare point estimates averaged over the x grid (the rows where both curves have a
+value); a few use the CSVs' 95% intervals, and say so in their text (among them "A2C converges
+fastest": A2C first beyond the intervals). The table gives the numbers behind each verdict. A claim
+is NOT RUN when a CSV or column it needs is missing, and PASS only when every panel that was run
+passes. Grid-world values are average steps (lower is better); channel-coding gains are average
+gains in dB from ``Data/ch_coding_gains.csv`` (:mod:`effcomm.experiments.gains`). The paper's gain
+figures are checked under both readings of "gain", each its own claim: the horizontal one (SNR saved
+at equal BLER, ``GAIN_OVER_HAMMING_DB``) and the vertical one (BLER ratio at equal SNR,
 ``GAIN_BLER_RATIO_DB``); "SP59 caps the gain" is checked per reading too.
 
 The encode-decode time claim reads ``OUT/bench/encode_decode.json``,
@@ -590,10 +591,33 @@ def _convergence(data: _Data) -> Claim:
     # The BLER level every method reaches: the worst of the methods' best BLERs.
     level = max(min((v for v in table[c] if math.isfinite(v)), default=math.inf) for c in cols)
     steps = {c: first_step_below(xs, table[c], level) for c in cols}
-    ok = math.isfinite(steps["A2C"]) and steps["A2C"] <= min(steps["DDPG"], steps["REINFORCE"])
+    # Beyond the intervals: A2C's curve at its upper 95% bound reaches the level no later than
+    # the others' curves at their lower bounds (the CSV's _CI95: the t-interval across seeds,
+    # or the binomial one of a single seed; none in the CSV counts as zero).
+    zero = [0.0] * len(xs)
+
+    def shifted(c: str, sign: float) -> list[float]:
+        ci = table.get(c + "_CI95", zero)
+        return [
+            v + sign * (h if math.isfinite(h) else 0.0) for v, h in zip(table[c], ci, strict=True)
+        ]
+
+    sure = first_step_below(xs, shifted("A2C", +1.0), level)
+    soonest = {c: first_step_below(xs, shifted(c, -1.0), level) for c in ("DDPG", "REINFORCE")}
+    ok = math.isfinite(sure) and sure <= min(soonest.values())
     ours = f"episodes to BLER ≤ {level:.3g}: " + ", ".join(
         f"{c} {s:,.0f}" for c, s in steps.items()
     )
+    if (
+        not ok
+        and math.isfinite(steps["A2C"])
+        and steps["A2C"] <= min(steps["DDPG"], steps["REINFORCE"])
+    ):
+        ours += (
+            f" (first, but not beyond the 95% intervals: A2C's upper bound at {sure:,.0f}, "
+            + ", ".join(f"{c}'s lower at {s:,.0f}" for c, s in soonest.items())
+            + ")"
+        )
     return Claim(
         "A2C converges fastest (BLER at 5 dB over training)",
         "conv_ch_code.csv",
