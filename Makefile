@@ -27,8 +27,9 @@ demo: $(STAMP)  ## quick reproductions: a learned code, and a learned guide with
 	$(BIN)/effcomm reproduce ch_coding_bler --fidelity quick --columns "$(DEMO_CODING)" --out results/demo --jobs 2 --threads 1
 	$(BIN)/effcomm reproduce bsc_grid_world --fidelity quick --columns "$(DEMO_COLUMNS)" --out results/demo --jobs 2 --threads 1
 
-# The suite on TEST_WORKERS pytest-xdist workers, a test file per worker at a time (a file's
-# module-scoped fixtures, the trained agents, then train once), torch on one thread each.
+# The suite on TEST_WORKERS pytest-xdist workers (0: in this process), a test file per worker at
+# a time (a file's module-scoped fixtures, the trained agents, then train once), torch on one
+# thread each.
 TEST_WORKERS ?= 2
 PYTEST := OMP_NUM_THREADS=1 $(BIN)/pytest -q -n $(TEST_WORKERS) --dist loadfile
 
