@@ -513,6 +513,14 @@ def test_status_shows_how_far_a_trained_point_has_trained(tmp_path):
     (folder / "metrics.csv").write_text("step,train_seconds\n200,5.0\n")  # no budget_used
     detail = point_state(folder, "hash").detail
     assert detail == "started but did not finish; resumes from train_state.pt"
+    # a grid-world trainer's metrics: its latest training episodes' mean length too
+    (folder / "metrics.csv").write_text(
+        "step,mean_steps,train_seconds,budget_used\n100,65.2,10.0,0.1\n200,6.0486,20.0,0.26\n"
+    )
+    assert point_state(folder, "hash").detail == (
+        "started but did not finish, 26% of its training budget (20 s), training episodes "
+        "6.05 steps; resumes from train_state.pt"
+    )
 
 
 def test_the_progress_bar_shows_how_far_running_points_have_trained(tmp_path, monkeypatch):

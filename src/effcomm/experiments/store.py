@@ -298,28 +298,50 @@ def point_state(folder: Path, expected_hash: str) -> PointState:
     return PointState("missing")
 
 
+def _last_metrics_row(folder: Path) -> dict[str, str] | None:
+    """The last row of the folder's ``metrics.csv``, ``None`` where it has none."""
+    try:
+        with (folder / MetricsLog.FILE).open(newline="") as f:
+            return list(csv.DictReader(f))[-1]
+    except (OSError, IndexError, csv.Error):
+        return None
+
+
 def training_progress(folder: Path) -> tuple[float, float] | None:
     """``(budget_used, train_seconds)`` from the last row of the folder's ``metrics.csv``: the
     fraction of its training budget spent (0 to 1) and the seconds trained so far; ``None``
     where the folder has no such row (not started, or a task that trains nothing)."""
+    row = _last_metrics_row(folder)
     try:
-        with (folder / MetricsLog.FILE).open(newline="") as f:
-            rows = list(csv.DictReader(f))
-        used, seconds = float(rows[-1]["budget_used"]), float(rows[-1]["train_seconds"])
-    except (OSError, IndexError, KeyError, TypeError, ValueError):
+        used, seconds = float(row["budget_used"]), float(row["train_seconds"])
+    except (KeyError, TypeError, ValueError):
         return None
     if not (math.isfinite(used) and math.isfinite(seconds)):
         return None
     return used, seconds
 
 
+def _last_mean_steps(folder: Path) -> float | None:
+    """The last ``mean_steps`` of the folder's ``metrics.csv`` (a grid-world trainer's mean
+    length of its latest training episodes), ``None`` where there is none."""
+    try:
+        value = float(_last_metrics_row(folder)["mean_steps"])
+    except (KeyError, TypeError, ValueError):
+        return None
+    return value if math.isfinite(value) else None
+
+
 def _training_progress(folder: Path) -> str:
-    """``", 37% of its training budget (1,234 s)"`` (:func:`training_progress`), else ``""``."""
+    """``", 37% of its training budget (1,234 s)"`` (:func:`training_progress`), with
+    ``", training episodes 6.05 steps"`` after it where the trainer logs ``mean_steps``, else
+    ``""``."""
     got = training_progress(folder)
     if got is None:
         return ""
     used, seconds = got
-    return f", {used:.0%} of its training budget ({seconds:,.0f} s)"
+    steps = _last_mean_steps(folder)
+    mean = "" if steps is None else f", training episodes {steps:.3g} steps"
+    return f", {used:.0%} of its training budget ({seconds:,.0f} s){mean}"
 
 
 def mark_running(folder: Path, pid: int | None = None) -> None:
