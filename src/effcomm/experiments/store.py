@@ -307,39 +307,39 @@ def _last_metrics_row(folder: Path) -> dict[str, str] | None:
         return None
 
 
-def training_progress(folder: Path) -> tuple[float, float] | None:
-    """``(budget_used, train_seconds)`` from the last row of the folder's ``metrics.csv``: the
-    fraction of its training budget spent (0 to 1) and the seconds trained so far; ``None``
-    where the folder has no such row (not started, or a task that trains nothing)."""
-    row = _last_metrics_row(folder)
-    try:
-        used, seconds = float(row["budget_used"]), float(row["train_seconds"])
-    except (KeyError, TypeError, ValueError):
+def _finite(row: dict[str, str] | None, key: str) -> float | None:
+    """``row[key]`` as a finite float, ``None`` where it is missing or not one."""
+    if row is None:
         return None
-    if not (math.isfinite(used) and math.isfinite(seconds)):
-        return None
-    return used, seconds
-
-
-def _last_mean_steps(folder: Path) -> float | None:
-    """The last ``mean_steps`` of the folder's ``metrics.csv`` (a grid-world trainer's mean
-    length of its latest training episodes), ``None`` where there is none."""
     try:
-        value = float(_last_metrics_row(folder)["mean_steps"])
-    except (KeyError, TypeError, ValueError):
+        value = float(row[key])
+    except (KeyError, TypeError, ValueError):  # TypeError: a short row's None
         return None
     return value if math.isfinite(value) else None
 
 
+def _progress(row: dict[str, str] | None) -> tuple[float, float] | None:
+    used, seconds = _finite(row, "budget_used"), _finite(row, "train_seconds")
+    return None if used is None or seconds is None else (used, seconds)
+
+
+def training_progress(folder: Path) -> tuple[float, float] | None:
+    """``(budget_used, train_seconds)`` from the last row of the folder's ``metrics.csv``: the
+    fraction of its training budget spent (0 to 1) and the seconds trained so far; ``None``
+    where the folder has no such row (not started, or a task that trains nothing)."""
+    return _progress(_last_metrics_row(folder))
+
+
 def _training_progress(folder: Path) -> str:
     """``", 37% of its training budget (1,234 s)"`` (:func:`training_progress`), with
-    ``", training episodes 6.05 steps"`` after it where the trainer logs ``mean_steps``, else
-    ``""``."""
-    got = training_progress(folder)
+    ``", training episodes 6.05 steps"`` after it where the trainer logs ``mean_steps`` (a
+    grid-world trainer's mean length of its latest training episodes), else ``""``."""
+    row = _last_metrics_row(folder)
+    got = _progress(row)
     if got is None:
         return ""
     used, seconds = got
-    steps = _last_mean_steps(folder)
+    steps = _finite(row, "mean_steps")
     mean = "" if steps is None else f", training episodes {steps:.3g} steps"
     return f", {used:.0%} of its training budget ({seconds:,.0f} s){mean}"
 
