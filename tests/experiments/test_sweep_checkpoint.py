@@ -8,6 +8,7 @@ import importlib.util
 import pytest
 import torch
 
+from effcomm.experiments.store import training_progress
 from effcomm.runs import Checkpointer, MetricsLog
 from effcomm.train import channel_coding as cc
 
@@ -66,6 +67,11 @@ def test_interrupted_training_resumes_bit_for_bit(tmp_path, method, extra):
     header = lines[0].split(",")
     assert {"eval_bler", "train_ce", "train_bler", "lr"} <= set(header)
     assert ("exploration_std" in header) == (method == "ddpg")
+    # `effcomm status` reads the share of the budget from the last row.
+    used = [float(line.split(",")[header.index("budget_used")]) for line in lines[1:]]
+    assert used == [e / 20_000 for e in (0, 4_000, 8_000, 12_000, 16_000, 20_000)]
+    progress = training_progress(tmp_path)
+    assert progress is not None and progress[0] == 1.0 and progress[1] > 0
 
 
 def test_a_corrupt_checkpoint_is_reported_set_aside_and_ignored(tmp_path):

@@ -355,7 +355,8 @@ def train_channel_code(
             uninterrupted run would, bit for bit on CPU.
         metrics: logs at each history point (every ``eval_every`` episodes) ``eval_bler``,
             ``train_ce`` and ``train_bler`` (the cross-entropy and BLER of the episodes played
-            since the last row), ``lr``, ``exploration_std`` (DDPG) and ``train_seconds``.
+            since the last row), ``lr``, ``exploration_std`` (DDPG), ``train_seconds`` and
+            ``budget_used`` (episodes played over ``episodes``, what `effcomm status` shows).
 
     Returns:
         The :class:`TrainedCode`, with its history ``[(episodes, BLER)]``.
@@ -441,6 +442,7 @@ def train_channel_code(
         if isinstance(learner, DDPGLearner):
             row["exploration_std"] = learner.exploration_scale(done) * config.exploration_std
         row["train_seconds"] = train_time
+        row["budget_used"] = min(done / episodes, 1.0)  # read by `effcomm status`
         metrics.log(done, **row)
         for e in envs:
             e.reset_meter()
