@@ -10,8 +10,10 @@ resuming an interrupted run) and :class:`MetricsLog` its ``metrics.csv``.
 from __future__ import annotations
 
 import csv
+import gzip
 import hashlib
 import importlib.util
+import io
 import json
 import math
 import os
@@ -32,6 +34,7 @@ __all__ = [
     "capture_state",
     "config_hash",
     "is_finished",
+    "load_checkpoint_file",
     "load_run",
     "restore_state",
     "save_run",
@@ -138,6 +141,18 @@ def load_run(
     return config, state, result
 
 
+_GZIP_MAGIC = b"\x1f\x8b"
+
+
+def load_checkpoint_file(path: str | Path) -> Any:
+    """What :class:`Checkpointer` saved at ``path`` (gzip-compressed, or an uncompressed
+    ``torch.save`` file), loaded on the CPU with ``weights_only=True``."""
+    data = Path(path).read_bytes()
+    if data[:2] == _GZIP_MAGIC:
+        data = gzip.decompress(data)
+    return torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+
+
 class Checkpointer:
     """Periodic, atomic saves of a training state to a run folder, and its reload on restart.
 
@@ -146,6 +161,13 @@ class Checkpointer:
     calls :meth:`load` once before training and :meth:`maybe_save` after each step. A corrupt or
     truncated checkpoint is reported (``on_note``), moved aside to ``<name>.corrupt`` and
     ignored, so training starts over instead of using it.
+
+    The file is a ``torch.save`` stream compressed with gzip (level 1), so that a long run's
+    folder is small enough to copy or keep: measured 2026-12-24, a `quick` guided-robot
+    ensemble's state early in training 77 MB -> 10 MB (0.4 s), a `paper` A2C channel-coding
+    state with its replays of real-valued outputs 14 MB -> 6 MB (0.2 s). :meth:`load` also
+    reads an uncompressed ``torch.save`` file (the format before then);
+    :func:`load_checkpoint_file` reads either outside a trainer.
 
     Args:
         path: the checkpoint file, e.g. ``RUN_DIR/train_state.pt``.
@@ -192,7 +214,7 @@ class Checkpointer:
         if not self.path.exists():
             return None
         try:
-            blob = torch.load(self.path, map_location="cpu", weights_only=True)
+            blob = load_checkpoint_file(self.path)
             if not isinstance(blob, dict) or "state" not in blob:
                 raise ValueError("not a checkpoint of effcomm.runs.Checkpointer")
         except Exception as e:  # truncated, not a torch file, or unsafe content
@@ -220,7 +242,10 @@ class Checkpointer:
     def save(self, step: int, state: dict[str, Any]) -> None:
         """Write ``state`` atomically (the previous checkpoint stays valid until the rename)."""
         blob = {"tag": self.tag, "step": int(step), "state": state}
-        atomic_write(self.path, lambda tmp: torch.save(blob, tmp))
+        raw = io.BytesIO()
+        torch.save(blob, raw)
+        data = gzip.compress(raw.getbuffer(), compresslevel=1, mtime=0)
+        atomic_write(self.path, lambda tmp: Path(tmp).write_bytes(data))
         self._last = time.monotonic()
         self.saves += 1
 

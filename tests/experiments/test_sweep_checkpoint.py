@@ -91,6 +91,27 @@ def test_a_corrupt_checkpoint_is_reported_set_aside_and_ignored(tmp_path):
         Checkpointer(tmp_path / "x.pt", every_s=None)
 
 
+def test_checkpoints_are_gzip_compressed_and_uncompressed_ones_still_load(tmp_path):
+    import gzip
+
+    from effcomm.runs import load_checkpoint_file
+
+    # A replay-like state: binary words compress well, as a guided-robot replay does.
+    words = (torch.rand(50_000, 7, generator=torch.Generator().manual_seed(0)) < 0.5).float()
+    ck = Checkpointer(tmp_path / "s.pt", every_steps=1, tag="t")
+    ck.save(5, {"words": words})
+    data = (tmp_path / "s.pt").read_bytes()
+    assert data[:2] == b"\x1f\x8b"  # gzip's magic
+    plain = tmp_path / "plain.pt"
+    torch.save({"tag": "t", "step": 5, "state": {"words": words}}, plain)
+    assert len(data) < plain.stat().st_size / 4
+    assert torch.equal(load_checkpoint_file(tmp_path / "s.pt")["state"]["words"], words)
+    assert gzip.decompress(data)[:2] == b"PK"  # a torch.save zip inside
+    # A checkpoint written before compression (a plain torch.save file) resumes.
+    old = Checkpointer(plain, every_steps=1, tag="t")
+    assert torch.equal(old.load()["words"], words)
+
+
 def test_metrics_log_without_tensorboard_writes_only_the_csv(tmp_path):
     log = MetricsLog(tmp_path, tensorboard=False)
     log.log(0, loss=1.5)
