@@ -59,7 +59,7 @@ class BoltzmannLearners(JointLearners):
         return act
 
     def _soft_target(self, net: DQN):
-        def td_target(reward: Tensor, next_obs: Tensor, done: Tensor) -> Tensor:
+        def td_target(reward: Tensor, next_obs: Tensor, done: Tensor, **_: object) -> Tensor:
             with torch.no_grad():
                 q_next = net.q_target(next_obs)  # [K, B, A]
                 v = (torch.softmax(q_next / self.T, -1) * q_next).sum(-1)

@@ -60,14 +60,14 @@ def mutual_information(q: Tensor, tau: float) -> Tensor:
 class ListeningLearners(JointLearners):
     """JointLearners whose scout loss has the ``- w I(y; move)`` term (module docstring)."""
 
-    def __init__(self, c, gen, w: float, tau: float, anneal: float = 0.0) -> None:
+    def __init__(self, c, gen, w: float = 1.0, tau: float = 1.0, anneal: float = 0.0) -> None:
         super().__init__(c, gen)
-        self.w0, self.w, self.tau, self.span = w, w, tau, anneal
+        self.w0, self.w, self.tau, self.w_span = w, w, tau, anneal
 
     def anneal(self, budget_used: float) -> None:
         super().anneal(budget_used)
-        if self.span > 0.0:
-            self.w = self.w0 * max(0.0, 1.0 - budget_used / self.span)
+        if self.w_span > 0.0:
+            self.w = self.w0 * max(0.0, 1.0 - budget_used / self.w_span)
 
     def update_scout(self, s: dict[str, Tensor], active: Tensor | None) -> None:
         if self.w == 0.0:
