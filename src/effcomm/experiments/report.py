@@ -3,7 +3,8 @@ against OUT's CSVs, each PASS, FAIL or NOT RUN.
 
 Most checks compare point estimates averaged over the x grid (the rows where both curves have a
 value); a few use the CSVs' 95% intervals, and say so in their text (among them "A2C converges
-fastest": A2C first beyond the intervals). The table gives the numbers behind each verdict. A claim
+fastest": A2C first beyond the intervals, to the worst best BLER among the methods that learned,
+:data:`LEARNED_BLER`). The table gives the numbers behind each verdict. A claim
 is NOT RUN when a CSV or column it needs is missing, and PASS only when every panel that was run
 passes. Grid-world values are average steps (lower is better); channel-coding gains are average
 gains in dB from ``Data/ch_coding_gains.csv`` (:mod:`effcomm.experiments.gains`). The paper's gain
@@ -568,6 +569,10 @@ def _gain_claims(data: _Data) -> list[Claim]:
     return claims + _paper_gain_claims(data)
 
 
+#: a convergence curve whose best BLER stays above this did not learn (chance: 15/16 for B = 4).
+LEARNED_BLER = 0.5
+
+
 def first_step_below(xs: list[float], ys: list[float], level: float) -> float:
     """The first ``x`` whose finite ``y`` is at or below ``level`` (``inf`` if none)."""
     for x, y in zip(xs, ys, strict=True):
@@ -588,8 +593,20 @@ def _convergence(data: _Data) -> Claim:
             NOT_RUN,
         )
     xs, table = t
-    # The BLER level every method reaches: the worst of the methods' best BLERs.
-    level = max(min((v for v in table[c] if math.isfinite(v)), default=math.inf) for c in cols)
+    best = {c: min((v for v in table[c] if math.isfinite(v)), default=math.inf) for c in cols}
+    # A method that never gets below LEARNED_BLER did not learn; it must not set the level (at
+    # `paper` REINFORCE stays near chance, and "every method reaches 0.85" says nothing).
+    learned = [c for c in cols if best[c] <= LEARNED_BLER]
+    if "A2C" not in learned:
+        return Claim(
+            "A2C converges fastest (BLER at 5 dB over training)",
+            "conv_ch_code.csv",
+            f"A2C did not learn (best BLER {best['A2C']:.3g})",
+            "A2C converges the quickest",
+            FAIL,
+        )
+    # The BLER level every learning method reaches: the worst of their best BLERs.
+    level = max(best[c] for c in learned)
     steps = {c: first_step_below(xs, table[c], level) for c in cols}
     # Beyond the intervals: A2C's curve at its upper 95% bound reaches the level no later than
     # the others' curves at their lower bounds (the CSV's _CI95: the t-interval across seeds,
@@ -606,7 +623,8 @@ def _convergence(data: _Data) -> Claim:
     soonest = {c: first_step_below(xs, shifted(c, -1.0), level) for c in ("DDPG", "REINFORCE")}
     ok = math.isfinite(sure) and sure <= min(soonest.values())
     ours = f"episodes to BLER ≤ {level:.3g}: " + ", ".join(
-        f"{c} {s:,.0f}" for c, s in steps.items()
+        f"{c} {s:,.0f}" if c in learned else f"{c} did not learn (best BLER {best[c]:.3g})"
+        for c, s in steps.items()
     )
     if (
         not ok
