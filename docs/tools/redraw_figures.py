@@ -27,6 +27,8 @@ FIGURES = {
         "bsc_grid_world.csv": "bsc_grid_world_default_learning.csv"}),
     "bsc_grid_world_default_3seeds.png": ("bsc_grid_world", {
         "bsc_grid_world.csv": "bsc_grid_world_default_3seeds.csv"}),
+    "bsc_grid_world_default_alternating.png": ("bsc_grid_world", {
+        "bsc_grid_world.csv": "bsc_grid_world_default_alternating.csv"}),
     "awgn_grid_world_default.png": ("awgn_grid_world", {
         "awgn_grid_world.csv": "awgn_grid_world_default.csv"}),
     "awgn_grid_world_default_3seeds.png": ("awgn_grid_world", {
@@ -57,6 +59,10 @@ FIGURES = {
     "ch_coding_bler_bn_per_snr_5x_default.png": ("ch_coding_bler_bn", {
         "ch_coding_bn01.csv": "ch_coding_bn01_per_snr_5x_default.csv",
         "ch_coding_bn02.csv": "ch_coding_bn02_per_snr_5x_default.csv"}),
+    "ch_coding_bler_paper.png": ("ch_coding_bler", {
+        "ch_coding_awgn.csv": "ch_coding_awgn_paper.csv"}),
+    "ch_coding_convergence_paper.png": ("ch_coding_convergence", {
+        "conv_ch_code.csv": "conv_ch_code_paper.csv"}),
     "ch_coding_crossing_default.png": ("ch_coding_crossing", {
         "ch_coding_crossing.csv": "ch_coding_crossing_default.csv"}),
     "ch_coding_bler_bn_time_scales_default.png": ("ch_coding_bler_bn_time_scales", {

@@ -68,3 +68,22 @@ def test_bw_affec_labels_each_panel_with_its_bandwidth():
     m7, m10 = REGISTRY["bw_affec"].csvs
     assert all("$M=7$" in c.label for c in m7.columns)
     assert all("$M=10$" in c.label and "$M=7$" not in c.label for c in m10.columns)
+
+
+def test_a_panel_with_no_computed_column_is_left_out(tmp_path, monkeypatch):
+    # bsc_grid_world.csv holds both delta panels; only delta = 0 columns were run.
+    fig = REGISTRY["bsc_grid_world"]
+    csv = fig.csvs[0]
+    ran = [c for c in csv.columns if c.delta is None][:3]
+    table = {c.name: [3.0] * len(csv.points) for c in ran}
+    drawn = []
+    monkeypatch.setattr(plt, "close", lambda f: drawn.append(f))
+    plot_figure(fig, {csv.file: ("PE", list(csv.points), table)}, tmp_path / "f.png")
+    visible = [ax for ax in drawn[0].axes if ax.get_visible()]
+    assert len(visible) == 1 and visible[0].get_title() == "$\\delta=0$"
+    # With a delta = 0.05 column as well, both panels are drawn.
+    noisy = next(c for c in csv.columns if c.delta is not None)
+    table[noisy.name] = [3.0] * len(csv.points)
+    plot_figure(fig, {csv.file: ("PE", list(csv.points), table)}, tmp_path / "g.png")
+    assert len([ax for ax in drawn[1].axes if ax.get_visible()]) == 2
+    plt.close("all")

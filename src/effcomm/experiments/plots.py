@@ -101,9 +101,11 @@ def _crossings(csv: CsvSpec, xs: list[float], table: dict) -> dict[str, float]:
 def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
     """Draw ``fig`` from ``tables[file] = (x_name, xs, {column: values})`` and save it atomically.
 
-    Columns absent from a table (not computed yet) are left out of the plot.
+    Columns absent from a table (not computed yet) are left out of the plot, and so is a panel
+    none of whose columns was computed (e.g. delta = 0.05 when only delta = 0 columns were run).
     """
-    panels = _panels(fig)
+    panels = [p for p in _panels(fig) if any(c.name in tables[p[1].file][2] for c in p[2])]
+    panels = panels or _panels(fig)
     n = len(panels)
     ncols = 2 if n >= 2 else 1
     nrows = math.ceil(n / ncols)
