@@ -23,7 +23,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from studies.joint_boltzmann import BoltzmannLearners
+from studies.joint_boltzmann import (
+    BoltzmannLearners,
+    add_temperature_options,
+    check_temperature_options,
+)
 from studies.scout_critic import CriticLearners
 from studies.scout_mi import bsc_ensemble, ensemble_parser, member_cells
 
@@ -38,14 +42,11 @@ class AnnealedCriticLearners(BoltzmannLearners, CriticLearners):
 def main() -> None:
     ap = ensemble_parser(__doc__.splitlines()[0])
     ap.set_defaults(scout_recipe="ctde")
-    ap.add_argument("--t0", type=float, default=3.0, help="first temperature (Q units: steps)")
-    ap.add_argument("--t1", type=float, default=0.01, help="last temperature")
-    ap.add_argument("--anneal", type=float, default=0.8, help="share of the budget to reach t1")
+    add_temperature_options(ap)
     ap.add_argument("--max-targets", action="store_true", help="max targets, not expected SARSA")
     ap.add_argument("--scout-updates", type=int, default=1, help="scout steps per guide step")
     args = ap.parse_args()
-    if not (args.t0 >= args.t1 > 0 and 0 < args.anneal <= 1):
-        raise SystemExit("need --t0 >= --t1 > 0 and --anneal in (0, 1]")
+    check_temperature_options(args)
     if args.scout_updates < 1:
         raise SystemExit(f"--scout-updates must be >= 1, got {args.scout_updates}")
     points, cfg, gen = bsc_ensemble(args)

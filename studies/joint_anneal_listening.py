@@ -15,7 +15,11 @@ opt-in column; this is a study. Greedy evaluation on 5,000 episodes, as the othe
 
 from __future__ import annotations
 
-from studies.joint_boltzmann import BoltzmannLearners
+from studies.joint_boltzmann import (
+    BoltzmannLearners,
+    add_temperature_options,
+    check_temperature_options,
+)
 from studies.scout_mi import ListeningLearners, bsc_ensemble, ensemble_parser, member_cells
 
 from effcomm.train.guided_robot.loop import run_training
@@ -33,15 +37,14 @@ class AnnealedListeningLearners(BoltzmannLearners, ListeningLearners):
 def main() -> None:
     ap = ensemble_parser(__doc__.splitlines()[0])
     ap.set_defaults(scout_recipe="ctde")
-    ap.add_argument("--t0", type=float, default=3.0, help="first temperature (Q units: steps)")
-    ap.add_argument("--t1", type=float, default=0.01, help="last temperature")
-    ap.add_argument("--anneal", type=float, default=0.8, help="share of the budget to reach t1")
+    add_temperature_options(ap)
     ap.add_argument("--w", type=float, default=1.0, help="first weight of the listening term")
     ap.add_argument("--tau", type=float, default=1.0, help="the term's softmax temperature")
     ap.add_argument("--w-anneal", type=float, default=0.5, help="share of the budget to w = 0")
     args = ap.parse_args()
-    if not (args.t0 >= args.t1 > 0 and 0 < args.anneal <= 1 and 0 < args.w_anneal <= 1):
-        raise SystemExit("need --t0 >= --t1 > 0 and --anneal, --w-anneal in (0, 1]")
+    check_temperature_options(args)
+    if not 0 < args.w_anneal <= 1:
+        raise SystemExit(f"--w-anneal must be in (0, 1], got {args.w_anneal}")
     points, cfg, gen = bsc_ensemble(args)
     learners = AnnealedListeningLearners(
         cfg, gen, args.t0, args.t1, args.anneal, True, args.w, args.tau, args.w_anneal

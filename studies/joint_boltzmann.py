@@ -19,6 +19,8 @@ under the fidelity rule it could only be an opt-in column; this is a study. Gree
 
 from __future__ import annotations
 
+import argparse
+
 import torch
 from studies.scout_mi import bsc_ensemble, ensemble_parser, member_cells
 from torch import Tensor
@@ -68,15 +70,25 @@ class BoltzmannLearners(JointLearners):
         return td_target
 
 
-def main() -> None:
-    ap = ensemble_parser(__doc__.splitlines()[0])
-    ap.add_argument("--t0", type=float, default=3.0, help="first temperature (Q units)")
+def add_temperature_options(ap: argparse.ArgumentParser) -> None:
+    """``--t0``, ``--t1``, ``--anneal``: the softmax temperature's schedule (the annealed
+    studies share it; :func:`check_temperature_options` checks it after parsing)."""
+    ap.add_argument("--t0", type=float, default=3.0, help="first temperature (Q units: steps)")
     ap.add_argument("--t1", type=float, default=0.01, help="last temperature")
     ap.add_argument("--anneal", type=float, default=0.8, help="share of the budget to reach t1")
-    ap.add_argument("--soft-targets", action="store_true", help="expected-SARSA targets")
-    args = ap.parse_args()
+
+
+def check_temperature_options(args: argparse.Namespace) -> None:
     if not (args.t0 >= args.t1 > 0 and 0 < args.anneal <= 1):
         raise SystemExit("need --t0 >= --t1 > 0 and --anneal in (0, 1]")
+
+
+def main() -> None:
+    ap = ensemble_parser(__doc__.splitlines()[0])
+    add_temperature_options(ap)
+    ap.add_argument("--soft-targets", action="store_true", help="expected-SARSA targets")
+    args = ap.parse_args()
+    check_temperature_options(args)
     points, cfg, gen = bsc_ensemble(args)
     learners = BoltzmannLearners(cfg, gen, args.t0, args.t1, args.anneal, args.soft_targets)
     tj = run_training(cfg, learners, gen)

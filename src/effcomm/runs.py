@@ -164,9 +164,9 @@ class Checkpointer:
 
     The file is a ``torch.save`` stream compressed with gzip (level 1), so that a long run's
     folder is small enough to copy or keep: measured 2026-12-24, a `quick` guided-robot
-    ensemble's state early in training 77 MB -> 10 MB (0.4 s), a `paper` A2C channel-coding
-    state with its replays of real-valued outputs 14 MB -> 6 MB (0.2 s). :meth:`load` also
-    reads an uncompressed ``torch.save`` file (the format before then);
+    ensemble's state early in training 77 MB -> 10 MB (0.4 s of compression), a `paper` A2C
+    channel-coding state with its replays of real-valued outputs 14 MB -> 6 MB (0.2 s).
+    :meth:`load` also reads an uncompressed ``torch.save`` file (the format before then);
     :func:`load_checkpoint_file` reads either outside a trainer.
 
     Args:

@@ -134,6 +134,13 @@ def test_a2c_converges_fastest_only_beyond_the_intervals(tmp_path):
     assert with_ci([0.0, 0.1, 0.06, 0.0], [0.0, 0.0, 0.0, 0.0]) == "PASS"
 
 
+def _convergence_claim(out, curves: dict[str, list[float]]):
+    """The "A2C converges fastest" claim on ``curves`` at episodes 0, 10, 20, 30."""
+    write_table(out / "Data" / "conv_ch_code.csv", "Step", [0, 10, 20, 30], curves)
+    (c,) = [c for c in evaluate_claims(out) if c.claim.startswith("A2C converges fastest")]
+    return c
+
+
 def test_a_method_that_did_not_learn_sets_no_convergence_level(tmp_path):
     # REINFORCE at chance (as at `paper`): the level must not become its best BLER, 0.85,
     # which A2C and DDPG reach at once; among the learners DDPG reaches A2C's best first.
@@ -143,21 +150,17 @@ def test_a_method_that_did_not_learn_sets_no_convergence_level(tmp_path):
         "REINFORCE": [0.94, 0.9, 0.85, 0.92],
         "A2C": [0.94, 0.4, 0.2, 0.12],
     }
-    write_table(out / "Data" / "conv_ch_code.csv", "Step", [0, 10, 20, 30], curves)
-    (c,) = [c for c in evaluate_claims(out) if c.claim.startswith("A2C converges fastest")]
+    c = _convergence_claim(out, curves)
     assert c.status == "FAIL"
     assert "BLER ≤ 0.12" in c.ours and "REINFORCE did not learn (best BLER 0.85)" in c.ours
     # A2C itself at chance: FAIL, saying so.
-    curves["A2C"] = [0.94, 0.93, 0.9, 0.88]
-    write_table(out / "Data" / "conv_ch_code.csv", "Step", [0, 10, 20, 30], curves)
-    (c,) = [c for c in evaluate_claims(out) if c.claim.startswith("A2C converges fastest")]
+    c = _convergence_claim(out, curves | {"A2C": [0.94, 0.93, 0.9, 0.88]})
     assert c.status == "FAIL" and "A2C did not learn" in c.ours
     # REINFORCE learning slowly (best 0.3, below LEARNED_BLER) sets the level, 0.3: A2C and
     # DDPG reach it first, at 10, a tie, so PASS.
-    curves["A2C"] = [0.94, 0.05, 0.02, 0.01]
-    curves["REINFORCE"] = [0.94, 0.6, 0.45, 0.3]
-    write_table(out / "Data" / "conv_ch_code.csv", "Step", [0, 10, 20, 30], curves)
-    (c,) = [c for c in evaluate_claims(out) if c.claim.startswith("A2C converges fastest")]
+    c = _convergence_claim(
+        out, curves | {"A2C": [0.94, 0.05, 0.02, 0.01], "REINFORCE": [0.94, 0.6, 0.45, 0.3]}
+    )
     assert c.status == "PASS" and "BLER ≤ 0.3:" in c.ours
 
 

@@ -104,8 +104,8 @@ def plot_figure(fig: FigureSpec, tables: dict, path: Path) -> Path:
     Columns absent from a table (not computed yet) are left out of the plot, and so is a panel
     none of whose columns was computed (e.g. delta = 0.05 when only delta = 0 columns were run).
     """
-    panels = [p for p in _panels(fig) if any(c.name in tables[p[1].file][2] for c in p[2])]
-    panels = panels or _panels(fig)
+    every = _panels(fig)
+    panels = [p for p in every if any(c.name in tables[p[1].file][2] for c in p[2])] or every
     n = len(panels)
     ncols = 2 if n >= 2 else 1
     nrows = math.ceil(n / ncols)
