@@ -314,6 +314,54 @@ def test_the_lb_target_fails_where_a_paper_joint_point_had_episodes_at_t_max(tmp
     assert "HAMMING SCOUT" not in lb.ours
 
 
+ALT = "BINARY (CTDE, FAST SCOUT, ALTERNATING)"
+
+
+def test_a_learned_opt_in_column_gets_the_bsc_targets_and_a_hamming_scout_one_does_not(tmp_path):
+    """Issue 21's BSC targets are checked for each learned opt-in column a run has, after the
+    paper's claims (whose numbers stay); a fixed-Hamming-scout column is not a learned team."""
+    pe = [0.0, 0.1, 0.2]
+    ci = [0.05] * len(pe)  # the difference's half-width: 0.0707
+    cols = {
+        "LB": [2.375] * 3,
+        "HAMMING (RC)": [2.38, 2.90, 4.66],
+        "HAMMING (HC)": [2.38, 2.85, 4.47],
+        "OPT (HC)": [2.38, 2.83, 4.39],
+        "BINARY (HAMMING SCOUT)": [2.38, 2.84, 4.40],
+    }
+    cols.update({f"{c}_CI95": ci for c in ("HAMMING (RC)", "HAMMING (HC)", "OPT (HC)")})
+    write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe, cols)
+    before = [c.claim for c in evaluate_claims(tmp_path)]
+    assert not any("HAMMING SCOUT" in c for c in before)
+    # 2.377 at p_e = 0 (+0.1% over LB); 3.05 at 0.1 is 7.0% above HC and beyond RC's interval
+    write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe,
+                {**cols, ALT: [2.377, 3.05, 4.30], f"{ALT}_CI95": ci})  # fmt: skip
+    after = evaluate_claims(tmp_path)
+    assert [c.claim for c in after[: len(before)]] == before
+    mine = {c.claim: c for c in after[len(before) :]}
+    assert list(mine) == [f"{ALT} within 2% of LB at p_e = 0; no episode at t_max",
+                          f"{ALT} no worse than HAMMING (RC) at p_e 0.05-0.2",
+                          f"{ALT} within 3% of HAMMING (HC) at p_e 0.05-0.2",
+                          f"{ALT} below OPT (HC) at p_e >= 0.15"]  # fmt: skip
+    statuses = [c.status for c in mine.values()]
+    assert statuses == ["PASS", "FAIL", "FAIL", "PASS"]
+    assert all(c.beyond for c in mine.values())
+    assert "fails at 0.1" in mine[f"{ALT} within 3% of HAMMING (HC) at p_e 0.05-0.2"].ours
+
+    # one greedy episode at t_max at one of the column's points fails its first target only
+    folder = tmp_path / "runs" / "bsc_grid_world" / "binary_ctde_fast_alt" / "default-s0"
+    folder.mkdir(parents=True)
+    task = {"csv": {"file": "bsc_grid_world.csv", "points": pe},
+            "column": {"name": ALT, "kind": "BINARY_CTDE_FAST_ALT"}, "rows": [0, 1, 2]}  # fmt: skip
+    (folder / "task.json").write_text(json.dumps(task))
+    infos = [{"truncated": n} for n in (0, 0, 2)]
+    (folder / "task_result.json").write_text(json.dumps({"result": {"infos": infos}}))
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    lb = claims[f"{ALT} within 2% of LB at p_e = 0; no episode at t_max"]
+    assert lb.status == "FAIL"
+    assert f"episodes at t_max: {ALT} bsc_grid_world.csv x = 0.2 (2)" in lb.ours
+
+
 def _coding_out(tmp_path: Path) -> Path:
     """A gains file with both readings and a ch_coding_awgn.csv with HAMMING and SP59."""
     data = tmp_path / "Data"

@@ -108,15 +108,18 @@ class _Data:
         self.on_note = on_note or (lambda _line: None)
         self._gains: dict[tuple[str, str], dict[str, float]] | None = None
 
-    def episodes_at_t_max(self) -> list[tuple[str, str, float, int]]:
-        """``(csv file, column, x, episodes)`` for every point of the paper's joint columns in
-        ``OUT/runs`` whose greedy evaluation had episodes at t_max (``task_result.json``'s
-        ``truncated``), sorted; a folder that does not read is skipped."""
+    def episodes_at_t_max(
+        self, kinds: frozenset[str] = _PAPER_JOINT_KINDS
+    ) -> list[tuple[str, str, float, int]]:
+        """``(csv file, column, x, episodes)`` for every point of the columns of ``kinds`` (by
+        default the paper's joint columns) in ``OUT/runs`` whose greedy evaluation had episodes
+        at t_max (``task_result.json``'s ``truncated``), sorted; a folder that does not read is
+        skipped."""
         found = []
         for task_file in sorted(self.dir.parent.glob("runs/*/*/*/**/task.json")):
             try:
                 task = json.loads(task_file.read_text())
-                if task["column"]["kind"] not in _PAPER_JOINT_KINDS:
+                if task["column"]["kind"] not in kinds:
                     continue
                 result = json.loads((task_file.parent / "task_result.json").read_text())
                 infos = result["result"]["infos"]
@@ -865,22 +868,45 @@ def _target(name: str, files: str, checks: list[tuple[str, list | None]], test,
                  "(issue 21 target, beyond the paper)", _verdict(ok), True)  # fmt: skip
 
 
-def _no_t_max(data: _Data, claim: Claim) -> Claim:
-    """``claim`` that also fails where a joint column's point (any figure of ``OUT/runs``) had
-    greedy episodes at t_max, naming them; unchanged where no point folder says so."""
-    hits = data.episodes_at_t_max()
+def _no_t_max(data: _Data, claim: Claim, column: str | None = None) -> Claim:
+    """``claim`` that also fails where a paper joint column's point (any figure of
+    ``OUT/runs``), or with ``column`` that column's, had greedy episodes at t_max, naming them;
+    unchanged where no point folder says so."""
+    if column is None:
+        hits = data.episodes_at_t_max()
+    else:
+        hits = [h for h in data.episodes_at_t_max(_LEARNED_OPT_IN_KINDS) if h[1] == column]
     if not hits or claim.status == NOT_RUN:
         return claim
     named = ", ".join(f"{col} {file} x = {x:g} ({n})" for file, col, x, n in hits)
     return replace(claim, ours=f"{claim.ours}; episodes at t_max: {named}", status=FAIL)
 
 
+_BSC = "bsc_grid_world.csv"
+_MID = lambda x: 0.05 <= x <= 0.2 + 1e-9  # noqa: E731
+
+
+def _bsc_targets(data: _Data, col: str) -> list[Claim]:
+    """Issue 21's three BSC targets at p_e 0.05-0.2 and above for the learned column ``col`` of
+    bsc_grid_world.csv (delta = 0)."""
+    return [
+        _target(f"{col} no worse than HAMMING (RC) at p_e 0.05-0.2", _BSC,
+                [("δ=0", _pairs(data, _BSC, col, "HAMMING (RC)", _MID))],
+                lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
+        _target(f"{col} within 3% of HAMMING (HC) at p_e 0.05-0.2", _BSC,
+                [("δ=0", _pairs(data, _BSC, col, "HAMMING (HC)", _MID))],
+                lambda a, b, h: a <= (1 + HC_WITHIN) * b, f"{col} / HAMMING (HC) - 1 <= 3%"),
+        _target(f"{col} below OPT (HC) at p_e >= 0.15", _BSC,
+                [("δ=0", _pairs(data, _BSC, col, "OPT (HC)", lambda x: x >= 0.15 - 1e-9))],
+                lambda a, b, h: b - a > h, "below beyond the 95% half-width of the difference"),
+    ]  # fmt: skip
+
+
 def _joint_targets(data: _Data) -> list[Claim]:
     """Issue 21's targets for the joint columns at ``default`` (both agents learning)."""
-    bsc, awgn, awgn_n = "bsc_grid_world.csv", "awgn_grid_world.csv", "awgn_grid_world_noisy.csv"
+    bsc, awgn, awgn_n = _BSC, "awgn_grid_world.csv", "awgn_grid_world_noisy.csv"
     bn = [f"bn_grid_world{n}_{p}.csv" for p in ("p01", "p02") for n in ("", "_noisy")]
     low = lambda x: x in (0.0, 3.0)  # noqa: E731
-    mid = lambda x: 0.05 <= x <= 0.2 + 1e-9  # noqa: E731
     return [
         _no_t_max(data, _target(
             "BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB; no episode at t_max",
@@ -888,15 +914,7 @@ def _joint_targets(data: _Data) -> list[Claim]:
             [("BSC", _pairs(data, bsc, "BINARY", "LB", lambda x: x == 0.0)),
              ("AWGN", _pairs(data, awgn, "BINARY", "LB", lambda x: x >= 15.0))],
             lambda a, b, h: a <= (1 + LB_WITHIN) * b, "BINARY / LB - 1 <= 2%")),
-        _target("BINARY no worse than HAMMING (RC) at p_e 0.05-0.2", bsc,
-                [("δ=0", _pairs(data, bsc, "BINARY", "HAMMING (RC)", mid))],
-                lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
-        _target("BINARY within 3% of HAMMING (HC) at p_e 0.05-0.2", bsc,
-                [("δ=0", _pairs(data, bsc, "BINARY", "HAMMING (HC)", mid))],
-                lambda a, b, h: a <= (1 + HC_WITHIN) * b, "BINARY / HAMMING (HC) - 1 <= 3%"),
-        _target("BINARY below OPT (HC) at p_e >= 0.15", bsc,
-                [("δ=0", _pairs(data, bsc, "BINARY", "OPT (HC)", lambda x: x >= 0.15 - 1e-9))],
-                lambda a, b, h: b - a > h, "below beyond the 95% half-width of the difference"),
+        *_bsc_targets(data, "BINARY"),
         _target("BINARY below HAMMING (HC) at 0 and 3 dB (AWGN)", f"{awgn}, {awgn_n}",
                 [(f, _pairs(data, f, "BINARY", "HAMMING (HC)", low)) for f in (awgn, awgn_n)],
                 lambda a, b, h: b - a > h, "below beyond the 95% half-width of the difference"),
@@ -911,6 +929,37 @@ def _joint_targets(data: _Data) -> list[Claim]:
                 [(f, _pairs(data, f, "REAL", "BINARY", low)) for f in (awgn, awgn_n)],
                 lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
     ]  # fmt: skip
+
+
+#: the opt-in columns in which both agents learn (the scout too, from random), beyond the
+#: paper's recipe: issue 21's BSC targets are checked for each one that a run has.
+_LEARNED_OPT_IN_KINDS = frozenset(
+    name for name, k in JOINT_KINDS.items()
+    if k.scout_recipe != "hamming" and name not in _PAPER_JOINT_KINDS
+)  # fmt: skip
+
+
+def _learned_opt_in_columns(data: _Data) -> list[str]:
+    """The learned opt-in columns of bsc_grid_world's delta = 0 panel in OUT's CSV, in the
+    registry's order."""
+    t = data.table(_BSC)
+    if t is None:
+        return []
+    specs = [csv for csv in REGISTRY["bsc_grid_world"].csvs if csv.file == _BSC]
+    return [c.name for csv in specs for c in csv.columns
+            if c.kind in _LEARNED_OPT_IN_KINDS and c.delta is None and c.name in t[1]]  # fmt: skip
+
+
+def _opt_in_targets(data: _Data) -> list[Claim]:
+    """Issue 21's BSC targets for every learned opt-in column of the run (none if it has
+    none, so that the paper's claims keep their numbers)."""
+    out = []
+    for col in _learned_opt_in_columns(data):
+        lb = _target(f"{col} within 2% of LB at p_e = 0; no episode at t_max", _BSC,
+                     [("BSC", _pairs(data, _BSC, col, "LB", lambda x: x == 0.0))],
+                     lambda a, b, h: a <= (1 + LB_WITHIN) * b, f"{col} / LB - 1 <= 2%")  # fmt: skip
+        out += [_no_t_max(data, lb, col), *_bsc_targets(data, col)]
+    return out
 
 
 def evaluate_claims(out: str | Path, on_note: Callable[[str], None] | None = None) -> list[Claim]:
@@ -937,6 +986,7 @@ def evaluate_claims(out: str | Path, on_note: Callable[[str], None] | None = Non
             _bn_target(data, col) for col in ("A2C", "A2C (PER SNR)", "A2C (PER SNR, 5X EPISODES)")
         ],
         lambda: [_model_free_at_best_code(data)],
+        lambda: _opt_in_targets(data),
     ]
     return [c for check in checks for c in check()]
 
