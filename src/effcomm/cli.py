@@ -284,6 +284,8 @@ def _cmd_reproduce(args: argparse.Namespace, argv: list[str]) -> int:
     for extra in (result.gains_path, result.crossings_path):
         if extra:
             print(f"CSV: {extra}")
+    for p in result.seed_paths:
+        print(f"CSV: {p} (each seed)")
     for p in result.png_paths:
         print(f"PNG: {p}")
     failed = len(result.failures)

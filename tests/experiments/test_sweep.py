@@ -191,6 +191,36 @@ def test_seeds_give_the_mean_and_a_t_interval_across_seeds(tmp_path):
     assert seed_mean_ci([1.0, math.nan]) == (1.0, pytest.approx(math.nan, nan_ok=True))
 
 
+def test_each_seed_is_written_beside_the_mean_and_a_rerun_keeps_the_other_columns(tmp_path):
+    """Data/<csv>_seeds.csv holds the values the mean and interval come from, one row per
+    column, seed and x; an exact (single-seed) column and a one-seed run write none."""
+    from effcomm.experiments.seed_table import read_seed_table
+
+    seeds_csv = tmp_path / "Data" / "ch_coding_awgn_seeds.csv"
+    rep.reproduce("ch_coding_bler", tmp_path, columns=["SP59"], seeds=3, progress=False)
+    assert not seeds_csv.exists()
+    res = rep.reproduce(
+        "ch_coding_bler", tmp_path, columns=["HAMMING", "SP59"], seeds=3, progress=False
+    )
+    assert res.seed_paths == [seeds_csv]
+    x_name, rows = read_seed_table(seeds_csv)
+    _, xs, table = read_table(tmp_path / "Data" / "ch_coding_awgn.csv")
+    assert x_name == "SNR" and {r.column for r in rows} == {"HAMMING"}
+    assert len(rows) == 3 * len(xs)
+    for i, x in enumerate(xs):
+        mine = sorted((r.seed, r.value) for r in rows if r.x == x)
+        assert [s for s, _ in mine] == [0, 1, 2]
+        mean, half = seed_mean_ci([v for _, v in mine])
+        assert table["HAMMING"][i] == pytest.approx(mean, rel=1e-5)
+        assert table["HAMMING_CI95"][i] == pytest.approx(half, rel=1e-4)
+    # a later run of another column over seeds 1-2 adds its rows and keeps HAMMING's
+    rep.reproduce("ch_coding_bler", tmp_path, columns=["HAMMING (SOFT)"], seed=1, seeds=2,
+                  progress=False)  # fmt: skip
+    _, again = read_seed_table(seeds_csv)
+    assert [r for r in again if r.column == "HAMMING"] == rows
+    assert {r.seed for r in again if r.column == "HAMMING (SOFT)"} == {1, 2}
+
+
 def test_a_failing_point_is_reported_and_the_sweep_goes_on(tmp_path, monkeypatch, capsys):
     from effcomm.cli import main
 

@@ -22,8 +22,9 @@ from effcomm.experiments.crossings import CrossingRow, crossing_rows, write_cros
 from effcomm.experiments.csvio import CI_SUFFIX, read_table, write_table
 from effcomm.experiments.gains import GainRow, gain_rows, write_gains
 from effcomm.experiments.registry import EXACT_KINDS, REGISTRY, ColumnSpec, CsvSpec, FigureSpec
+from effcomm.experiments.seed_table import seed_rows, seed_table_path, write_seed_table
 from effcomm.experiments.sweep import Failure, SweepRun, record_sweep, run_sweep
-from effcomm.experiments.tasks import Task, x_value
+from effcomm.experiments.tasks import Task, TaskResult, x_value
 from effcomm.fidelity import FIDELITIES, Fidelity, get_fidelity
 
 __all__ = [
@@ -56,6 +57,8 @@ class ReproduceResult:
     crossings_path: Path | None = None
     crossings: list[CrossingRow] = field(default_factory=list)
     png_paths: list[Path] = field(default_factory=list)
+    #: each seed's values beside the CSVs computed over several seeds (``*_seeds.csv``).
+    seed_paths: list[Path] = field(default_factory=list)
     failures: list[Failure] = field(default_factory=list)
     #: the notes of :attr:`notes` that the sweep already printed as they happened (as it prints
     #: each failure), so that a command's summary does not repeat them.
@@ -252,6 +255,7 @@ def _write_figure(
         tables[csv.file] = (csv.x, xs, table)
         if path not in result.csv_paths:
             result.csv_paths.append(path)
+        _write_seeds(csv, mine, xs, path, result)
 
     gains = [
         row
@@ -276,6 +280,23 @@ def _write_figure(
 
     result.png_path = plot_figure(fig, tables, out / "figures" / f"{fig.name}.png")
     result.png_paths.append(result.png_path)
+
+
+def _write_seeds(
+    csv: CsvSpec, mine: list[tuple[Task, TaskResult | None]], xs: list[float], path: Path,
+    result: ReproduceResult,
+) -> None:  # fmt: skip
+    """Each seed's values (:mod:`effcomm.experiments.seed_table`) of the columns of ``csv``
+    that this run computed over several seeds; nothing for training curves or single seeds."""
+    seeds: dict[str, set[int]] = {}
+    for t, _ in mine:
+        seeds.setdefault(t.column.name, set()).add(t.seed)
+    multi = [(t, r) for t, r in mine if len(seeds[t.column.name]) > 1]
+    if not csv.points or not multi:
+        return
+    seeds_path = write_seed_table(seed_table_path(path), csv.x, seed_rows(multi, xs))
+    if seeds_path not in result.seed_paths:
+        result.seed_paths.append(seeds_path)
 
 
 def _dedupe(tasks: list[Task]) -> list[Task]:
