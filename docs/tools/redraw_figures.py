@@ -29,6 +29,8 @@ FIGURES = {
         "bsc_grid_world.csv": "bsc_grid_world_default_3seeds.csv"}),
     "bsc_grid_world_default_alternating.png": ("bsc_grid_world", {
         "bsc_grid_world.csv": "bsc_grid_world_default_alternating.csv"}),
+    "bsc_grid_world_default_alternating_3seeds.png": ("bsc_grid_world", {
+        "bsc_grid_world.csv": "bsc_grid_world_default_alternating_3seeds.csv"}),
     "awgn_grid_world_default.png": ("awgn_grid_world", {
         "awgn_grid_world.csv": "awgn_grid_world_default.csv"}),
     "awgn_grid_world_default_3seeds.png": ("awgn_grid_world", {
