@@ -43,7 +43,8 @@ def test_every_archived_point_is_reused_by_todays_code(sweep):
 def test_archived_grid_points_re_evaluate_to_their_stored_values(sweep):
     """Loading an archived member and evaluating it as the sweep did (same episodes, same
     seed) gives its stored mean bit for bit: the trained agents and the evaluation path are
-    today's code, not only the hash."""
+    today's code, not only the hash. A one-row task's member is checked; of an ensemble task
+    (a member per row, in ``rowN/``), its last row's member, to bound the test's time."""
     from effcomm.evaluation import episode_lengths
     from effcomm.train.guided_robot import load_trained
 
@@ -53,11 +54,16 @@ def test_archived_grid_points_re_evaluate_to_their_stored_values(sweep):
     checked = 0
     for task in tasks:
         result = read_result(task) if (task_folder(task) / RESULT_FILE).exists() else None
-        if result is None or task.csv.problem != "grid" or not task.column.split_rows:
+        if result is None or task.csv.problem != "grid":
             continue
-        (row,) = task.rows
-        run = load_trained(task_folder(task))
+        folder = task_folder(task)
+        if not task.column.split_rows:
+            folder = folder / f"row{task.rows[-1]}"
+            if not (folder / "config.json").exists():  # a baseline: nothing trained per row
+                continue
+        row = task.rows[-1]
+        run = load_trained(folder)
         env = run.make_env(task.fidelity.eval_episodes, seed=task.rng_seed(row))
-        assert episode_lengths(env, run.act).mean.value == result.values[0].value
+        assert episode_lengths(env, run.act).mean.value == result.values[-1].value
         checked += 1
     assert checked > 0
