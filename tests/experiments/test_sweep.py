@@ -221,6 +221,19 @@ def test_each_seed_is_written_beside_the_mean_and_a_rerun_keeps_the_other_column
     assert {r.seed for r in again if r.column == "HAMMING (SOFT)"} == {1, 2}
 
 
+def test_paired_differences_pair_by_seed_and_skip_seeds_one_column_lacks():
+    """The paired interval is the t-interval of the per-seed differences: a shift common to
+    both columns at a seed (their shared episodes) cancels out of it."""
+    from effcomm.experiments.seed_table import SeedRow, paired_differences
+
+    a = [SeedRow(0.1, "A", s, v, 0.01, 0) for s, v in enumerate([3.0, 4.0, 5.0, 9.0])]
+    b = [SeedRow(0.1, "B", s, v, 0.01, 0) for s, v in enumerate([2.9, 3.9, 4.9])]
+    ((x, (mean, half, n)),) = paired_differences(a + b, "A", "B").items()
+    assert (x, n) == (0.1, 3)  # seed 3 has no B
+    assert mean == pytest.approx(0.1) and half == pytest.approx(0.0, abs=1e-12)
+    assert seed_mean_ci([3.0, 4.0, 5.0])[1] > 2  # unpaired, the seeds' spread dominates
+
+
 def test_a_failing_point_is_reported_and_the_sweep_goes_on(tmp_path, monkeypatch, capsys):
     from effcomm.cli import main
 

@@ -25,8 +25,8 @@ from typing import NamedTuple
 from effcomm.experiments.tasks import Task, TaskResult
 from effcomm.io import atomic_write
 
-__all__ = ["SEEDS_SUFFIX", "SeedRow", "read_seed_table", "seed_rows", "seed_table_path",
-           "write_seed_table"]  # fmt: skip
+__all__ = ["SEEDS_SUFFIX", "SeedRow", "paired_differences", "read_seed_table", "seed_rows",
+           "seed_table_path", "write_seed_table"]  # fmt: skip
 
 SEEDS_SUFFIX = "_seeds.csv"
 _FIELDS = ("COLUMN", "SEED", "VALUE", "VALUE_CI95", "TRUNCATED")
@@ -104,3 +104,23 @@ def write_seed_table(path: Path, x_name: str, rows: list[SeedRow]) -> Path:
                 w.writerow((f"{r.x:g}", r.column, r.seed, fmt(r.value), fmt(r.ci95), r.truncated))
 
     return atomic_write(path, write)
+
+
+def paired_differences(
+    rows: list[SeedRow], a: str, b: str
+) -> dict[float, tuple[float, float, int]]:
+    """``x -> (mean, half-width, seeds)`` of ``a - b`` paired by seed: at each x, the mean over
+    the seeds that both columns have of their difference, and the t-distribution 95% half-width
+    across those seeds (NaN with fewer than 2). Paired, the two columns' common random numbers
+    (a seed's evaluation episodes are the same for every column) cancel out of the interval."""
+    from effcomm.experiments.aggregate import seed_mean_ci
+
+    value = {(r.column, r.seed, r.x): r.value for r in rows}
+    out = {}
+    for x in sorted({r.x for r in rows if r.column == a}):
+        d = [value[(a, s, x)] - value[(b, s, x)]
+             for s in sorted({r.seed for r in rows if r.column == a and r.x == x})
+             if (b, s, x) in value]  # fmt: skip
+        if d:
+            out[x] = (*seed_mean_ci(d), len(d))
+    return out
