@@ -61,6 +61,9 @@ FIGURES = {
     "ch_coding_bler_bn_per_snr_5x_default.png": ("ch_coding_bler_bn", {
         "ch_coding_bn01.csv": "ch_coding_bn01_per_snr_5x_default.csv",
         "ch_coding_bn02.csv": "ch_coding_bn02_per_snr_5x_default.csv"}),
+    "ch_coding_bler_bn_paper.png": ("ch_coding_bler_bn", {
+        "ch_coding_bn01.csv": "ch_coding_bn01_paper.csv",
+        "ch_coding_bn02.csv": "ch_coding_bn02_paper.csv"}),
     "ch_coding_bler_paper.png": ("ch_coding_bler", {
         "ch_coding_awgn.csv": "ch_coding_awgn_paper.csv"}),
     "ch_coding_convergence_paper.png": ("ch_coding_convergence", {
