@@ -112,6 +112,13 @@ def test_claims_pass_fail_and_not_run(tmp_path):
     assert "joint 3.50 vs separate 4.25 steps" in c.ours  # mean over PE > 0
 
 
+def _convergence_claim(out, curves: dict[str, list[float]]):
+    """The "A2C converges fastest" claim on ``curves`` at episodes 0, 10, 20, 30."""
+    write_table(out / "Data" / "conv_ch_code.csv", "Step", [0, 10, 20, 30], curves)
+    (c,) = [c for c in evaluate_claims(out) if c.claim.startswith("A2C converges fastest")]
+    return c
+
+
 def test_a2c_converges_fastest_only_beyond_the_intervals(tmp_path):
     # Level 0.1 (DDPG's best): the point estimates reach it at 20 (A2C) and 30 (the others).
     out = _out(tmp_path)
@@ -123,22 +130,13 @@ def test_a2c_converges_fastest_only_beyond_the_intervals(tmp_path):
 
     def with_ci(a2c: list[float], reinforce: list[float]) -> str:
         ci = {"DDPG_CI95": [0.0] * 4, "REINFORCE_CI95": reinforce, "A2C_CI95": a2c}
-        write_table(out / "Data" / "conv_ch_code.csv", "Step", [0, 10, 20, 30], curves | ci)
-        (c,) = [c for c in evaluate_claims(out) if c.claim.startswith("A2C converges fastest")]
-        return c.status
+        return _convergence_claim(out, curves | ci).status
 
     # REINFORCE's lower bound reaches the level at 20, A2C's upper bound there too: a tie, first.
     assert with_ci([0.0, 0.01, 0.01, 0.01], [0.0, 0.0, 0.25, 0.0]) == "PASS"
     # A2C's upper bound only at 30: first on the point estimates, not beyond the intervals.
     assert with_ci([0.0, 0.1, 0.06, 0.0], [0.0, 0.0, 0.25, 0.0]) == "FAIL"
     assert with_ci([0.0, 0.1, 0.06, 0.0], [0.0, 0.0, 0.0, 0.0]) == "PASS"
-
-
-def _convergence_claim(out, curves: dict[str, list[float]]):
-    """The "A2C converges fastest" claim on ``curves`` at episodes 0, 10, 20, 30."""
-    write_table(out / "Data" / "conv_ch_code.csv", "Step", [0, 10, 20, 30], curves)
-    (c,) = [c for c in evaluate_claims(out) if c.claim.startswith("A2C converges fastest")]
-    return c
 
 
 def test_a_method_that_did_not_learn_sets_no_convergence_level(tmp_path):
@@ -286,28 +284,29 @@ def test_issue_21_targets_pass_fail_and_name_the_failing_points(tmp_path):
     assert claims[LB_TARGET].status == "FAIL"
 
 
+def _point(out: Path, column: str, kind: str, pe: list[float], truncated: list[int]) -> None:
+    """A finished bsc_grid_world point folder of ``column`` (seed 0, one row per p_e) whose
+    greedy evaluations had ``truncated`` episodes at t_max, as the sweep writes it."""
+    folder = out / "runs" / "bsc_grid_world" / kind.lower() / "default-s0"
+    folder.mkdir(parents=True)
+    task = {"csv": {"file": "bsc_grid_world.csv", "points": pe},
+            "column": {"name": column, "kind": kind}, "rows": list(range(len(pe)))}  # fmt: skip
+    (folder / "task.json").write_text(json.dumps(task))
+    infos = [{"truncated": n} for n in truncated]
+    (folder / "task_result.json").write_text(json.dumps({"result": {"infos": infos}}))
+
+
 def test_the_lb_target_fails_where_a_paper_joint_point_had_episodes_at_t_max(tmp_path):
     """The target's "no episode at t_max" reads the point folders of OUT/runs: a BINARY point
     with one truncated greedy episode fails it and is named; an opt-in column's does not."""
-    import json
-
     pe = [0.0, 0.1]
     write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe,
                 {"LB": [2.375, 2.375], "BINARY": [2.39, 3.0]})  # fmt: skip
     assert {c.claim: c for c in evaluate_claims(tmp_path)}[LB_TARGET].status == "PASS"
 
-    def point(column, kind, truncated):
-        folder = tmp_path / "runs" / "bsc_grid_world" / kind.lower() / "default-s0"
-        folder.mkdir(parents=True)
-        task = {"csv": {"file": "bsc_grid_world.csv", "points": pe},
-                "column": {"name": column, "kind": kind}, "rows": [0, 1]}  # fmt: skip
-        (folder / "task.json").write_text(json.dumps(task))
-        infos = [{"truncated": n} for n in truncated]
-        (folder / "task_result.json").write_text(json.dumps({"result": {"infos": infos}}))
-
-    point("BINARY (HAMMING SCOUT)", "BINARY_HS", [0, 3])  # opt-in: not the target's
+    _point(tmp_path, "BINARY (HAMMING SCOUT)", "BINARY_HS", pe, [0, 3])  # opt-in: not the target's
     assert {c.claim: c for c in evaluate_claims(tmp_path)}[LB_TARGET].status == "PASS"
-    point("BINARY", "BINARY", [0, 1])
+    _point(tmp_path, "BINARY", "BINARY", pe, [0, 1])
     lb = {c.claim: c for c in evaluate_claims(tmp_path)}[LB_TARGET]
     assert lb.status == "FAIL"
     assert "episodes at t_max: BINARY bsc_grid_world.csv x = 0.1 (1)" in lb.ours
@@ -349,13 +348,7 @@ def test_a_learned_opt_in_column_gets_the_bsc_targets_and_a_hamming_scout_one_do
     assert "fails at 0.1" in mine[f"{ALT} within 3% of HAMMING (HC) at p_e 0.05-0.2"].ours
 
     # one greedy episode at t_max at one of the column's points fails its first target only
-    folder = tmp_path / "runs" / "bsc_grid_world" / "binary_ctde_fast_alt" / "default-s0"
-    folder.mkdir(parents=True)
-    task = {"csv": {"file": "bsc_grid_world.csv", "points": pe},
-            "column": {"name": ALT, "kind": "BINARY_CTDE_FAST_ALT"}, "rows": [0, 1, 2]}  # fmt: skip
-    (folder / "task.json").write_text(json.dumps(task))
-    infos = [{"truncated": n} for n in (0, 0, 2)]
-    (folder / "task_result.json").write_text(json.dumps({"result": {"infos": infos}}))
+    _point(tmp_path, ALT, "BINARY_CTDE_FAST_ALT", pe, [0, 0, 2])
     claims = {c.claim: c for c in evaluate_claims(tmp_path)}
     lb = claims[f"{ALT} within 2% of LB at p_e = 0; no episode at t_max"]
     assert lb.status == "FAIL"

@@ -868,14 +868,12 @@ def _target(name: str, files: str, checks: list[tuple[str, list | None]], test,
                  "(issue 21 target, beyond the paper)", _verdict(ok), True)  # fmt: skip
 
 
-def _no_t_max(data: _Data, claim: Claim, column: str | None = None) -> Claim:
+def _no_t_max(data: _Data, claim: Claim, hits: list | None = None) -> Claim:
     """``claim`` that also fails where a paper joint column's point (any figure of
-    ``OUT/runs``), or with ``column`` that column's, had greedy episodes at t_max, naming them;
-    unchanged where no point folder says so."""
-    if column is None:
+    ``OUT/runs``) had greedy episodes at t_max, or the points ``hits`` of
+    :meth:`_Data.episodes_at_t_max` where given, naming them; unchanged where there are none."""
+    if hits is None:
         hits = data.episodes_at_t_max()
-    else:
-        hits = [h for h in data.episodes_at_t_max(_LEARNED_OPT_IN_KINDS) if h[1] == column]
     if not hits or claim.status == NOT_RUN:
         return claim
     named = ", ".join(f"{col} {file} x = {x:g} ({n})" for file, col, x, n in hits)
@@ -954,11 +952,14 @@ def _opt_in_targets(data: _Data) -> list[Claim]:
     """Issue 21's BSC targets for every learned opt-in column of the run (none if it has
     none, so that the paper's claims keep their numbers)."""
     out = []
-    for col in _learned_opt_in_columns(data):
+    columns = _learned_opt_in_columns(data)
+    at_t_max = data.episodes_at_t_max(_LEARNED_OPT_IN_KINDS) if columns else []
+    for col in columns:
         lb = _target(f"{col} within 2% of LB at p_e = 0; no episode at t_max", _BSC,
                      [("BSC", _pairs(data, _BSC, col, "LB", lambda x: x == 0.0))],
                      lambda a, b, h: a <= (1 + LB_WITHIN) * b, f"{col} / LB - 1 <= 2%")  # fmt: skip
-        out += [_no_t_max(data, lb, col), *_bsc_targets(data, col)]
+        mine = [h for h in at_t_max if h[1] == col]
+        out += [_no_t_max(data, lb, mine), *_bsc_targets(data, col)]
     return out
 
 

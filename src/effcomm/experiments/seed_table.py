@@ -22,6 +22,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import NamedTuple
 
+from effcomm.experiments.aggregate import seed_mean_ci
 from effcomm.experiments.tasks import Task, TaskResult
 from effcomm.io import atomic_write
 
@@ -113,8 +114,6 @@ def paired_differences(
     the seeds that both columns have of their difference, and the t-distribution 95% half-width
     across those seeds (NaN with fewer than 2). Paired, the two columns' common random numbers
     (a seed's evaluation episodes are the same for every column) cancel out of the interval."""
-    from effcomm.experiments.aggregate import seed_mean_ci
-
     value = {(r.column, r.seed, r.x): r.value for r in rows}
     out = {}
     for x in sorted({r.x for r in rows if r.column == a}):
