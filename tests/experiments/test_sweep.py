@@ -9,10 +9,12 @@ import signal
 import subprocess
 import sys
 import time
+from concurrent.futures import FIRST_COMPLETED
 from pathlib import Path
 
 import pytest
 
+from effcomm.errors import Terminated
 from effcomm.experiments import columns
 from effcomm.experiments import reproduce as rep
 from effcomm.experiments.aggregate import seed_mean_ci, t95
@@ -407,6 +409,54 @@ def test_a_dying_worker_fails_only_its_own_task(tmp_path):
         "BrokenProcessPool"
         in (tmp_path / "runs/bsc_grid_world/lb/quick-s0/row2/error.txt").read_text()
     )
+
+
+def _sleep_in_worker(task):
+    """Runs in a worker: a task that outlives the test unless its worker is stopped."""
+    time.sleep(120)
+
+
+@pytest.mark.parametrize(
+    ("sig", "error"), [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)]
+)
+def test_a_signal_while_the_driver_waits_stops_the_workers_after_wait_returns(
+    monkeypatch, sig, error
+):
+    """A Ctrl-C or SIGTERM that lands inside ``concurrent.futures.wait`` could leave a future's
+    lock held, and the interpreter's exit then hung joining the pool's manager thread: the
+    driver must raise it after ``wait`` returns, stop the workers, and leave no child."""
+    import multiprocessing
+
+    from effcomm.experiments import backends
+
+    real_wait, calls, workers = backends.wait, [], set()
+
+    def wait_then_signal(fs, timeout=None, return_when=FIRST_COMPLETED):
+        if not calls:
+            workers.update(set(multiprocessing.active_children()) - before)
+            os.kill(os.getpid(), sig)
+        calls.append("in")
+        result = real_wait(fs, timeout=timeout, return_when=return_when)
+        calls.append("out")
+        return result
+
+    def raise_terminated(signum, frame):
+        raise Terminated
+
+    monkeypatch.setattr(backends, "wait", wait_then_signal)
+    previous = signal.signal(signal.SIGTERM, raise_terminated)
+    before = set(multiprocessing.active_children())
+    try:
+        with pytest.raises(error):
+            backends.run_local([0, 1, 2], 2, lambda t: None, lambda t, o: None, fn=_sleep_in_worker)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert calls[:2] == ["in", "out"]  # not raised inside wait()
+    assert len(workers) == 2
+    deadline = time.monotonic() + 10  # the pool's own thread may still be reaping them
+    while any(p.exitcode is None for p in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert [p.exitcode for p in workers] == [-signal.SIGTERM] * len(workers)  # stopped, not done
 
 
 def test_backend_ray_without_ray_installed_is_a_usage_error(tmp_path, monkeypatch, capsys):

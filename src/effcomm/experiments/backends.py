@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
 
+from effcomm.errors import deferred_interrupts
 from effcomm.experiments.columns import compute_task
 from effcomm.experiments.store import (
     RESULT_FILE,
@@ -188,6 +189,8 @@ def write_outcome_files(task: Task, files: dict[str, bytes]) -> None:
         atomic_write(last[0], lambda tmp: tmp.write_bytes(last[1]))
 
 
+_POLL_S = 0.25  # how long a Ctrl-C may wait for the sweep's driver to notice it
+
 OnStart = Callable[[Task], None]
 OnDone = Callable[[Task, Outcome], None]
 
@@ -241,40 +244,44 @@ def _run_pool(
     """One process pool over ``tasks``. When a worker dies the pool breaks: returns the tasks
     it had not started and those it was running (suspects, unless ``isolated``, when they fail).
     """
-    ctx = get_context("spawn")
-    ex = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_worker)
-    opened = time.time()
-    unstarted: list[Task] = []
-    suspects: list[Task] = []
-    try:
-        pending = {ex.submit(fn, t): t for t in tasks}
-        for t in tasks[:jobs]:
-            on_start(t)
-        started = min(jobs, len(tasks))
-        while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in done:
-                t = pending.pop(fut)
-                try:
-                    out = fut.result()
-                except BrokenProcessPool as e:
-                    if not _started_since(t, opened):
-                        unstarted.append(t)  # never ran: not its fault
-                        continue
-                    if not isolated:
-                        suspects.append(t)  # the one that died, or a worker killed with it
-                        continue
-                    out = _died(t, e)
-                except Exception as e:  # e.g. a result that could not be sent back
-                    out = _died(t, e)
-                on_done(t, out)
-                if started < len(tasks):
-                    on_start(tasks[started])
-                    started += 1
-    except BaseException:
-        _stop(ex)
-        raise
-    ex.shutdown(wait=True)
+    with deferred_interrupts() as interrupts:
+        ctx = get_context("spawn")
+        ex = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_worker)
+        opened = time.time()
+        unstarted: list[Task] = []
+        suspects: list[Task] = []
+        try:
+            pending = {ex.submit(fn, t): t for t in tasks}
+            for t in tasks[:jobs]:
+                on_start(t)
+            started = min(jobs, len(tasks))
+            while pending:
+                # Polls, so that a Ctrl-C or SIGTERM is raised here and not inside wait().
+                done, _ = wait(pending, timeout=_POLL_S, return_when=FIRST_COMPLETED)
+                interrupts.check()
+                for fut in done:
+                    t = pending.pop(fut)
+                    try:
+                        out = fut.result()
+                    except BrokenProcessPool as e:
+                        if not _started_since(t, opened):
+                            unstarted.append(t)  # never ran: not its fault
+                            continue
+                        if not isolated:
+                            suspects.append(t)  # the one that died, or a worker killed with it
+                            continue
+                        out = _died(t, e)
+                    except Exception as e:  # e.g. a result that could not be sent back
+                        out = _died(t, e)
+                    on_done(t, out)
+                    if started < len(tasks):
+                        on_start(tasks[started])
+                        started += 1
+            ex.shutdown(wait=True)
+            interrupts.check()
+        except BaseException:
+            _stop(ex)
+            raise
     return unstarted, suspects
 
 
