@@ -21,7 +21,7 @@ from effcomm.experiments.aggregate import seed_mean_ci, t95
 from effcomm.experiments.csvio import read_table
 from effcomm.experiments.registry import ColumnSpec, CsvSpec, FigureSpec
 from effcomm.experiments.status import format_status, sweep_status
-from effcomm.experiments.store import RESULT_FILE, RUNNING_FILE
+from effcomm.experiments.store import RESULT_FILE, RUNNING_FILE, time_left
 from effcomm.experiments.sweep import SWEEP_FILE
 from effcomm.experiments.tasks import Task, TaskResult
 
@@ -591,7 +591,8 @@ def test_status_shows_how_far_a_trained_point_has_trained(tmp_path):
     (folder / RUNNING_FILE).write_text(json.dumps({"pid": os.getpid(), "host": os.uname()[1]}))
     state = point_state(folder, "hash")
     assert state.state == "running"
-    assert state.detail.endswith(", 37% of its training budget (1,234 s)")
+    # and the time left at its rate so far: 1,234.4 s * (1 - 0.372) / 0.372 = 34.7 min
+    assert state.detail.endswith(", 37% of its training budget (1,234 s, ~35 min left)")
     dead = subprocess.run(
         [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
     ).stdout
@@ -646,6 +647,10 @@ def test_the_progress_bar_shows_how_far_running_points_have_trained(tmp_path, mo
     assert bar.postfix() == "running 1 (1%), failed 1"
     assert sweep._trained_text(0.5, 20.0) == "50%, ~20 s left"
     assert sweep._trained_text(1.0, 20.0) == "100%"
+    # a `paper` point: 1% of its episodes in 524 s (below MIN_USED_FOR_ETA), then 4% in 2,000 s
+    assert time_left(0.01, 524.0) == ""
+    assert time_left(0.04, 2000.0) == "~13.3 h left"  # 2,000 * 0.96 / 0.04 = 48,000 s
+    assert time_left(0.5, 3000.0) == "~50 min left"
     bar.close()
 
 

@@ -62,6 +62,7 @@ __all__ = [
     "task_folder",
     "task_hash",
     "task_label",
+    "time_left",
     "training_progress",
     "write_error",
     "write_result",
@@ -287,7 +288,7 @@ def point_state(folder: Path, expected_hash: str) -> PointState:
             alive = False
         if alive:
             where = f"pid {info.get('pid')} on {info.get('host')}"
-            return PointState("running", where + _training_progress(folder))
+            return PointState("running", where + _training_progress(folder, running=True))
     if (folder / ERROR_FILE).exists():
         lines = (folder / ERROR_FILE).read_text(errors="replace").strip().splitlines()
         return PointState("failed", lines[-1] if lines else _UNWRITTEN_ERROR)
@@ -330,8 +331,25 @@ def training_progress(folder: Path) -> tuple[float, float] | None:
     return _progress(_last_metrics_row(folder))
 
 
-def _training_progress(folder: Path) -> str:
-    """``", 37% of its training budget (1,234 s)"`` (:func:`training_progress`), with
+#: below this fraction trained the rate is too young to give a time left.
+MIN_USED_FOR_ETA = 0.02
+
+
+def time_left(used: float, seconds: float) -> str:
+    """``"~29 min left"``: the training time left at the rate so far (``seconds`` for the
+    fraction ``used`` of the budget), ``""`` below :data:`MIN_USED_FOR_ETA` or once done. A
+    budget in episodes whose episodes get shorter is reached sooner than this says."""
+    if not MIN_USED_FOR_ETA <= used < 1:
+        return ""
+    left = seconds * (1 - used) / used
+    if left < 60:
+        return f"~{left:.0f} s left"
+    return f"~{left / 60:.0f} min left" if left < 7200 else f"~{left / 3600:.1f} h left"
+
+
+def _training_progress(folder: Path, running: bool = False) -> str:
+    """``", 37% of its training budget (1,234 s)"`` (:func:`training_progress`), with the time
+    left at its rate so far inside the brackets when ``running`` (:func:`time_left`) and
     ``", training episodes 6.05 steps"`` after it where the trainer logs ``mean_steps`` (a
     grid-world trainer's mean length of its latest training episodes), else ``""``."""
     row = _last_metrics_row(folder)
@@ -339,9 +357,12 @@ def _training_progress(folder: Path) -> str:
     if got is None:
         return ""
     used, seconds = got
+    left = time_left(used, seconds) if running else ""
     steps = _finite(row, "mean_steps")
     mean = "" if steps is None else f", training episodes {steps:.3g} steps"
-    return f", {used:.0%} of its training budget ({seconds:,.0f} s){mean}"
+    return (
+        f", {used:.0%} of its training budget ({seconds:,.0f} s{', ' + left if left else ''}){mean}"
+    )
 
 
 def mark_running(folder: Path, pid: int | None = None) -> None:

@@ -33,6 +33,7 @@ from effcomm.experiments.store import (
     task_folder,
     task_hash,
     task_label,
+    time_left,
     training_progress,
 )
 from effcomm.experiments.tasks import Task, TaskResult
@@ -52,8 +53,6 @@ POLL_S = 10.0
 LOG_EVERY_S = 30.0
 #: at most this many running tasks' progress is shown on the bar.
 MAX_SHOWN = 3
-#: below this fraction trained the rate is too young to give a time left.
-MIN_USED_FOR_ETA = 0.02
 
 
 @dataclass(frozen=True)
@@ -212,11 +211,8 @@ class _Progress:
 def _trained_text(used: float, seconds: float) -> str:
     """``"37%, ~29 min left"``: the fraction trained and, once it says something, the time left
     at the rate so far (training only: the evaluation that follows is not counted)."""
-    text = f"{used:.0%}"
-    if MIN_USED_FOR_ETA <= used < 1:
-        left = seconds * (1 - used) / used
-        text += f", ~{left / 60:.0f} min left" if left >= 60 else f", ~{left:.0f} s left"
-    return text
+    left = time_left(used, seconds)
+    return f"{used:.0%}, {left}" if left else f"{used:.0%}"
 
 
 def run_sweep(
