@@ -293,7 +293,7 @@ def _joint_beats_separate(data: _Data, channel: str, name: str) -> Claim:
     return Claim(
         f"Joint learning beats separate learning (Hamming(7,4)) over {name}",
         ", ".join(files),
-        ("; ".join(parts) + " (means over the noisy points; PASS: joint's mean below)")
+        ("; ".join(parts) + " (means over the noisy points; to pass: joint's mean below)")
         if parts
         else "not run",
         "joint below separate at every noisy point",
@@ -851,6 +851,11 @@ def _pairs(data: _Data, file: str, a: str, b: str, keep: Callable[[float], bool]
     return out
 
 
+#: the pass rules of the issue-21 targets, as the report states them.
+_NO_WORSE = "above by at most the 95% half-width of the difference"
+_BELOW = "below beyond the 95% half-width of the difference"
+
+
 def _target(name: str, files: str, checks: list[tuple[str, list | None]], test,
             rule: str) -> Claim:  # fmt: skip
     """One issue-21 target: ``test(a, b, h) -> bool`` at every pair of every check that ran;
@@ -864,7 +869,7 @@ def _target(name: str, files: str, checks: list[tuple[str, list | None]], test,
         mean = sum(a / b - 1 for _, a, b, _ in pairs) / len(pairs)
         parts.append(f"{panel}: {100 * mean:+.1f}% on average"
                      + (f", fails at {', '.join(bad)}" if bad else ""))  # fmt: skip
-    return Claim(name, files, "; ".join(parts) + f" ({rule})" if parts else "not run",
+    return Claim(name, files, "; ".join(parts) + f" (to pass: {rule})" if parts else "not run",
                  "(issue 21 target, beyond the paper)", _verdict(ok), True)  # fmt: skip
 
 
@@ -890,13 +895,13 @@ def _bsc_targets(data: _Data, col: str) -> list[Claim]:
     return [
         _target(f"{col} no worse than HAMMING (RC) at p_e 0.05-0.2", _BSC,
                 [("δ=0", _pairs(data, _BSC, col, "HAMMING (RC)", _MID))],
-                lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
+                lambda a, b, h: a - b <= h, _NO_WORSE),
         _target(f"{col} within 3% of HAMMING (HC) at p_e 0.05-0.2", _BSC,
                 [("δ=0", _pairs(data, _BSC, col, "HAMMING (HC)", _MID))],
                 lambda a, b, h: a <= (1 + HC_WITHIN) * b, f"{col} / HAMMING (HC) - 1 <= 3%"),
         _target(f"{col} below OPT (HC) at p_e >= 0.15", _BSC,
                 [("δ=0", _pairs(data, _BSC, col, "OPT (HC)", lambda x: x >= 0.15 - 1e-9))],
-                lambda a, b, h: b - a > h, "below beyond the 95% half-width of the difference"),
+                lambda a, b, h: b - a > h, _BELOW),
     ]  # fmt: skip
 
 
@@ -915,17 +920,17 @@ def _joint_targets(data: _Data) -> list[Claim]:
         *_bsc_targets(data, "BINARY"),
         _target("BINARY below HAMMING (HC) at 0 and 3 dB (AWGN)", f"{awgn}, {awgn_n}",
                 [(f, _pairs(data, f, "BINARY", "HAMMING (HC)", low)) for f in (awgn, awgn_n)],
-                lambda a, b, h: b - a > h, "below beyond the 95% half-width of the difference"),
+                lambda a, b, h: b - a > h, _BELOW),
         _target("BINARY no worse than HAMMING (HC) at every SNR (bursty noise)", ", ".join(bn),
                 [(f, _pairs(data, f, "BINARY", "HAMMING (HC)", lambda x: True)) for f in bn],
-                lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
+                lambda a, b, h: a - b <= h, _NO_WORSE),
         _target("BINARY with M = 10 below M = 7 at 0 and 3 dB", f"awgn_grid_world_m10.csv, {awgn}",
                 [("M=10 vs M=7", _pairs(data, "awgn_grid_world_m10.csv", "BINARY", "BINARY",
                                         low, other=awgn))],
-                lambda a, b, h: b - a > h, "below beyond the 95% half-width of the difference"),
+                lambda a, b, h: b - a > h, _BELOW),
         _target("REAL no worse than BINARY at 0 and 3 dB", f"{awgn}, {awgn_n}",
                 [(f, _pairs(data, f, "REAL", "BINARY", low)) for f in (awgn, awgn_n)],
-                lambda a, b, h: a - b <= h, "within the 95% half-width of the difference"),
+                lambda a, b, h: a - b <= h, _NO_WORSE),
     ]  # fmt: skip
 
 
