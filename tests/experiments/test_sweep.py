@@ -459,6 +459,27 @@ def test_a_signal_while_the_driver_waits_stops_the_workers_after_wait_returns(
     assert [p.exitcode for p in workers] == [-signal.SIGTERM] * len(workers)  # stopped, not done
 
 
+def test_a_signal_during_the_pools_last_shutdown_is_raised_after_it(monkeypatch):
+    """The driver's last check comes after the pool has shut down, when the executor holds no
+    processes any more: stopping it then must not fail and hide the interrupt."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from effcomm.experiments import backends
+
+    real_shutdown = ProcessPoolExecutor.shutdown
+
+    def shutdown_then_signal(self, wait=True, *, cancel_futures=False):
+        real_shutdown(self, wait=wait, cancel_futures=cancel_futures)
+        if wait:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(ProcessPoolExecutor, "shutdown", shutdown_then_signal)
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        backends.run_local([1, 2], 2, lambda t: None, lambda t, o: done.append(o), fn=abs)
+    assert sorted(done) == [1, 2]  # both finished before the interrupt
+
+
 def test_backend_ray_without_ray_installed_is_a_usage_error(tmp_path, monkeypatch, capsys):
     import importlib.util
 

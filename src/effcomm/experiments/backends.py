@@ -306,7 +306,7 @@ def _died(task: Task, exc: BaseException) -> Outcome:
 
 def _stop(ex: ProcessPoolExecutor) -> None:
     """Cancel queued tasks and terminate the workers (Ctrl-C: finished points are on disk)."""
-    procs = list(getattr(ex, "_processes", {}).values())
+    procs = list((getattr(ex, "_processes", None) or {}).values())  # None once shut down
     ex.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         if p.is_alive():
