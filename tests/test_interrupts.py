@@ -17,19 +17,21 @@ def _sigterm_raises_terminated(signum, frame):
     raise Terminated
 
 
-@pytest.fixture
-def sigterm_as_terminated():
-    previous = signal.signal(signal.SIGTERM, _sigterm_raises_terminated)
+@pytest.fixture(autouse=True)
+def python_handlers():
+    """Ctrl-C raises KeyboardInterrupt and SIGTERM Terminated, whatever the test process
+    inherited (a shell's background job, and so its pytest workers, ignores SIGINT)."""
+    previous = [signal.signal(signal.SIGINT, signal.default_int_handler),
+                signal.signal(signal.SIGTERM, _sigterm_raises_terminated)]  # fmt: skip
     yield
-    signal.signal(signal.SIGTERM, previous)
+    signal.signal(signal.SIGINT, previous[0])
+    signal.signal(signal.SIGTERM, previous[1])
 
 
 @pytest.mark.parametrize(
     ("sig", "error"), [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)]
 )
-def test_a_signal_waits_for_check_then_raises_what_its_handler_raises(
-    sig, error, sigterm_as_terminated
-):
+def test_a_signal_waits_for_check_then_raises_what_its_handler_raises(sig, error):
     before = signal.getsignal(sig)
     reached = []
     with pytest.raises(error), deferred_interrupts() as interrupts:
