@@ -1,5 +1,7 @@
 """Shared test set-up."""
 
+import signal
+
 import pytest
 import torch
 
@@ -33,3 +35,21 @@ def set_budget(monkeypatch):
         monkeypatch.setitem(FIDELITIES, fidelity, replace(fid, **new))
 
     return set_
+
+
+def _raise_terminated(signum, frame):
+    from effcomm.errors import Terminated
+
+    raise Terminated
+
+
+@pytest.fixture
+def python_signal_handlers():
+    """Ctrl-C raises KeyboardInterrupt and SIGTERM :class:`~effcomm.errors.Terminated` (as under
+    the CLI), whatever the test process inherited: a shell's background job, and so its pytest
+    workers, ignores SIGINT."""
+    previous = [signal.signal(signal.SIGINT, signal.default_int_handler),
+                signal.signal(signal.SIGTERM, _raise_terminated)]  # fmt: skip
+    yield
+    signal.signal(signal.SIGINT, previous[0])
+    signal.signal(signal.SIGTERM, previous[1])

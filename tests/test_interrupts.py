@@ -12,20 +12,7 @@ import pytest
 
 from effcomm.errors import Terminated, deferred_interrupts
 
-
-def _sigterm_raises_terminated(signum, frame):
-    raise Terminated
-
-
-@pytest.fixture(autouse=True)
-def python_handlers():
-    """Ctrl-C raises KeyboardInterrupt and SIGTERM Terminated, whatever the test process
-    inherited (a shell's background job, and so its pytest workers, ignores SIGINT)."""
-    previous = [signal.signal(signal.SIGINT, signal.default_int_handler),
-                signal.signal(signal.SIGTERM, _sigterm_raises_terminated)]  # fmt: skip
-    yield
-    signal.signal(signal.SIGINT, previous[0])
-    signal.signal(signal.SIGTERM, previous[1])
+pytestmark = pytest.mark.usefixtures("python_signal_handlers")
 
 
 @pytest.mark.parametrize(

@@ -411,15 +411,6 @@ def test_a_dying_worker_fails_only_its_own_task(tmp_path):
     )
 
 
-@pytest.fixture
-def sigint_raises():
-    """Ctrl-C raises KeyboardInterrupt whatever the test process inherited (a shell's background
-    job, and so its pytest workers, ignores SIGINT)."""
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    yield
-    signal.signal(signal.SIGINT, previous)
-
-
 def _sleep_in_worker(task):
     """Runs in a worker: a task that outlives the test unless its worker is stopped."""
     time.sleep(120)
@@ -429,7 +420,7 @@ def _sleep_in_worker(task):
     ("sig", "error"), [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)]
 )
 def test_a_signal_while_the_driver_waits_stops_the_workers_after_wait_returns(
-    monkeypatch, sig, error, sigint_raises
+    monkeypatch, sig, error, python_signal_handlers
 ):
     """A Ctrl-C or SIGTERM that lands inside ``concurrent.futures.wait`` could leave a future's
     lock held, and the interpreter's exit then hung joining the pool's manager thread: the
@@ -449,17 +440,10 @@ def test_a_signal_while_the_driver_waits_stops_the_workers_after_wait_returns(
         calls.append("out")
         return result
 
-    def raise_terminated(signum, frame):
-        raise Terminated
-
     monkeypatch.setattr(backends, "wait", wait_then_signal)
-    previous = signal.signal(signal.SIGTERM, raise_terminated)
     before = set(multiprocessing.active_children())
-    try:
-        with pytest.raises(error):
-            backends.run_local([0, 1, 2], 2, lambda t: None, lambda t, o: None, fn=_sleep_in_worker)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    with pytest.raises(error):
+        backends.run_local([0, 1, 2], 2, lambda t: None, lambda t, o: None, fn=_sleep_in_worker)
     assert calls[:2] == ["in", "out"]  # not raised inside wait()
     assert len(workers) == 2
     deadline = time.monotonic() + 10  # the pool's own thread may still be reaping them
@@ -468,7 +452,9 @@ def test_a_signal_while_the_driver_waits_stops_the_workers_after_wait_returns(
     assert [p.exitcode for p in workers] == [-signal.SIGTERM] * len(workers)  # stopped, not done
 
 
-def test_a_signal_during_the_pools_last_shutdown_is_raised_after_it(monkeypatch, sigint_raises):
+def test_a_signal_during_the_pools_last_shutdown_is_raised_after_it(
+    monkeypatch, python_signal_handlers
+):
     """The driver's last check comes after the pool has shut down, when the executor holds no
     processes any more: stopping it then must not fail and hide the interrupt."""
     from concurrent.futures import ProcessPoolExecutor
