@@ -23,3 +23,17 @@ def test_paper_cost_bounds_a_channel_coding_figure():
     models, one, two = row.split()[1:]
     assert int(models) == 4 and float(one) > 0 and float(two) > 0
     assert "coding a2c:" in out.stdout
+
+
+def test_the_paper_step_benchmark_trains_the_same_team_twice_bit_for_bit():
+    out = subprocess.run(
+        [sys.executable, "bench/bench_paper_step.py", "--steps", "300", "--repeats", "2",
+         "--teams", "BPSK BSC"],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+        env={"PYTHONPATH": f"{ROOT / 'src'}:{ROOT}", "OMP_NUM_THREADS": "1", "PATH": ""},
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    (row,) = out.stdout.splitlines()
+    assert row.startswith("BPSK BSC: ") and "ms per env step" in row
+    # one digest: both runs trained the same weights (two would be joined by "/")
+    assert "/" not in row.split("digest ")[1]

@@ -37,3 +37,17 @@ def test_replay_ring_and_sampling():
         ReplayBuffer(0, {"x": ((), torch.long)})
     with pytest.raises(ValueError, match="fields"):
         buf.add(x=torch.zeros(2, 1, dtype=torch.long))
+
+
+def test_one_transition_at_a_time_and_a_wrapping_batch_land_where_the_ring_says():
+    # n = 1 per add (the `paper` schedule) writes a slice, a batch across the ring's end an
+    # index: the same ring either way, each field cast to its own dtype
+    buf = ReplayBuffer(4, {"x": ((), torch.long), "done": ((), torch.float32)})
+    for i in range(6):
+        buf.add(x=torch.tensor([[i]]), done=torch.tensor([[i % 2 == 1]]))
+    assert buf.storage["x"][0].tolist() == [4, 5, 2, 3]
+    assert buf.storage["done"][0].tolist() == [0.0, 1.0, 0.0, 1.0]
+    buf.add(x=torch.tensor([[6, 7, 8]]), done=torch.tensor([[True, True, False]]))  # 2, 3, 0
+    assert buf.storage["x"][0].tolist() == [8, 5, 6, 7]
+    assert buf.storage["done"][0].tolist() == [0.0, 1.0, 1.0, 1.0]
+    assert len(buf) == 4 and buf._pos == 1

@@ -117,8 +117,12 @@ class EnsembleMLP(nn.Module):
 
     def forward(self, x: Tensor) -> Tensor:
         """``x: [K, B, in_dim] -> [K, B, out_dim]``."""
+        # the lists' own dicts: iterating a ParameterList indexes it one string key at a
+        # time, a third of this call's cost with one env per member (`paper`)
+        layers = zip(self.weights._parameters.values(), self.biases._parameters.values(),
+                     strict=True)  # fmt: skip
         n = len(self.weights)
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+        for i, (w, b) in enumerate(layers):
             x = torch.baddbmm(b, x, w)
             if i < n - 1:
                 x = torch.relu(x)

@@ -67,7 +67,7 @@ class ReplayBuffer:
 
     def add(self, **batch: Tensor) -> None:
         """Append ``n`` transitions per model: each field ``[K, n, *shape]`` (all fields given)."""
-        if set(batch) != set(self.storage):
+        if batch.keys() != self.storage.keys():
             raise ValueError(f"add() needs exactly the fields {sorted(self.storage)}")
         n = next(iter(batch.values())).shape[1]
         if n == 0:
@@ -75,9 +75,15 @@ class ReplayBuffer:
         if n > self.capacity:  # only the newest capacity transitions survive
             batch = {k: v[:, -self.capacity :] for k, v in batch.items()}
             n = self.capacity
-        idx = (self._pos + torch.arange(n, device=self.device)) % self.capacity
-        for name, value in batch.items():
-            self.storage[name][:, idx] = value.detach().to(self.storage[name].dtype)
+        if self._pos + n <= self.capacity:
+            # no wrap: a copy into a slice, the same values as the indexed write below with a
+            # third of its overhead per call (at `paper`, n = 1 and this runs twice per env step)
+            for name, value in batch.items():
+                self.storage[name].narrow(1, self._pos, n).copy_(value.detach())
+        else:
+            idx = (self._pos + torch.arange(n, device=self.device)) % self.capacity
+            for name, value in batch.items():
+                self.storage[name][:, idx] = value.detach().to(self.storage[name].dtype)
         self._pos = (self._pos + n) % self.capacity
         self._size = min(self._size + n, self.capacity)
 

@@ -243,25 +243,29 @@ def run_training(
             credit = torch.as_tensor(credit, dtype=torch.float64).expand(K).clone()
         start -= saved["seconds"]
     opts = learners.optimizers()
-    frac = budget_fraction(c, float(rec.total.double().mean()), time.perf_counter() - start,
-                           steps * N)  # fmt: skip
+    mean_total = float(rec.total.double().mean())
+    frac = budget_fraction(c, mean_total, time.perf_counter() - start, steps * N)
+    eps = c.epsilon(rec.total)  # [K]
     while True:
-        eps = c.epsilon(rec.total)  # [K]
         learners.anneal(frac)
         ep_len = learners.step(eps, rec.total)  # [K, N]
         steps += 1
         before = rec.total.clone()
-        rec.add(ep_len)
-        member_up = None
+        # what follows from the episode counts is recomputed only when one ended: with one
+        # env per member (`paper`) most steps end none, and these small ops add up
+        ended = bool(rec.add(ep_len).any())
+        member_up, n_up = None, 0
         if isinstance(credit, Tensor):
-            member_up, n_up = _per_member_credit(c, credit, before, rec.total)
+            if ended or c.updates_per_step:  # else every member's credit grows by 0
+                member_up, n_up = _per_member_credit(c, credit, before, rec.total)
         else:
             credit += c.updates_per_step
             n_up = int(credit)
             credit -= n_up
-        frac = budget_fraction(
-            c, float(rec.total.double().mean()), time.perf_counter() - start, steps * N
-        )
+        if ended:
+            mean_total = float(rec.total.double().mean())
+            eps = c.epsilon(rec.total)
+        frac = budget_fraction(c, mean_total, time.perf_counter() - start, steps * N)
         _set_lr(opts, c.lr_final_ratio, frac)
         if learners.ready():
             for j in range(n_up):
@@ -271,7 +275,6 @@ def run_training(
                     active = member_up > j  # [K]
                     learners.update(rec.total, None if bool(active.all()) else active)
                 updates += 1
-        mean_total = float(rec.total.double().mean())
         recorded = rec.maybe_record(mean_total)
         elapsed = time.perf_counter() - start
         if recorded:
