@@ -53,7 +53,8 @@ FIGURES = {
         "bn_grid_world_p01.csv": "bn_grid_world_p01_default_learning.csv",
         "bn_grid_world_noisy_p01.csv": "bn_grid_world_noisy_p01_default_learning.csv"}),
     "bn_grid_world_p02_default_learning.png": ("bn_grid_world", {
-        "bn_grid_world_p02.csv": "bn_grid_world_p02_default_learning.csv"}),
+        "bn_grid_world_p02.csv": "bn_grid_world_p02_default_learning.csv",
+        "bn_grid_world_noisy_p02.csv": "bn_grid_world_noisy_p02_default_learning.csv"}),
     "bw_affec_default.png": ("bw_affec", {
         "awgn_grid_world.csv": "awgn_grid_world_default.csv",
         "awgn_grid_world_m10.csv": "awgn_grid_world_m10_default.csv"}),
