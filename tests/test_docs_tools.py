@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from effcomm.experiments.csvio import read_table
+from effcomm.experiments.seed_table import SeedRow, read_seed_table, write_seed_table
 
 ROOT = Path(__file__).resolve().parents[1]
 BN_CSV = "docs/data/bn_grid_world_p01_default_learning.csv"
@@ -48,3 +49,34 @@ def test_a_column_the_csv_lacks_is_a_usage_error():
         capture_output=True, text=True, cwd=ROOT, timeout=120,
     )  # fmt: skip
     assert proc.returncode == 2 and "column 'NOPE' is not in" in proc.stderr
+
+
+def test_add_seed_puts_a_one_seed_csvs_values_into_a_seed_table(tmp_path):
+    csv = "docs/data/ch_coding_bn01_per_snr_5x_default.csv"
+    table = tmp_path / "bn01_seeds.csv"
+    col = "A2C (PER SNR, 5X EPISODES)"
+    _run("docs/tools/add_seed.py", csv, "HAMMING", col, "--seed", "0", "--into", str(table),
+         "--x", "0", "--x", "5")  # fmt: skip
+    _, xs, cols = read_table(ROOT / csv)
+    x_name, rows = read_seed_table(table)
+    assert x_name == "SNR" and len(rows) == 4  # two columns at two x
+    got = {(r.column, r.x): (r.value, r.ci95, r.seed) for r in rows}
+    i = xs.index(5.0)
+    assert got[(col, 5.0)] == (cols[col][i], cols[f"{col}_CI95"][i], 0)
+    # a second seed pairs with it
+    write_seed_table(table, "SNR", [SeedRow(5.0, col, 1, 0.03, 0.001, 0),
+                                    SeedRow(5.0, "HAMMING", 1, 0.04, 0.001, 0)])  # fmt: skip
+    out = _run("docs/tools/paired_seeds.py", str(table), col, "HAMMING").splitlines()
+    assert out[-1].startswith("  SNR = 5: ") and "(2 seeds)" in out[-1]
+
+
+def test_add_seed_rejects_a_negative_seed_and_a_missing_column(tmp_path):
+    csv = "docs/data/ch_coding_bn01_per_snr_5x_default.csv"
+    for extra in (["HAMMING", "--seed", "-1"], ["NOPE", "--seed", "0"]):
+        proc = subprocess.run(
+            [sys.executable, "docs/tools/add_seed.py", csv, *extra, "--into", str(tmp_path / "t.csv")],
+            capture_output=True, text=True, cwd=ROOT, timeout=120,
+        )  # fmt: skip
+        assert proc.returncode == 2, proc.stderr
+        assert "--seed must be >= 0" in proc.stderr or "column 'NOPE' is not in" in proc.stderr
+    assert not (tmp_path / "t.csv").exists()
