@@ -71,10 +71,10 @@ def test_add_seed_puts_a_one_seed_csvs_values_into_a_seed_table(tmp_path):
 
 
 def test_add_seed_rejects_a_negative_seed_and_a_missing_column(tmp_path):
-    csv = "docs/data/ch_coding_bn01_per_snr_5x_default.csv"
+    csv, into = "docs/data/ch_coding_bn01_per_snr_5x_default.csv", str(tmp_path / "t.csv")
     for extra in (["HAMMING", "--seed", "-1"], ["NOPE", "--seed", "0"]):
         proc = subprocess.run(
-            [sys.executable, "docs/tools/add_seed.py", csv, *extra, "--into", str(tmp_path / "t.csv")],
+            [sys.executable, "docs/tools/add_seed.py", csv, *extra, "--into", into],
             capture_output=True, text=True, cwd=ROOT, timeout=120,
         )  # fmt: skip
         assert proc.returncode == 2, proc.stderr
