@@ -20,7 +20,11 @@ def main() -> None:
     ap.add_argument("seeds_csv")
     ap.add_argument("column")
     ap.add_argument("refs", nargs="+")
+    ap.add_argument("--digits", type=int, default=3, help="decimals of the differences (default 3)")
     args = ap.parse_args()
+    if not 0 <= args.digits <= 10:
+        ap.error(f"--digits must be in 0..10, got {args.digits}")
+    d = args.digits
     x_name, rows = read_seed_table(args.seeds_csv)
     columns = {r.column for r in rows}
     for name in (args.column, *args.refs):
@@ -33,7 +37,7 @@ def main() -> None:
             rel = [value[(args.column, s, x)] / value[(ref, s, x)] - 1
                    for s in sorted({r.seed for r in rows if r.column == args.column and r.x == x})
                    if (ref, s, x) in value]  # fmt: skip
-            print(f"  {x_name} = {x:g}: {mean:+.3f} ± {half:.3f} ({n} seeds); per seed "
+            print(f"  {x_name} = {x:g}: {mean:+.{d}f} ± {half:.{d}f} ({n} seeds); per seed "
                   + " / ".join(f"{100 * r:+.1f}%" for r in rel))  # fmt: skip
 
 
