@@ -6,7 +6,7 @@ finished episode, so a vector step moves a single env and its cost is the per-ca
 the step path (env, channel, both agents' forward passes, the replays, the loop's
 bookkeeping), not arithmetic. This script trains an mdp_convergence team (`paper` config) for
 ``--steps`` env steps, ``--repeats`` times, and prints the best time per step and a SHA-256 of
-the trained weights and replay contents, so that an optimisation of the step path can be shown
+the trained weights, the training curve and the update count, so that an optimisation of the step path can be shown
 to leave the training bit for bit as it was. Compare checkouts in one session by alternating
 them (the machine is noisy):
 
