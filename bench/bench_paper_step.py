@@ -6,9 +6,9 @@ finished episode, so a vector step moves a single env and its cost is the per-ca
 the step path (env, channel, both agents' forward passes, the replays, the loop's
 bookkeeping), not arithmetic. This script trains an mdp_convergence team (`paper` config) for
 ``--steps`` env steps, ``--repeats`` times, and prints the best time per step and a SHA-256 of
-the trained weights, the training curve and the update count, so that an optimisation of the step path can be shown
-to leave the training bit for bit as it was. Compare checkouts in one session by alternating
-them (the machine is noisy):
+the trained weights, the training curve and the update count, so that an optimisation of the
+step path can be shown to leave the training bit for bit as it was. Compare checkouts in one
+session by alternating them (the machine is noisy):
 
     for i in 1 2; do for t in /path/to/baseline /work/main; do
       PYTHONPATH=$t/src OMP_NUM_THREADS=1 .venv/bin/python bench/bench_paper_step.py --steps 20000
@@ -33,7 +33,7 @@ _TEAMS = {"BPSK BSC": ("binary", ChannelSpec("bsc", p_e=0.05)),
 
 
 def _digest(trained: TrainedJoint) -> str:
-    """SHA-256 of the trained networks' weights and the training curve."""
+    """SHA-256 of the trained networks' weights, the training curve and the update count."""
     h = hashlib.sha256()
     for t in (*trained.guide.state_dict().values(), *trained.scout.state_dict().values()):
         h.update(t.detach().contiguous().numpy().tobytes())
