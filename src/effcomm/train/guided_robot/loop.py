@@ -250,13 +250,14 @@ def run_training(
         learners.anneal(frac)
         ep_len = learners.step(eps, rec.total)  # [K, N]
         steps += 1
-        before = rec.total.clone()
         # what follows from the episode counts is recomputed only when one ended: with one
         # env per member (`paper`) most steps end none, and these small ops add up
-        ended = bool(rec.add(ep_len).any())
+        finished = rec.add(ep_len)  # [K]
+        ended = bool(finished.any())
         member_up, n_up = None, 0
         if isinstance(credit, Tensor):
             if ended or c.updates_per_step:  # else every member's credit grows by 0
+                before = rec.total - finished
                 member_up, n_up = _per_member_credit(c, credit, before, rec.total)
         else:
             credit += c.updates_per_step
