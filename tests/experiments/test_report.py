@@ -355,6 +355,49 @@ def test_a_learned_opt_in_column_gets_the_bsc_targets_and_a_hamming_scout_one_do
     assert f"episodes at t_max: {ALT} bsc_grid_world.csv x = 0.2 (2)" in lb.ours
 
 
+def test_the_bsc_targets_check_the_delta_005_panel_through_the_noisy_twins(tmp_path):
+    """bsc_grid_world's delta = 0.05 columns (``*_NOISY``) are a second panel of each BSC
+    target: a twin that fails fails the target and is named by panel, one that passes keeps the
+    status; a run with only the twin of an opt-in column still gets that column's targets."""
+    pe = [0.0, 0.1, 0.2]
+    ci = [0.05] * len(pe)  # the difference's half-width: 0.0707
+    base = {"HAMMING (RC)": [2.38, 2.90, 4.66], "HAMMING (HC)": [2.38, 2.85, 4.47],
+            "OPT (HC)": [2.38, 2.83, 4.39], "LB": [2.375] * 3}  # fmt: skip
+    cols = {**base, **{k.replace(" ", "_NOISY ", 1) if " " in k else k + "_NOISY":
+                       [v + 0.05 for v in vals] for k, vals in base.items()}}  # fmt: skip
+    cols["BINARY"] = [2.38, 2.86, 4.48]  # within 3% of HC and of RC's interval at delta = 0
+    cols.update({f"{c}_CI95": ci for c in cols if c not in ("LB", "LB_NOISY")})
+    hc = "BINARY within 3% of HAMMING (HC) at p_e 0.05-0.2"
+
+    def claims(extra):
+        write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe, {**cols, **extra})
+        return {c.claim: c for c in evaluate_claims(tmp_path)}
+
+    assert claims({})[hc].status == "PASS" and "δ=0.05" not in claims({})[hc].ours
+    # the twin 2.96 at p_e = 0.1 is 2.1% above HAMMING_NOISY (HC) 2.90: still PASS
+    ok = claims({"BINARY_NOISY": [2.43, 2.96, 4.55], "BINARY_NOISY_CI95": ci})
+    assert ok[hc].status == "PASS" and "δ=0.05: +1.4% on average" in ok[hc].ours
+    assert "BSC δ=0.05: +0.2% on average" in ok[LB_TARGET].ours
+    # 3.10 at p_e = 0.1 is 6.9% above 2.90: FAIL, named in its panel only
+    bad = claims({"BINARY_NOISY": [2.43, 3.10, 4.55], "BINARY_NOISY_CI95": ci})[hc]
+    assert bad.status == "FAIL" and "δ=0.05: +3.8% on average, fails at 0.1" in bad.ours
+    assert "δ=0: +0.3% on average;" in bad.ours
+
+    # the opt-in column's twin alone: its targets are checked on the delta = 0.05 panel
+    twin = ALT.replace("BINARY", "BINARY_NOISY", 1)
+    mine = claims({twin: [2.43, 3.10, 4.40], f"{twin}_CI95": ci})
+    lb = mine[f"{ALT} within 2% of LB at p_e = 0; no episode at t_max"]
+    assert lb.status == "PASS" and lb.ours.startswith("BSC δ=0.05: +0.2% on average")
+    opt = mine[f"{ALT} below OPT (HC) at p_e >= 0.15"]
+    assert opt.status == "FAIL" and opt.ours.startswith("δ=0.05: ") and "fails at 0.2" in opt.ours
+    # a greedy episode at t_max at one of the twin's points fails the twin's first target
+    _point(tmp_path, twin, "BINARY_CTDE_FAST_ALT", pe, [0, 1, 0])
+    lb = claims({twin: [2.43, 3.10, 4.40], f"{twin}_CI95": ci})[
+        f"{ALT} within 2% of LB at p_e = 0; no episode at t_max"
+    ]
+    assert lb.status == "FAIL" and f"{twin} bsc_grid_world.csv x = 0.1 (1)" in lb.ours
+
+
 def _coding_out(tmp_path: Path) -> Path:
     """A gains file with both readings and a ch_coding_awgn.csv with HAMMING and SP59."""
     data = tmp_path / "Data"

@@ -889,18 +889,33 @@ _BSC = "bsc_grid_world.csv"
 _MID = lambda x: 0.05 <= x <= 0.2 + 1e-9  # noqa: E731
 
 
+def _noisy_twin(name: str) -> str:
+    """bsc_grid_world's delta = 0.05 column of a delta = 0 one: ``BINARY`` -> ``BINARY_NOISY``,
+    ``HAMMING (HC)`` -> ``HAMMING_NOISY (HC)``, ``BINARY (CTDE, ...)`` -> ``BINARY_NOISY (CTDE,
+    ...)`` (the registry's ``_NOISY`` suffix goes on the first word)."""
+    head, sep, tail = name.partition(" ")
+    return f"{head}_NOISY{sep}{tail}"
+
+
+def _bsc_panels(data: _Data, col: str, base: str, keep: Callable[[float], bool]):
+    """``(panel, pairs)`` of ``col`` against ``base`` in both panels of bsc_grid_world.csv, the
+    delta = 0.05 one through the columns' ``_NOISY`` twins (skipped where a run lacks them)."""
+    return [("δ=0", _pairs(data, _BSC, col, base, keep)),
+            ("δ=0.05", _pairs(data, _BSC, _noisy_twin(col), _noisy_twin(base), keep))]  # fmt: skip
+
+
 def _bsc_targets(data: _Data, col: str) -> list[Claim]:
     """Issue 21's three BSC targets at p_e 0.05-0.2 and above for the learned column ``col`` of
-    bsc_grid_world.csv (delta = 0)."""
+    bsc_grid_world.csv (delta = 0) and its delta = 0.05 twin, where the run has it."""
     return [
         _target(f"{col} no worse than HAMMING (RC) at p_e 0.05-0.2", _BSC,
-                [("δ=0", _pairs(data, _BSC, col, "HAMMING (RC)", _MID))],
+                _bsc_panels(data, col, "HAMMING (RC)", _MID),
                 lambda a, b, h: a - b <= h, _NO_WORSE),
         _target(f"{col} within 3% of HAMMING (HC) at p_e 0.05-0.2", _BSC,
-                [("δ=0", _pairs(data, _BSC, col, "HAMMING (HC)", _MID))],
+                _bsc_panels(data, col, "HAMMING (HC)", _MID),
                 lambda a, b, h: a <= (1 + HC_WITHIN) * b, f"{col} / HAMMING (HC) - 1 <= 3%"),
         _target(f"{col} below OPT (HC) at p_e >= 0.15", _BSC,
-                [("δ=0", _pairs(data, _BSC, col, "OPT (HC)", lambda x: x >= 0.15 - 1e-9))],
+                _bsc_panels(data, col, "OPT (HC)", lambda x: x >= 0.15 - 1e-9),
                 lambda a, b, h: b - a > h, _BELOW),
     ]  # fmt: skip
 
@@ -915,6 +930,7 @@ def _joint_targets(data: _Data) -> list[Claim]:
             "BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB; no episode at t_max",
             f"{bsc}, {awgn}",
             [("BSC", _pairs(data, bsc, "BINARY", "LB", lambda x: x == 0.0)),
+             ("BSC δ=0.05", _pairs(data, bsc, "BINARY_NOISY", "LB_NOISY", lambda x: x == 0.0)),
              ("AWGN", _pairs(data, awgn, "BINARY", "LB", lambda x: x >= 15.0))],
             lambda a, b, h: a <= (1 + LB_WITHIN) * b, "BINARY / LB - 1 <= 2%")),
         *_bsc_targets(data, "BINARY"),
@@ -943,14 +959,15 @@ _LEARNED_OPT_IN_KINDS = frozenset(
 
 
 def _learned_opt_in_columns(data: _Data) -> list[str]:
-    """The learned opt-in columns of bsc_grid_world's delta = 0 panel in OUT's CSV, in the
-    registry's order."""
+    """The learned opt-in columns of bsc_grid_world's delta = 0 panel whose column or delta =
+    0.05 twin is in OUT's CSV, in the registry's order."""
     t = data.table(_BSC)
     if t is None:
         return []
     specs = [csv for csv in REGISTRY["bsc_grid_world"].csvs if csv.file == _BSC]
     return [c.name for csv in specs for c in csv.columns
-            if c.kind in _LEARNED_OPT_IN_KINDS and c.delta is None and c.name in t[1]]  # fmt: skip
+            if c.kind in _LEARNED_OPT_IN_KINDS and c.delta is None
+            and (c.name in t[1] or _noisy_twin(c.name) in t[1])]  # fmt: skip
 
 
 def _opt_in_targets(data: _Data) -> list[Claim]:
@@ -961,9 +978,10 @@ def _opt_in_targets(data: _Data) -> list[Claim]:
     at_t_max = data.episodes_at_t_max(_LEARNED_OPT_IN_KINDS) if columns else []
     for col in columns:
         lb = _target(f"{col} within 2% of LB at p_e = 0; no episode at t_max", _BSC,
-                     [("BSC", _pairs(data, _BSC, col, "LB", lambda x: x == 0.0))],
+                     [("BSC" if panel == "δ=0" else f"BSC {panel}", pairs) for panel, pairs
+                      in _bsc_panels(data, col, "LB", lambda x: x == 0.0)],
                      lambda a, b, h: a <= (1 + LB_WITHIN) * b, f"{col} / LB - 1 <= 2%")  # fmt: skip
-        mine = [h for h in at_t_max if h[1] == col]
+        mine = [h for h in at_t_max if h[1] in (col, _noisy_twin(col))]
         out += [_no_t_max(data, lb, mine), *_bsc_targets(data, col)]
     return out
 
