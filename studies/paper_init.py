@@ -3,7 +3,9 @@
 the `paper`-fidelity BINARY team (the paper's algorithm: one episode at a time, one update per
 episode, lambda = 1000) for a bounded number of episodes under each reading, guide and scout
 alike, and prints the greedy mean steps on 5,000 episodes, with the mean length of the last
-1,000 training episodes.
+1,000 training episodes, and how many of its words the guide uses over the L^4 states and how
+many moves the scout answers the 2^M words with (1 and 1: the deadlock of "What the paper's
+schedule plays", studies/README.md).
 
     nice -n 10 .venv/bin/python studies/paper_init.py --episodes 20000
     nice -n 10 .venv/bin/python studies/paper_init.py --episodes 2000 --seconds 1200 --std 0.1
@@ -18,7 +20,20 @@ import torch
 
 import effcomm.train.guided_robot as gr
 from effcomm.channels import ChannelSpec
+from effcomm.envs.guided_robot import message_index_to_symbols
 from effcomm.evaluation import episode_lengths
+from effcomm.train.guided_robot.trained import policy_tables
+
+
+def vocabulary(tj: gr.TrainedJoint) -> list[tuple[int, int]]:
+    """Per member: (distinct greedy words of the guide over the L^4 states, distinct greedy
+    moves of the scout over the 2^M noiseless words)."""
+    c = tj.config
+    with torch.no_grad():
+        policy = policy_tables(tj.guide, c.L)  # [K, L^2, L^2]
+        words = message_index_to_symbols(torch.arange(2**c.M), c.M).float()  # [W, M]
+        moves = tj.scout(words.expand(policy.shape[0], -1, -1)).argmax(dim=-1)  # [K, W]
+    return [(len(policy[k].unique()), len(moves[k].unique())) for k in range(policy.shape[0])]
 
 
 def main() -> None:
@@ -43,13 +58,13 @@ def main() -> None:
         )
         tj = gr.train_joint(cfg)
         _, curve = tj.history.as_arrays()  # [P, K], a point per 1,000 episodes
-        cells = []
+        cells, vocab = [], vocabulary(tj)
         for k, p in enumerate(points):
             st = episode_lengths(tj[k].make_env(5000, seed=123), tj[k].act)
             last = f"{curve[-1, k]:.1f}" if len(curve) else "-"
             cells.append(
                 f"p_e={p:g}: {st.mean.value:.3f} +- {st.mean.ci95:.3f} ({st.truncated} trunc), "
-                f"training {last}"
+                f"training {last}, {vocab[k][0]} words / {vocab[k][1]} moves"
             )
         # one update per finished episode (K = 1): the updates count the episodes trained, which
         # is fewer than --episodes where --seconds binds
