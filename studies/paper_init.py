@@ -12,7 +12,8 @@ schedule plays", studies/README.md).
     nice -n 10 .venv/bin/python studies/paper_init.py --episodes 20000 --std 0.01 --decay 20000
 
 ``--decay`` changes epsilon's lambda (the `default` budget's 20,000 episodes instead of the
-paper's 1,000): a study of what keeps the paper's schedule deadlocked, not the paper's recipe.
+paper's 1,000) and ``--scout-init orthogonal`` the scout's initialisation (the `default`
+budget's): studies of what keeps the paper's schedule deadlocked, not the paper's recipe.
 """
 
 from __future__ import annotations
@@ -49,6 +50,8 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=None, help="also stop after this long")
     ap.add_argument("--decay", type=float, default=None,
                     help="epsilon's lambda in episodes (default: the paper's 1000)")  # fmt: skip
+    ap.add_argument("--scout-init", choices=("network", "orthogonal"), default="network",
+                    help="scout init: N(0, std^2) (the paper) or orthogonal")  # fmt: skip
     args = ap.parse_args()
     torch.set_num_threads(1)
     points = tuple(float(x) for x in args.p_e.split(","))
@@ -62,6 +65,7 @@ def main() -> None:
             guide_dqn=replace(cfg.guide_dqn, init_std=std),
             scout=replace(cfg.scout, init_std=std),
         )
+        cfg = replace(cfg, scout_init=args.scout_init)
         if args.decay is not None:
             cfg = replace(cfg, epsilon=replace(cfg.epsilon, decay_episodes=args.decay))
         tj = gr.train_joint(cfg)
@@ -76,7 +80,8 @@ def main() -> None:
             )
         # one update per finished episode (K = 1): the updates count the episodes trained, which
         # is fewer than --episodes where --seconds binds
-        print(f"init_std {std:g} lambda {cfg.epsilon.decay_episodes:g} seed {args.seed}: "
+        print(f"init_std {std:g} scout {args.scout_init} lambda {cfg.epsilon.decay_episodes:g} "
+              f"seed {args.seed}: "
               f"{tj.updates} updates (episodes), "
               f"{tj.env_steps} env steps, {tj.wall_seconds:.0f}s | " + " | ".join(cells),
               flush=True)  # fmt: skip
