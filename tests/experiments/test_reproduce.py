@@ -209,7 +209,7 @@ def test_a_default_selection_notes_the_opt_in_columns_it_leaves_out():
     assert notes["awgn_grid_world"] == [
         "awgn_grid_world: opt-in columns not computed (name them in --columns): "
         "BINARY (HAMMING SCOUT), REAL (HAMMING SCOUT), BINARY (SCOUT WARM-UP), "
-        f"REAL (SCOUT WARM-UP), {REAL_MAX}"
+        f"REAL (SCOUT WARM-UP), BINARY (CTDE, FAST SCOUT, ALTERNATING), {REAL_MAX}"
     ]
     assert notes["bsc_grid_world"] == [
         "bsc_grid_world: opt-in columns not computed (name them in --columns): "

@@ -234,11 +234,12 @@ def _ctde(col: ColumnSpec, variant: str = "") -> ColumnSpec:
 
 
 def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
-                   real_max: bool = False, ctde: bool = False,
-                   warm_up: bool = False) -> list[ColumnSpec]:  # fmt: skip
+                   real_max: bool = False, ctde: bool = False, warm_up: bool = False,
+                   alternating: bool = False) -> list[ColumnSpec]:  # fmt: skip
     """The paper's joint columns, then their opt-in HAMMING SCOUT columns (with ``real_max``,
-    the opt-in REAL (MAX TARGET, HAMMING SCOUT); with ``ctde``, BINARY's opt-in CTDE ones;
-    with ``warm_up``, the opt-in SCOUT WARM-UP ones)."""
+    the opt-in REAL (MAX TARGET, HAMMING SCOUT); with ``ctde``, BINARY's three opt-in CTDE
+    ones; with ``alternating`` alone, only BINARY (CTDE, FAST SCOUT, ALTERNATING); with
+    ``warm_up``, the opt-in SCOUT WARM-UP ones)."""
     paper = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
     if real:
         paper.append(_learned("REAL", _JOINT_REAL, delta))
@@ -247,6 +248,8 @@ def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
         cols += map(_warm_up, paper)
     if ctde:
         cols += [_ctde(paper[0]), _ctde(paper[0], "curriculum"), _ctde(paper[0], "alternating")]
+    elif alternating:
+        cols.append(_ctde(paper[0], "alternating"))
     if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time, a task per SNR
         cols.append(ColumnSpec("REAL (MAX TARGET, HAMMING SCOUT)", "REAL_MAX", _JOINT_REAL_MAX,
                                delta=delta, extra=True, opt_in=True, split_rows=True,
@@ -256,9 +259,9 @@ def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
 
 def _grid_columns(
     real: bool, lb: bool, delta: float | None = None, suffix: str = "", real_max: bool = False,
-    ctde: bool = False, warm_up: bool = False,
+    ctde: bool = False, warm_up: bool = False, alternating: bool = False,
 ) -> list:  # fmt: skip
-    cols = _joint_columns(real, delta, suffix, real_max, ctde, warm_up)
+    cols = _joint_columns(real, delta, suffix, real_max, ctde, warm_up, alternating)
     for m in ("HC", "RC"):
         name = f"HAMMING{suffix} ({m})"
         cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta))
@@ -363,10 +366,11 @@ def _coding_columns(bn: bool = False) -> tuple[ColumnSpec, ...]:
 
 def _grid_csv(
     file, channel, points, delta, real=True, lb=True, M=7, p_b=0.0, panel="", real_max=False,
-    warm_up=False,
+    warm_up=False, alternating=False,
 ):  # fmt: skip
     x = "PE" if channel == "bsc" else "SNR"
-    cols = tuple(_grid_columns(real=real, lb=lb, real_max=real_max, warm_up=warm_up))
+    cols = tuple(_grid_columns(real=real, lb=lb, real_max=real_max, warm_up=warm_up,
+                               alternating=alternating))  # fmt: skip
     return CsvSpec(file, x, "grid", channel, points, cols, delta, M, p_b, panel)
 
 
@@ -453,6 +457,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     panel="$\\delta=0$",
                     real_max=True,
                     warm_up=True,
+                    alternating=True,
                 ),
                 _grid_csv(
                     "awgn_grid_world_noisy.csv",
@@ -462,6 +467,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     panel="$\\delta=0.05$",
                     real_max=True,
                     warm_up=True,
+                    alternating=True,
                 ),
             ),
         ),
