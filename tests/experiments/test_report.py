@@ -284,12 +284,14 @@ def test_issue_21_targets_pass_fail_and_name_the_failing_points(tmp_path):
     assert claims[LB_TARGET].status == "FAIL"
 
 
-def _point(out: Path, column: str, kind: str, pe: list[float], truncated: list[int]) -> None:
-    """A finished bsc_grid_world point folder of ``column`` (seed 0, one row per p_e) whose
-    greedy evaluations had ``truncated`` episodes at t_max, as the sweep writes it."""
-    folder = out / "runs" / "bsc_grid_world" / kind.lower() / "default-s0"
+def _point(out: Path, column: str, kind: str, pe: list[float], truncated: list[int],
+           file: str = "bsc_grid_world.csv") -> None:  # fmt: skip
+    """A finished point folder of ``column`` in CSV ``file`` (seed 0, one row per x value
+    ``pe``) whose greedy evaluations had ``truncated`` episodes at t_max, as the sweep writes
+    it."""
+    folder = out / "runs" / file.removesuffix(".csv") / kind.lower() / "default-s0"
     folder.mkdir(parents=True)
-    task = {"csv": {"file": "bsc_grid_world.csv", "points": pe},
+    task = {"csv": {"file": file, "points": pe},
             "column": {"name": column, "kind": kind}, "rows": list(range(len(pe)))}  # fmt: skip
     (folder / "task.json").write_text(json.dumps(task))
     infos = [{"truncated": n} for n in truncated]
@@ -396,6 +398,39 @@ def test_the_bsc_targets_check_the_delta_005_panel_through_the_noisy_twins(tmp_p
         f"{ALT} within 2% of LB at p_e = 0; no episode at t_max"
     ]
     assert lb.status == "FAIL" and f"{twin} bsc_grid_world.csv x = 0.1 (1)" in lb.ours
+
+
+def test_a_learned_opt_in_column_of_awgn_grid_world_gets_the_awgn_targets(tmp_path):
+    """The AWGN targets of BINARY are checked for a learned opt-in column of awgn_grid_world,
+    in both panels for HAMMING (HC); an episode at t_max in an awgn point fails its LB target
+    and not the same column's BSC one."""
+    snr = [0.0, 3.0, 15.0]
+    ci = [0.05] * len(snr)  # the difference's half-width: 0.0707
+    base = {"HAMMING (HC)": [3.58, 2.67, 2.38], "HAMMING (HC)_CI95": ci, "LB": [2.375] * 3}
+    # 3.40 at 0 dB is 0.18 below HC (beyond 0.0707), 2.64 at 3 dB only 0.03: FAIL at 3
+    write_table(tmp_path / "Data" / "awgn_grid_world.csv", "SNR", snr,
+                {**base, ALT: [3.40, 2.64, 2.39], f"{ALT}_CI95": ci})  # fmt: skip
+    write_table(tmp_path / "Data" / "awgn_grid_world_noisy.csv", "SNR", snr,
+                {**base, ALT: [3.30, 2.50, 2.39], f"{ALT}_CI95": ci})  # fmt: skip
+    pe = [0.0, 0.1]
+    write_table(tmp_path / "Data" / "bsc_grid_world.csv", "PE", pe,
+                {"LB": [2.375] * 2, ALT: [2.377, 2.9]})  # fmt: skip
+    lb_awgn = f"{ALT} within 2% of LB at SNR >= 15 dB; no episode at t_max (AWGN)"
+    lb_bsc = f"{ALT} within 2% of LB at p_e = 0; no episode at t_max"
+    below = f"{ALT} below HAMMING (HC) at 0 and 3 dB (AWGN)"
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    assert claims[lb_awgn].status == "PASS" and claims[lb_awgn].beyond
+    assert claims[below].status == "FAIL"
+    assert "awgn_grid_world.csv: -3.1% on average, fails at 3" in claims[below].ours
+    # 3.30 / 2.50 against 3.58 / 2.67: -7.8% and -6.4%, both beyond the interval
+    assert "awgn_grid_world_noisy.csv: -7.1% on average (to pass" in claims[below].ours
+    assert claims[lb_bsc].status == "PASS"
+
+    _point(tmp_path, ALT, "BINARY_CTDE_FAST_ALT", snr, [0, 0, 4], file="awgn_grid_world.csv")
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    assert claims[lb_awgn].status == "FAIL"
+    assert f"episodes at t_max: {ALT} awgn_grid_world.csv x = 15 (4)" in claims[lb_awgn].ours
+    assert claims[lb_bsc].status == "PASS"  # the awgn point is not the BSC target's
 
 
 def _coding_out(tmp_path: Path) -> Path:

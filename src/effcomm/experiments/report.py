@@ -958,31 +958,55 @@ _LEARNED_OPT_IN_KINDS = frozenset(
 )  # fmt: skip
 
 
-def _learned_opt_in_columns(data: _Data) -> list[str]:
-    """The learned opt-in columns of bsc_grid_world's delta = 0 panel whose column or delta =
-    0.05 twin is in OUT's CSV, in the registry's order."""
-    t = data.table(_BSC)
-    if t is None:
+_AWGN, _AWGN_NOISY = "awgn_grid_world.csv", "awgn_grid_world_noisy.csv"
+
+
+def _learned_opt_in_columns(data: _Data, figure: str, files: tuple[str, ...]) -> list[str]:
+    """The learned opt-in columns of ``figure``'s first CSV (delta = 0) that are in one of
+    OUT's ``files``, by name or (bsc_grid_world.csv) by their delta = 0.05 twin, in the
+    registry's order."""
+    tables = [t for t in map(data.table, files) if t is not None]
+    if not tables:
         return []
-    specs = [csv for csv in REGISTRY["bsc_grid_world"].csvs if csv.file == _BSC]
-    return [c.name for csv in specs for c in csv.columns
-            if c.kind in _LEARNED_OPT_IN_KINDS and c.delta is None
-            and (c.name in t[1] or _noisy_twin(c.name) in t[1])]  # fmt: skip
+    first = REGISTRY[figure].csvs[0]
+    return [c.name for c in first.columns
+            if c.kind in _LEARNED_OPT_IN_KINDS and not c.delta
+            and any(c.name in t[1] or _noisy_twin(c.name) in t[1] for t in tables)]  # fmt: skip
+
+
+def _awgn_targets(data: _Data, col: str, at_t_max: list) -> list[Claim]:
+    """Issue 21's AWGN targets, as BINARY's, for the learned opt-in column ``col`` of
+    awgn_grid_world: within 2% of LB at SNR >= 15 dB with no greedy episode at t_max (of the
+    points ``at_t_max`` of :meth:`_Data.episodes_at_t_max`, those of its awgn CSVs), and below
+    HAMMING (HC) at 0 and 3 dB in both panels."""
+    lb = _target(f"{col} within 2% of LB at SNR >= 15 dB; no episode at t_max (AWGN)", _AWGN,
+                 [("AWGN", _pairs(data, _AWGN, col, "LB", lambda x: x >= 15.0))],
+                 lambda a, b, h: a <= (1 + LB_WITHIN) * b, f"{col} / LB - 1 <= 2%")  # fmt: skip
+    mine = [h for h in at_t_max if h[1] == col and h[0] in (_AWGN, _AWGN_NOISY)]
+    low = lambda x: x in (0.0, 3.0)  # noqa: E731
+    below = _target(f"{col} below HAMMING (HC) at 0 and 3 dB (AWGN)", f"{_AWGN}, {_AWGN_NOISY}",
+                    [(f, _pairs(data, f, col, "HAMMING (HC)", low)) for f in (_AWGN, _AWGN_NOISY)],
+                    lambda a, b, h: b - a > h, _BELOW)  # fmt: skip
+    return [_no_t_max(data, lb, mine), below]
 
 
 def _opt_in_targets(data: _Data) -> list[Claim]:
-    """Issue 21's BSC targets for every learned opt-in column of the run (none if it has
-    none, so that the paper's claims keep their numbers)."""
+    """Issue 21's BSC targets for every learned opt-in column of bsc_grid_world that the run
+    has, then its AWGN targets for every one of awgn_grid_world (none if it has none, so that
+    the paper's claims keep their numbers)."""
     out = []
-    columns = _learned_opt_in_columns(data)
-    at_t_max = data.episodes_at_t_max(_LEARNED_OPT_IN_KINDS) if columns else []
-    for col in columns:
+    bsc = _learned_opt_in_columns(data, "bsc_grid_world", (_BSC,))
+    awgn = _learned_opt_in_columns(data, "awgn_grid_world", (_AWGN, _AWGN_NOISY))
+    at_t_max = data.episodes_at_t_max(_LEARNED_OPT_IN_KINDS) if bsc or awgn else []
+    for col in bsc:
         lb = _target(f"{col} within 2% of LB at p_e = 0; no episode at t_max", _BSC,
                      [("BSC" if panel == "δ=0" else f"BSC {panel}", pairs) for panel, pairs
                       in _bsc_panels(data, col, "LB", lambda x: x == 0.0)],
                      lambda a, b, h: a <= (1 + LB_WITHIN) * b, f"{col} / LB - 1 <= 2%")  # fmt: skip
-        mine = [h for h in at_t_max if h[1] in (col, _noisy_twin(col))]
+        mine = [h for h in at_t_max if h[1] in (col, _noisy_twin(col)) and h[0] == _BSC]
         out += [_no_t_max(data, lb, mine), *_bsc_targets(data, col)]
+    for col in awgn:
+        out += _awgn_targets(data, col, at_t_max)
     return out
 
 
