@@ -125,8 +125,12 @@ def main() -> None:
     ap.set_defaults(scout_recipe="ctde")
     add_temperature_options(ap)
     ap.add_argument("--actor-lr", type=float, default=1e-3, help="the actors' Adam rate")
-    ap.add_argument("--init-scale", type=float, default=1.0,
-                    help="the actors' output layer times this at init (0: uniform policies)")
+    ap.add_argument(
+        "--init-scale",
+        type=float,
+        default=1.0,
+        help="the actors' output layer times this at init (0: uniform policies)",
+    )
     args = ap.parse_args()
     check_temperature_options(args)
     if not args.actor_lr > 0:
@@ -137,9 +141,9 @@ def main() -> None:
     tj = run_training(cfg, learners, gen)
     cells = member_cells(tj, points, args.save)
     print(f"logit actors T {args.t0:g}->{args.t1:g} over {args.anneal:g}, actor lr "
-          f"{args.actor_lr:g}, init x{args.init_scale:g}, {args.scout_recipe} {args.fidelity} seed {args.seed} "
-          f"{tj.wall_seconds:.0f}s {tj.updates} updates, final T {learners.T:.3g} | "
-          + " | ".join(cells))  # fmt: skip
+          f"{args.actor_lr:g}, init x{args.init_scale:g}, {args.scout_recipe} {args.fidelity} "
+          f"seed {args.seed} {tj.wall_seconds:.0f}s {tj.updates} updates, "
+          f"final T {learners.T:.3g} | " + " | ".join(cells))  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -80,3 +80,24 @@ def test_add_seed_rejects_a_negative_seed_and_a_missing_column(tmp_path):
         assert proc.returncode == 2, proc.stderr
         assert "--seed must be >= 0" in proc.stderr or "column 'NOPE' is not in" in proc.stderr
     assert not (tmp_path / "t.csv").exists()
+
+
+def test_seed_means_writes_the_mean_and_t_interval_of_each_point(tmp_path):
+    """Three seeds 2.0 / 2.2 / 2.4 at one point: mean 2.2, half-width t95(3) * 0.2 / sqrt(3)
+    = 4.303 * 0.1155 = 0.4968; the exact LB gets no _CI95; a point with two seeds of three is
+    a usage error."""
+    table = tmp_path / "t_seeds.csv"
+    rows = [SeedRow(0.0, "BINARY", s, v, 0.02, 0) for s, v in enumerate((2.0, 2.2, 2.4))]
+    rows += [SeedRow(0.0, "LB", s, 2.375, math.nan, 0) for s in range(3)]
+    write_seed_table(table, "SNR", rows)
+    out = tmp_path / "t.csv"
+    _run("docs/tools/seed_means.py", str(table), str(out), "--seeds", "3")
+    x_name, xs, cols = read_table(out)
+    assert (x_name, xs) == ("SNR", [0.0])
+    assert math.isclose(cols["BINARY"][0], 2.2) and cols["LB"] == [2.375]
+    assert math.isclose(cols["BINARY_CI95"][0], 4.302653 * 0.2 / math.sqrt(3), rel_tol=1e-4)
+    assert "LB_CI95" not in cols
+    short = write_seed_table(tmp_path / "short_seeds.csv", "SNR", rows[:2] + rows[3:])
+    proc = subprocess.run([sys.executable, "docs/tools/seed_means.py", str(short), str(out),
+                           "--seeds", "3"], capture_output=True, text=True, cwd=ROOT)  # fmt: skip
+    assert proc.returncode == 2 and "'BINARY' has 2 seeds at SNR = 0" in proc.stderr
