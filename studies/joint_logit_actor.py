@@ -79,6 +79,7 @@ class LogitActorLearners(JointLearners):
         self.guide.act = self._act(self.g_actor)
         self.scout.act = self._act(self.s_actor)
         self.guide.td_target = self._expected_target
+        self.updates, self.trace_every = 0, 0
 
     def anneal(self, budget_used: float) -> None:
         super().anneal(budget_used)
@@ -101,8 +102,30 @@ class LogitActorLearners(JointLearners):
             v = (torch.softmax(self.g_actor(next_obs), -1) * q_next).sum(-1)
             return reward + self.guide.config.gamma * v * (~done.bool())
 
+    def trace(self) -> str:
+        """Member 0's actors now: the scout's mean entropy over the 2^M words (nats; ln 16 =
+        2.77 is uniform) and how many moves its argmax uses; the guide's mean entropy over
+        every 8th of the L^4 states (ln 128 = 4.85) and how many words its argmax uses; the
+        guide critic's mean Q and its mean spread (max - min over the words) there."""
+        M = self.c.M
+        with torch.no_grad():
+            y = self.symbols.float()[None].expand(self.c.num_models, -1, -1)  # [K, 2^M, M]
+            ps = torch.softmax(self.s_actor(y), -1)[0]
+            o = self.obs_table[::8][None].expand(self.c.num_models, -1, -1)
+            pg = torch.softmax(self.g_actor(o), -1)[0]
+            qg = self.guide.q(o)[0]
+        h = lambda p: float(-(p * p.clamp_min(1e-12).log()).sum(-1).mean())  # noqa: E731
+        moves, words = len(ps.argmax(-1).unique()), len(pg.argmax(-1).unique())
+        spread = float((qg.amax(-1) - qg.amin(-1)).mean())
+        return (f"T {self.T:.3f} scout H {h(ps):.2f} ({moves} of 16 moves over {2**M} words) "
+                f"guide H {h(pg):.2f} ({words} words) Q {float(qg.mean()):.2f} "
+                f"spread {spread:.2f}")  # fmt: skip
+
     def update(self, episodes: Tensor, active: Tensor | None = None) -> None:
         super().update(episodes, active)
+        self.updates += 1
+        if self.trace_every and self.updates % self.trace_every == 0:
+            print(f"update {self.updates}: {self.trace()}", flush=True)
         b = self.gbuf.sample(self.guide_batch, self.gen)
         obs = self.obs_table[b["q"]]
         with torch.no_grad():
@@ -131,13 +154,18 @@ def main() -> None:
         default=1.0,
         help="the actors' output layer times this at init (0: uniform policies)",
     )
+    ap.add_argument("--trace", type=int, default=0, metavar="N",
+                    help="print member 0's actors every N updates (0: never)")  # fmt: skip
     args = ap.parse_args()
     check_temperature_options(args)
+    if args.trace < 0:
+        raise SystemExit(f"--trace must be >= 0, got {args.trace}")
     if not args.actor_lr > 0:
         raise SystemExit(f"--actor-lr must be > 0, got {args.actor_lr}")
     points, cfg, gen = bsc_ensemble(args)
     learners = LogitActorLearners(cfg, gen, args.t0, args.t1, args.anneal, args.actor_lr,
                                   args.init_scale)  # fmt: skip
+    learners.trace_every = args.trace
     tj = run_training(cfg, learners, gen)
     cells = member_cells(tj, points, args.save)
     print(f"logit actors T {args.t0:g}->{args.t1:g} over {args.anneal:g}, actor lr "
