@@ -84,11 +84,11 @@ def test_add_seed_rejects_a_negative_seed_and_a_missing_column(tmp_path):
 
 def test_seed_means_writes_the_mean_and_t_interval_of_each_point(tmp_path):
     """Three seeds 2.0 / 2.2 / 2.4 at one point: mean 2.2, half-width t95(3) * 0.2 / sqrt(3)
-    = 4.303 * 0.1155 = 0.4968; the exact LB gets no _CI95; a point with two seeds of three is
-    a usage error."""
+    = 4.303 * 0.1155 = 0.4968; the exact LB (one seed, as a run computes it) gets no _CI95; a
+    point with two seeds of three is a usage error, and so is an exact column that differs."""
     table = tmp_path / "t_seeds.csv"
     rows = [SeedRow(0.0, "BINARY", s, v, 0.02, 0) for s, v in enumerate((2.0, 2.2, 2.4))]
-    rows += [SeedRow(0.0, "LB", s, 2.375, math.nan, 0) for s in range(3)]
+    rows += [SeedRow(0.0, "LB", 0, 2.375, math.nan, 0)]
     write_seed_table(table, "SNR", rows)
     out = tmp_path / "t.csv"
     _run("docs/tools/seed_means.py", str(table), str(out), "--seeds", "3")
@@ -97,7 +97,10 @@ def test_seed_means_writes_the_mean_and_t_interval_of_each_point(tmp_path):
     assert math.isclose(cols["BINARY"][0], 2.2) and cols["LB"] == [2.375]
     assert math.isclose(cols["BINARY_CI95"][0], 4.302653 * 0.2 / math.sqrt(3), rel_tol=1e-4)
     assert "LB_CI95" not in cols
-    short = write_seed_table(tmp_path / "short_seeds.csv", "SNR", rows[:2] + rows[3:])
-    proc = subprocess.run([sys.executable, "docs/tools/seed_means.py", str(short), str(out),
-                           "--seeds", "3"], capture_output=True, text=True, cwd=ROOT)  # fmt: skip
-    assert proc.returncode == 2 and "'BINARY' has 2 seeds at SNR = 0" in proc.stderr
+    for name, bad, msg in (("short", rows[:2] + rows[3:], "'BINARY' has 2 seeds at SNR = 0"),
+                           ("lb", [*rows, SeedRow(0.0, "LB", 1, 2.4, math.nan, 0)],
+                            "the exact column 'LB' differs across seeds")):  # fmt: skip
+        path = write_seed_table(tmp_path / f"{name}_seeds.csv", "SNR", bad)
+        cmd = [sys.executable, "docs/tools/seed_means.py", str(path), str(out), "--seeds", "3"]
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+        assert proc.returncode == 2 and msg in proc.stderr

@@ -40,6 +40,9 @@ FIGURES = {
     "awgn_grid_world_both_default.png": ("awgn_grid_world", {
         "awgn_grid_world.csv": "awgn_grid_world_default.csv",
         "awgn_grid_world_noisy.csv": "awgn_grid_world_noisy_default.csv"}),
+    "awgn_grid_world_both_default_3seeds.png": ("awgn_grid_world", {
+        "awgn_grid_world.csv": "awgn_grid_world_default_3seeds.csv",
+        "awgn_grid_world_noisy.csv": "awgn_grid_world_noisy_default_3seeds.csv"}),
     "awgn_grid_world_max_target_default.png": ("awgn_grid_world", {
         "awgn_grid_world.csv": "awgn_grid_world_max_target_default.csv",
         "awgn_grid_world_noisy.csv": "awgn_grid_world_noisy_max_target_default.csv"}),

@@ -5,9 +5,11 @@ different runs and joined with ``docs/tools/add_seed.py``.
 
 Each column's value at an x is the mean of its seeds' values there, and its ``_CI95`` the
 95% t-half-width across them (:func:`effcomm.experiments.aggregate.seed_mean_ci`; NaN with one
-seed); an exact column (no seed has a half-width of its own, e.g. LB) gets no ``_CI95``, as in a
-run's CSV. ``--seeds`` names how many seeds every (column, x) must have: a missing one is an error,
-so that a CSV never mixes means over different seeds unnoticed.
+seed). An exact column (no seed has a half-width of its own, e.g. LB) does not depend on the
+seed: a run computes it once, so it may have any number of seeds, which must agree, and it gets
+no ``_CI95``, as in a run's CSV. ``--seeds`` names how many seeds every other (column, x) must
+have: a missing one is an error, so that a CSV never mixes means over different seeds
+unnoticed.
 
     python docs/tools/seed_means.py docs/data/awgn_grid_world_noisy_default_3seeds_seeds.csv \\
         docs/data/awgn_grid_world_noisy_default_3seeds.csv --seeds 3
@@ -26,7 +28,8 @@ from effcomm.experiments.seed_table import read_seed_table
 
 def seed_means(seeds_csv: Path, seeds: int) -> tuple[str, list[float], dict[str, list[float]]]:
     """``(x column, xs, {column: means, column_CI95: half-widths})`` of a seed table, columns in
-    their first appearance's order; ``ValueError`` where a (column, x) lacks ``seeds`` seeds."""
+    their first appearance's order; ``ValueError`` where a (column, x) lacks ``seeds`` seeds (an
+    exact column: where it has none, or its seeds differ)."""
     x_name, rows = read_seed_table(seeds_csv)
     xs = sorted({r.x for r in rows})
     names = list(dict.fromkeys(r.column for r in rows))
@@ -37,7 +40,12 @@ def seed_means(seeds_csv: Path, seeds: int) -> tuple[str, list[float], dict[str,
         means, halves = [], []
         for x in xs:
             values = [r.value for r in mine if r.x == x]
-            if len(values) != seeds:
+            if exact and values and len(set(values)) == 1:
+                values = values[:1]
+            elif exact:
+                raise ValueError(f"{seeds_csv}: the exact column {name!r} differs across seeds "
+                                 f"at {x_name} = {x:g}: {values}")  # fmt: skip
+            elif len(values) != seeds:
                 raise ValueError(
                     f"{seeds_csv}: column {name!r} has {len(values)} seeds at {x_name} = {x:g}, "
                     f"--seeds says {seeds}"
