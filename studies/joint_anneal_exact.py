@@ -75,19 +75,21 @@ def anneal(
     rule: str = "logit",
     scale: tuple[float, float] = (1.0, 1.0),
     damping_scout: float | None = None,
+    init_std: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray, list[tuple[float, float, int]]]:
     """The logit dynamics from a random start; returns the decoder ``[W, 16]`` and guide
     ``[C, C, W]`` probabilities and ``(T, exact expected steps of the stochastic pair, moves in
     the argmax decoder)`` every tenth of the run. ``rule="epsilon"``: each agent moves towards
     its epsilon-greedy response instead, epsilon falling from ``t0`` to ``t1``. ``scale``:
     (guide, scout) multipliers of the level (0: that agent plays its best response);
-    ``damping_scout``: the scout's own step (None: ``damping``)."""
+    ``damping_scout``: the scout's own step (None: ``damping``); ``init_std``: the start's
+    logits ~ N(0, init_std^2) (0: both policies exactly uniform)."""
     damping_s = damping if damping_scout is None else damping_scout
     m = _Model(p_e, 0.0, 8, 7)
     rng = np.random.default_rng(seed)
     C, W = m.C, m.W
-    pi_s = softmax(rng.normal(0.0, 1.0, (W, 16)))  # [W, 16]
-    pi_g = softmax(rng.normal(0.0, 1.0, (C, C, W)))  # [C, C, W]
+    pi_s = softmax(rng.normal(0.0, 1.0, (W, 16)) * init_std)  # [W, 16]
+    pi_g = softmax(rng.normal(0.0, 1.0, (C, C, W)) * init_std)  # [C, C, W]
     trace = []
     for i, T in enumerate(np.geomspace(t0, t1, steps)):
         conf = m.channel @ pi_s  # [W, 16]: P(move | word sent)
@@ -125,7 +127,11 @@ def main() -> None:
     ap.add_argument("--scale-scout", type=float, default=1.0, help="the scout's, likewise")
     ap.add_argument("--damping-scout", type=float, default=None,
                     help="the scout's step (default: --damping)")  # fmt: skip
+    ap.add_argument("--init-std", type=float, default=1.0,
+                    help="the start's logits' std (0: uniform policies; default 1)")  # fmt: skip
     args = ap.parse_args()
+    if args.init_std < 0:
+        raise SystemExit(f"--init-std must be >= 0, got {args.init_std}")
     if not (args.t0 > args.t1 > 0 and args.steps >= 2 and 0 < args.damping <= 1):
         raise SystemExit("need --t0 > --t1 > 0, --steps >= 2 and --damping in (0, 1]")
     if args.rule == "epsilon" and args.t0 > 1:
@@ -141,7 +147,7 @@ def main() -> None:
             t = time.process_time()
             pi_s, pi_g, trace = anneal(p_e, seed, args.t0, args.t1, args.steps, args.damping,
                                        args.rule, (args.scale_guide, args.scale_scout),
-                                       args.damping_scout)  # fmt: skip
+                                       args.damping_scout, args.init_std)  # fmt: skip
             decoder = pi_s.argmax(-1)
             # policy iteration from the annealed guide's argmax (value iteration, the fallback
             # for an improper start, converges slowly at p_e = 0.3)
