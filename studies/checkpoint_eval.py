@@ -32,14 +32,21 @@ from effcomm.train.guided_robot.trained import TrainedJoint
 
 def load_checkpoint_nets(path: Path) -> tuple[EnsembleMLP, EnsembleMLP, str]:
     """``(guide Q, scout Q, where)`` of a checkpoint; ``where`` names the alternation phase of
-    an alternating run's (0: the main training)."""
+    an alternating run's (0: the main training; between two phases, the team the next one
+    starts from)."""
     state = torch.load(io.BytesIO(gzip.decompress(path.read_bytes())), weights_only=True)["state"]
-    where = "training"
-    if "run" in state:  # train_alternating's checkpoint: the phase under way and its loop
-        where, state = f"phase {state['phase']}", state["run"]
-    nets = []
+    where, nets = "training", []
+    if "run" in state and state["run"] is None:  # between two phases: the team the next starts from
+        where = f"start of phase {state['phase']}"
+        sds = dict(state["start"]["team"])
+    else:
+        if "run" in state:  # train_alternating's checkpoint: the phase under way and its loop
+            where, state = f"phase {state['phase']}", state["run"]
+        where += f", {int(state['steps'])} vector steps"
+        sds = {name: {k[2:]: v for k, v in state["learners"][name].items() if k.startswith("q.")}
+               for name in ("guide", "scout")}  # fmt: skip
     for name in ("guide", "scout"):
-        q = {k[2:]: v for k, v in state["learners"][name].items() if k.startswith("q.")}
+        q = sds[name]
         if "weights.0" not in q:
             raise SystemExit(f"{path}: the {name} is not a DQN (a REAL guide's run?)")
         n = len(q) // 2
@@ -48,7 +55,7 @@ def load_checkpoint_nets(path: Path) -> tuple[EnsembleMLP, EnsembleMLP, str]:
         net = EnsembleMLP(K, in_dim, int(q[f"biases.{n - 1}"].shape[-1]), hidden)
         net.load_state_dict(q)
         nets.append(net)
-    return nets[0], nets[1], f"{where}, {int(state['steps'])} vector steps"
+    return nets[0], nets[1], where
 
 
 def main() -> None:

@@ -59,3 +59,20 @@ def test_an_alternating_checkpoint_names_its_phase(tmp_path):
     # the phases' last checkpoint is of the last phase's learners: the trained team
     y = torch.randn(2, 5, cfg.M)
     assert torch.equal(scout(y).argmax(-1), trained.scout(y).argmax(-1))
+
+
+def test_a_checkpoint_between_two_phases_gives_the_team_the_next_starts_from(tmp_path):
+    from effcomm.train.guided_robot import train_joint
+
+    cfg = replace(_cfg(), alternation_rounds=1, alternation_guide_share=0.5,
+                  alternation_scout_share=0.5)  # fmt: skip
+    # no periodic save: the last checkpoint is the one before the last phase (a guide phase:
+    # the scout it starts from is the trained one; the guide goes on learning)
+    ck = Checkpointer(tmp_path / "train_state.pt", every_s=None, every_steps=10**9)
+    trained = train_joint(cfg, checkpoint=ck)
+    guide, scout, where = _study().load_checkpoint_nets(ck.path)
+    assert where == "start of phase 3" and guide.num_models == 2
+    for a, b in zip(scout.state_dict().values(), trained.scout.state_dict().values(), strict=True):
+        assert torch.equal(a, b)
+    pairs = zip(guide.state_dict().values(), trained.guide.state_dict().values(), strict=True)
+    assert not all(torch.equal(a, b) for a, b in pairs)
