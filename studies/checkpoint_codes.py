@@ -11,8 +11,6 @@ and the guide's exact best response to the scout (`effcomm.baselines.joint_opt`,
 from __future__ import annotations
 
 import argparse
-import gzip
-import io
 import math
 from pathlib import Path
 
@@ -22,23 +20,21 @@ import torch
 from effcomm.agents.nets import EnsembleMLP
 from effcomm.baselines.joint_opt import _Model, evaluate_joint, joint_descent
 from effcomm.envs.guided_robot import message_index_to_symbols
+from effcomm.runs import load_checkpoint_file
+from effcomm.train.guided_robot.run_folder import _ensemble_from_state
 from effcomm.train.guided_robot.trained import policy_tables
 
 
 def load_nets(path: Path) -> tuple[EnsembleMLP, EnsembleMLP, int, int]:
     """``(guide Q, scout Q, episodes, updates)`` of a checkpoint (gzip'd ``torch.save``)."""
-    state = torch.load(io.BytesIO(gzip.decompress(path.read_bytes())), weights_only=True)
+    state = load_checkpoint_file(path)
     learners = state["state"]["learners"]
     nets = []
     for name in ("guide", "scout"):
         q = {k[2:]: v for k, v in learners[name].items() if k.startswith("q.")}
         if "weights.0" not in q:
             raise SystemExit(f"{path}: the {name} is not a DQN (a REAL guide's run?)")
-        K, i, _ = q["weights.0"].shape
-        hidden = tuple(int(q[f"weights.{j}"].shape[2]) for j in range(len(q) // 2 - 1))
-        net = EnsembleMLP(K, i, int(q[f"biases.{len(q) // 2 - 1}"].shape[-1]), hidden)
-        net.load_state_dict(q)
-        nets.append(net)
+        nets.append(_ensemble_from_state(q))
     return nets[0], nets[1], int(state["step"]), int(state["state"]["updates"])
 
 

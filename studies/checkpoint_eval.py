@@ -16,8 +16,6 @@ are exactly what the run trains:
 from __future__ import annotations
 
 import argparse
-import gzip
-import io
 from pathlib import Path
 
 import torch
@@ -27,6 +25,8 @@ from effcomm.evaluation import episode_lengths
 from effcomm.experiments import columns, grid_columns
 from effcomm.experiments.registry import REGISTRY
 from effcomm.fidelity import get_fidelity
+from effcomm.runs import load_checkpoint_file
+from effcomm.train.guided_robot.run_folder import _ensemble_from_state
 from effcomm.train.guided_robot.trained import TrainedJoint
 
 
@@ -34,7 +34,7 @@ def load_checkpoint_nets(path: Path) -> tuple[EnsembleMLP, EnsembleMLP, str]:
     """``(guide Q, scout Q, where)`` of a checkpoint; ``where`` names the alternation phase of
     an alternating run's (0: the main training; between two phases, the team the next one
     starts from)."""
-    state = torch.load(io.BytesIO(gzip.decompress(path.read_bytes())), weights_only=True)["state"]
+    state = load_checkpoint_file(path)["state"]
     where, nets = "training", []
     if "run" in state and state["run"] is None:  # between two phases: the team the next starts from
         where = f"start of phase {state['phase']}"
@@ -46,15 +46,9 @@ def load_checkpoint_nets(path: Path) -> tuple[EnsembleMLP, EnsembleMLP, str]:
         sds = {name: {k[2:]: v for k, v in state["learners"][name].items() if k.startswith("q.")}
                for name in ("guide", "scout")}  # fmt: skip
     for name in ("guide", "scout"):
-        q = sds[name]
-        if "weights.0" not in q:
+        if "weights.0" not in sds[name]:
             raise SystemExit(f"{path}: the {name} is not a DQN (a REAL guide's run?)")
-        n = len(q) // 2
-        K, in_dim, _ = q["weights.0"].shape
-        hidden = tuple(int(q[f"weights.{j}"].shape[2]) for j in range(n - 1))
-        net = EnsembleMLP(K, in_dim, int(q[f"biases.{n - 1}"].shape[-1]), hidden)
-        net.load_state_dict(q)
-        nets.append(net)
+        nets.append(_ensemble_from_state(sds[name]))
     return nets[0], nets[1], where
 
 
