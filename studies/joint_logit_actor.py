@@ -26,7 +26,11 @@ from __future__ import annotations
 import copy
 
 import torch
-from studies.joint_boltzmann import add_temperature_options, check_temperature_options
+from studies.joint_boltzmann import (
+    add_temperature_options,
+    boltzmann,
+    check_temperature_options,
+)
 from studies.scout_mi import bsc_ensemble, ensemble_parser, member_cells
 from torch import Tensor
 
@@ -87,10 +91,8 @@ class LogitActorLearners(JointLearners):
 
     def _act(self, actor: EnsembleMLP):
         def act(obs: Tensor, epsilon=0.0, generator=None) -> Tensor:
-            with torch.no_grad():
-                p = torch.softmax(actor(obs), dim=-1)  # [K, N, A]
-            K, N, A = p.shape
-            return torch.multinomial(p.reshape(K * N, A), 1, generator=self.gen).reshape(K, N)
+            with torch.no_grad():  # a draw from the actor's softmax: [K, N]
+                return boltzmann(actor(obs), 1.0, self.gen)
 
         return act
 
