@@ -886,6 +886,7 @@ def _no_t_max(data: _Data, claim: Claim, hits: list | None = None) -> Claim:
 
 
 _BSC = "bsc_grid_world.csv"
+_AWGN, _AWGN_NOISY = "awgn_grid_world.csv", "awgn_grid_world_noisy.csv"
 _MID = lambda x: 0.05 <= x <= 0.2 + 1e-9  # noqa: E731
 
 
@@ -920,9 +921,18 @@ def _bsc_targets(data: _Data, col: str) -> list[Claim]:
     ]  # fmt: skip
 
 
+def _below_hamming_awgn(data: _Data, col: str) -> Claim:
+    """Issue 21's "below HAMMING (HC) at 0 and 3 dB" for ``col`` in both awgn_grid_world
+    panels."""
+    low = lambda x: x in (0.0, 3.0)  # noqa: E731
+    return _target(f"{col} below HAMMING (HC) at 0 and 3 dB (AWGN)", f"{_AWGN}, {_AWGN_NOISY}",
+                   [(f, _pairs(data, f, col, "HAMMING (HC)", low)) for f in (_AWGN, _AWGN_NOISY)],
+                   lambda a, b, h: b - a > h, _BELOW)  # fmt: skip
+
+
 def _joint_targets(data: _Data) -> list[Claim]:
     """Issue 21's targets for the joint columns at ``default`` (both agents learning)."""
-    bsc, awgn, awgn_n = _BSC, "awgn_grid_world.csv", "awgn_grid_world_noisy.csv"
+    bsc, awgn, awgn_n = _BSC, _AWGN, _AWGN_NOISY
     bn = [f"bn_grid_world{n}_{p}.csv" for p in ("p01", "p02") for n in ("", "_noisy")]
     low = lambda x: x in (0.0, 3.0)  # noqa: E731
     return [
@@ -934,9 +944,7 @@ def _joint_targets(data: _Data) -> list[Claim]:
              ("AWGN", _pairs(data, awgn, "BINARY", "LB", lambda x: x >= 15.0))],
             lambda a, b, h: a <= (1 + LB_WITHIN) * b, "BINARY / LB - 1 <= 2%")),
         *_bsc_targets(data, "BINARY"),
-        _target("BINARY below HAMMING (HC) at 0 and 3 dB (AWGN)", f"{awgn}, {awgn_n}",
-                [(f, _pairs(data, f, "BINARY", "HAMMING (HC)", low)) for f in (awgn, awgn_n)],
-                lambda a, b, h: b - a > h, _BELOW),
+        _below_hamming_awgn(data, "BINARY"),
         _target("BINARY no worse than HAMMING (HC) at every SNR (bursty noise)", ", ".join(bn),
                 [(f, _pairs(data, f, "BINARY", "HAMMING (HC)", lambda x: True)) for f in bn],
                 lambda a, b, h: a - b <= h, _NO_WORSE),
@@ -956,9 +964,6 @@ _LEARNED_OPT_IN_KINDS = frozenset(
     name for name, k in JOINT_KINDS.items()
     if k.scout_recipe != "hamming" and name not in _PAPER_JOINT_KINDS
 )  # fmt: skip
-
-
-_AWGN, _AWGN_NOISY = "awgn_grid_world.csv", "awgn_grid_world_noisy.csv"
 
 
 def _learned_opt_in_columns(data: _Data, figure: str, files: tuple[str, ...]) -> list[str]:
@@ -983,11 +988,7 @@ def _awgn_targets(data: _Data, col: str, at_t_max: list) -> list[Claim]:
                  [("AWGN", _pairs(data, _AWGN, col, "LB", lambda x: x >= 15.0))],
                  lambda a, b, h: a <= (1 + LB_WITHIN) * b, f"{col} / LB - 1 <= 2%")  # fmt: skip
     mine = [h for h in at_t_max if h[1] == col and h[0] in (_AWGN, _AWGN_NOISY)]
-    low = lambda x: x in (0.0, 3.0)  # noqa: E731
-    below = _target(f"{col} below HAMMING (HC) at 0 and 3 dB (AWGN)", f"{_AWGN}, {_AWGN_NOISY}",
-                    [(f, _pairs(data, f, col, "HAMMING (HC)", low)) for f in (_AWGN, _AWGN_NOISY)],
-                    lambda a, b, h: b - a > h, _BELOW)  # fmt: skip
-    return [_no_t_max(data, lb, mine), below]
+    return [_no_t_max(data, lb, mine), _below_hamming_awgn(data, col)]
 
 
 def _opt_in_targets(data: _Data) -> list[Claim]:
