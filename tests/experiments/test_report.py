@@ -433,6 +433,46 @@ def test_a_learned_opt_in_column_of_awgn_grid_world_gets_the_awgn_targets(tmp_pa
     assert claims[lb_bsc].status == "PASS"  # the awgn point is not the BSC target's
 
 
+def test_a_learned_opt_in_column_gets_the_bursty_and_bandwidth_targets(tmp_path):
+    """BINARY's bursty-noise target (no worse than HAMMING (HC) at every SNR of every
+    bn_grid_world panel) and its M = 10 target (below its own M = 7 values at 0 and 3 dB) are
+    checked for a learned opt-in column that the run has in those CSVs, and only then."""
+    snr = [0.0, 3.0, 6.0]
+    ci = [0.05] * len(snr)  # the difference's half-width: 0.0707
+    hc = {"HAMMING (HC)": [4.0, 3.0, 2.5], "HAMMING (HC)_CI95": ci}
+    bursty = f"{ALT} no worse than HAMMING (HC) at every SNR (bursty noise)"
+    m10 = f"{ALT} with M = 10 below M = 7 at 0 and 3 dB"
+    write_table(tmp_path / "Data" / "awgn_grid_world.csv", "SNR", snr,
+                {**hc, ALT: [3.6, 2.9, 2.45], f"{ALT}_CI95": ci})  # fmt: skip
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    assert bursty not in claims and m10 not in claims  # no bn or M = 10 CSV with the column
+
+    # p_b = 0.1: within the interval of HC everywhere (+0.05 < 0.0707); p_b = 0.2, delta = 0:
+    # 0.1 above at 6 dB, beyond it
+    for name, alt in (("bn_grid_world_p01.csv", [4.05, 3.0, 2.5]),
+                      ("bn_grid_world_noisy_p01.csv", [3.9, 3.05, 2.5]),
+                      ("bn_grid_world_p02.csv", [4.0, 3.0, 2.6]),
+                      ("bn_grid_world_noisy_p02.csv", [3.5, 2.8, 2.4])):  # fmt: skip
+        write_table(tmp_path / "Data" / name, "SNR", snr, {**hc, ALT: alt, f"{ALT}_CI95": ci})
+    # 0 dB: 3.45 is 0.15 below M = 7's 3.6 (beyond 0.0707); 3 dB: 2.85 only 0.05 below
+    write_table(tmp_path / "Data" / "awgn_grid_world_m10.csv", "SNR", snr,
+                {ALT: [3.45, 2.85, 2.3], f"{ALT}_CI95": ci})  # fmt: skip
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    assert claims[bursty].status == "FAIL" and claims[bursty].beyond
+    assert "bn_grid_world_p02.csv: +1.3% on average, fails at 6" in claims[bursty].ours
+    assert "bn_grid_world_p01.csv: +0.4% on average; " in claims[bursty].ours
+    assert "fails at" not in claims[bursty].ours.split("bn_grid_world_p02.csv")[0]
+    assert claims[m10].status == "FAIL"
+    assert "M=10 vs M=7: -2.9% on average, fails at 3" in claims[m10].ours
+
+    write_table(tmp_path / "Data" / "awgn_grid_world_m10.csv", "SNR", snr,
+                {ALT: [3.45, 2.75, 2.3], f"{ALT}_CI95": ci})  # fmt: skip
+    write_table(tmp_path / "Data" / "bn_grid_world_p02.csv", "SNR", snr,
+                {**hc, ALT: [4.0, 3.0, 2.55], f"{ALT}_CI95": ci})  # fmt: skip
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    assert claims[m10].status == "PASS" and claims[bursty].status == "PASS"
+
+
 def _coding_out(tmp_path: Path) -> Path:
     """A gains file with both readings and a ch_coding_awgn.csv with HAMMING and SP59."""
     data = tmp_path / "Data"

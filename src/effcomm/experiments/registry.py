@@ -388,6 +388,7 @@ def _bn_csvs() -> tuple[CsvSpec, ...]:
                     lb=False,
                     p_b=p_b,
                     panel=panel,
+                    alternating=True,
                 )
             )
     return tuple(out)
@@ -487,7 +488,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     "grid",
                     "awgn",
                     _SNR_GRID,
-                    tuple(_joint_columns(True)),
+                    tuple(_joint_columns(True, alternating=True)),
                     panel="$M=7$",
                 ),
                 CsvSpec(
@@ -498,7 +499,7 @@ REGISTRY: dict[str, FigureSpec] = {
                     _SNR_GRID,
                     tuple(
                         replace(c, label=c.label.replace("$M=7$", "$M=10$"))
-                        for c in _joint_columns(True)
+                        for c in _joint_columns(True, alternating=True)
                     ),
                     M=10,
                     panel="$M=10$",

@@ -930,10 +930,31 @@ def _below_hamming_awgn(data: _Data, col: str) -> Claim:
                    lambda a, b, h: b - a > h, _BELOW)  # fmt: skip
 
 
+#: bn_grid_world's four panels (p_b = 0.1 and 0.2, delta = 0 and 0.05) and bw_affec's M = 10 CSV.
+_BN = tuple(f"bn_grid_world{n}_{p}.csv" for p in ("p01", "p02") for n in ("", "_noisy"))
+_M10 = "awgn_grid_world_m10.csv"
+
+
+def _bursty_no_worse(data: _Data, col: str) -> Claim:
+    """Issue 21's bursty-noise target for ``col``: no worse than HAMMING (HC) at every SNR of
+    every bn_grid_world panel."""
+    return _target(f"{col} no worse than HAMMING (HC) at every SNR (bursty noise)", ", ".join(_BN),
+                   [(f, _pairs(data, f, col, "HAMMING (HC)", lambda x: True)) for f in _BN],
+                   lambda a, b, h: a - b <= h, _NO_WORSE)  # fmt: skip
+
+
+def _m10_below_m7(data: _Data, col: str) -> Claim:
+    """Issue 21's bandwidth target for ``col``: with M = 10 (awgn_grid_world_m10.csv) below the
+    same column with M = 7 (awgn_grid_world.csv) at 0 and 3 dB."""
+    low = lambda x: x in (0.0, 3.0)  # noqa: E731
+    return _target(f"{col} with M = 10 below M = 7 at 0 and 3 dB", f"{_M10}, {_AWGN}",
+                   [("M=10 vs M=7", _pairs(data, _M10, col, col, low, other=_AWGN))],
+                   lambda a, b, h: b - a > h, _BELOW)  # fmt: skip
+
+
 def _joint_targets(data: _Data) -> list[Claim]:
     """Issue 21's targets for the joint columns at ``default`` (both agents learning)."""
     bsc, awgn, awgn_n = _BSC, _AWGN, _AWGN_NOISY
-    bn = [f"bn_grid_world{n}_{p}.csv" for p in ("p01", "p02") for n in ("", "_noisy")]
     low = lambda x: x in (0.0, 3.0)  # noqa: E731
     return [
         _no_t_max(data, _target(
@@ -945,13 +966,8 @@ def _joint_targets(data: _Data) -> list[Claim]:
             lambda a, b, h: a <= (1 + LB_WITHIN) * b, "BINARY / LB - 1 <= 2%")),
         *_bsc_targets(data, "BINARY"),
         _below_hamming_awgn(data, "BINARY"),
-        _target("BINARY no worse than HAMMING (HC) at every SNR (bursty noise)", ", ".join(bn),
-                [(f, _pairs(data, f, "BINARY", "HAMMING (HC)", lambda x: True)) for f in bn],
-                lambda a, b, h: a - b <= h, _NO_WORSE),
-        _target("BINARY with M = 10 below M = 7 at 0 and 3 dB", f"awgn_grid_world_m10.csv, {awgn}",
-                [("M=10 vs M=7", _pairs(data, "awgn_grid_world_m10.csv", "BINARY", "BINARY",
-                                        low, other=awgn))],
-                lambda a, b, h: b - a > h, _BELOW),
+        _bursty_no_worse(data, "BINARY"),
+        _m10_below_m7(data, "BINARY"),
         _target("REAL no worse than BINARY at 0 and 3 dB", f"{awgn}, {awgn_n}",
                 [(f, _pairs(data, f, "REAL", "BINARY", low)) for f in (awgn, awgn_n)],
                 lambda a, b, h: a - b <= h, _NO_WORSE),
@@ -993,11 +1009,14 @@ def _awgn_targets(data: _Data, col: str, at_t_max: list) -> list[Claim]:
 
 def _opt_in_targets(data: _Data) -> list[Claim]:
     """Issue 21's BSC targets for every learned opt-in column of bsc_grid_world that the run
-    has, then its AWGN targets for every one of awgn_grid_world (none if it has none, so that
-    the paper's claims keep their numbers)."""
+    has, then its AWGN targets for every one of awgn_grid_world, its bursty-noise target for
+    every one of bn_grid_world and its M = 10 target for every one of bw_affec's M = 10 CSV
+    (none if it has none, so that the paper's claims keep their numbers)."""
     out = []
     bsc = _learned_opt_in_columns(data, "bsc_grid_world", (_BSC,))
     awgn = _learned_opt_in_columns(data, "awgn_grid_world", (_AWGN, _AWGN_NOISY))
+    bn = _learned_opt_in_columns(data, "bn_grid_world", _BN)
+    m10 = _learned_opt_in_columns(data, "bw_affec", (_M10,))
     at_t_max = data.episodes_at_t_max(_LEARNED_OPT_IN_KINDS) if bsc or awgn else []
     for col in bsc:
         lb = _target(f"{col} within 2% of LB at p_e = 0; no episode at t_max", _BSC,
@@ -1008,6 +1027,8 @@ def _opt_in_targets(data: _Data) -> list[Claim]:
         out += [_no_t_max(data, lb, mine), *_bsc_targets(data, col)]
     for col in awgn:
         out += _awgn_targets(data, col, at_t_max)
+    out += [_bursty_no_worse(data, col) for col in bn]
+    out += [_m10_below_m7(data, col) for col in m10]
     return out
 
 
