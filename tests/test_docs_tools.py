@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from effcomm.experiments.csvio import read_table
+from effcomm.experiments.csvio import read_table, write_table
 from effcomm.experiments.seed_table import SeedRow, read_seed_table, write_seed_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -104,3 +104,27 @@ def test_seed_means_writes_the_mean_and_t_interval_of_each_point(tmp_path):
         cmd = [sys.executable, "docs/tools/seed_means.py", str(path), str(out), "--seeds", "3"]
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
         assert proc.returncode == 2 and msg in proc.stderr
+
+
+def test_join_columns_adds_a_column_where_the_shared_ones_agree(tmp_path):
+    """BINARY (with its _CI95) joins a CSV whose HAMMING equals the other's; a HAMMING that
+    differs in one digit, a different grid, or a column the other CSV lacks is a usage error."""
+    snr = [0.0, 3.0]
+    base, other, out = (tmp_path / f"{n}.csv" for n in ("base", "other", "out"))
+    write_table(base, "SNR", snr, {"ALT": [3.3, 2.6], "HAMMING": [3.58, 2.67]})
+    write_table(other, "SNR", snr, {"BINARY": [4.5, 3.0], "BINARY_CI95": [0.05, 0.03],
+                                    "HAMMING": [3.58, 2.67]})  # fmt: skip
+    _run("docs/tools/join_columns.py", str(base), str(other), "BINARY", "--out", str(out))
+    x_name, xs, cols = read_table(out)
+    assert (x_name, xs) == ("SNR", snr)
+    assert cols == {"ALT": [3.3, 2.6], "HAMMING": [3.58, 2.67], "BINARY": [4.5, 3.0],
+                    "BINARY_CI95": [0.05, 0.03]}  # fmt: skip
+    bad = (("HAMMING", [3.581, 2.67], snr, "BINARY", "column 'HAMMING' differs"),
+           ("HAMMING", [3.58, 2.67], [0.0, 6.0], "BINARY", "different x grids"),
+           ("HAMMING", [3.58, 2.67], snr, "REAL", "column 'REAL' is not in"))  # fmt: skip
+    for name, values, xs2, col, msg in bad:
+        write_table(other, "SNR", xs2, {"BINARY": [4.5, 3.0], name: values})
+        cmd = [sys.executable, "docs/tools/join_columns.py", str(base), str(other), col,
+               "--out", str(out)]  # fmt: skip
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+        assert proc.returncode == 2 and msg in proc.stderr, proc.stderr

@@ -27,6 +27,9 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "BINARY_WU": ("tab:blue", ":", "o"),
     "REAL_WU": ("tab:red", ":", "s"),
     "REAL_MAX": ("tab:purple", "-.", "P"),
+    "BINARY_CTDE": ("tab:brown", "-", "v"),  # beyond the paper: a scout trained centrally
+    "BINARY_CTDE_CURR": ("tab:brown", ":", "v"),
+    "BINARY_CTDE_FAST_ALT": ("tab:pink", "-", "*"),
     "HAMMING_DQN": (None, "--", "^"),
     "OPT": (None, ":", "D"),
     "LB": ("dimgray", "-", "x"),
