@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import pytest
+import torch
 
 from effcomm.baselines import lower_bound, optimal_separation
+from effcomm.baselines.separation import HammingSeparation
 from effcomm.channels import AWGN, BSC, Noiseless
-from effcomm.codes import hc_mapping, rc_mapping
+from effcomm.codes import Hamming74, hc_mapping, rc_mapping
 from effcomm.envs import GuidedRobotVecEnv
 from effcomm.evaluation import episode_lengths
 
@@ -146,3 +148,28 @@ def test_word_optimal_policy_rejects_bad_confusion():
 
     with pytest.raises(ValueError, match="confusion"):
         word_optimal_policy(8, 0.0, np.ones((128, 16)))
+
+
+def test_soft_decoding_is_ml_over_awgn_and_needs_the_channel():
+    """HAMMING (HC, SOFT)'s scout: over AWGN its ML decision is the maximum correlation
+    (decode_soft), mapped to a move; without the channel it cannot decode."""
+    policy = torch.zeros(64, 64, dtype=torch.long)
+    soft = HammingSeparation(policy, hc_mapping(), soft=True)
+    y = torch.randn(500, 7, generator=torch.Generator().manual_seed(0))
+    expected = hc_mapping().message_to_move[Hamming74().decode_soft(y)]
+    assert torch.equal(soft.decode(y, AWGN(0.0)), expected)
+    hard = HammingSeparation(policy, hc_mapping())
+    assert not torch.equal(hard.decode(y), expected)  # 500 noisy words: hard decisions differ
+    with pytest.raises(ValueError, match="needs the channel"):
+        soft.decode(y)
+
+
+def test_soft_decoding_beats_hard_decisions_at_low_snr():
+    """At 0 dB soft-decision ML decoding of the same optimal moves takes fewer steps (about
+    0.5 fewer: 3.25 against 3.75 steps, 10x the CI95 half-widths at 8,000 episodes; the test
+    asks for disjoint 95% intervals)."""
+    opt = optimal_separation(8, 0.0, hc_mapping())
+    soft = HammingSeparation(opt.policy, hc_mapping(), soft=True)
+    env = lambda: GuidedRobotVecEnv(8_000, L=8, delta=0.0, channel=AWGN(0.0), seed=5)  # noqa: E731
+    s, h = episode_lengths(env(), soft), episode_lengths(env(), opt)
+    assert s.mean.value + s.mean.ci95 < h.mean.value - h.mean.ci95

@@ -406,7 +406,8 @@ def test_a_learned_opt_in_column_of_awgn_grid_world_gets_the_awgn_targets(tmp_pa
     and not the same column's BSC one."""
     snr = [0.0, 3.0, 15.0]
     ci = [0.05] * len(snr)  # the difference's half-width: 0.0707
-    base = {"HAMMING (HC)": [3.58, 2.67, 2.38], "HAMMING (HC)_CI95": ci, "LB": [2.375] * 3}
+    base = {"HAMMING (HC)": [3.58, 2.67, 2.38], "HAMMING (HC)_CI95": ci, "LB": [2.375] * 3,
+            "HAMMING (HC, SOFT)": [3.17, 2.51, 2.38], "HAMMING (HC, SOFT)_CI95": ci}
     # 3.40 at 0 dB is 0.18 below HC (beyond 0.0707), 2.64 at 3 dB only 0.03: FAIL at 3
     write_table(tmp_path / "Data" / "awgn_grid_world.csv", "SNR", snr,
                 {**base, ALT: [3.40, 2.64, 2.39], f"{ALT}_CI95": ci})  # fmt: skip
@@ -425,6 +426,12 @@ def test_a_learned_opt_in_column_of_awgn_grid_world_gets_the_awgn_targets(tmp_pa
     # 3.30 / 2.50 against 3.58 / 2.67: -7.8% and -6.4%, both beyond the interval
     assert "awgn_grid_world_noisy.csv: -7.1% on average (to pass" in claims[below].ours
     assert claims[lb_bsc].status == "PASS"
+    # soft-decision separation: 3.40 / 2.64 are above 3.17 / 2.51 in the first panel; in the
+    # second, 3.30 is above 3.17 too, 2.50 below 2.51 by less than the interval
+    soft = claims[f"{ALT} below HAMMING (HC, SOFT) at 0 and 3 dB (AWGN)"]
+    assert soft.status == "FAIL" and "separation with ML decoding" in soft.paper
+    assert "awgn_grid_world.csv: +6.2% on average, fails at 0, 3" in soft.ours
+    assert "awgn_grid_world_noisy.csv: +1.9% on average, fails at 0, 3" in soft.ours
 
     _point(tmp_path, ALT, "BINARY_CTDE_FAST_ALT", snr, [0, 0, 4], file="awgn_grid_world.csv")
     claims = {c.claim: c for c in evaluate_claims(tmp_path)}

@@ -118,6 +118,29 @@ def test_trained_grid_columns_run_save_and_reload(tmp_path, tiny_grid_budget, ca
     assert "sent" in capsys.readouterr().out
 
 
+def test_the_soft_decision_hamming_column_is_a_default_column_sharing_the_noiseless_dqn(
+    tmp_path, tiny_grid_budget
+):
+    """HAMMING (HC, SOFT) is a default column of the real-output grid figures (not of
+    bsc_grid_world, whose outputs are bits), written after the paper's; it reuses HAMMING
+    (HC)'s noiseless DQN (that soft decisions beat hard ones with the same moves is
+    tests/baselines/test_separation.py's: at this budget the moves are poor)."""
+    from effcomm.experiments.registry import REGISTRY
+
+    soft = "HAMMING (HC, SOFT)"
+    for fig in ("awgn_grid_world", "bn_grid_world"):
+        for csv in REGISTRY[fig].csvs:
+            (col,) = [c for c in csv.columns if c.name == soft]
+            assert col.extra and not col.opt_in and col.mapping == "HC"
+    assert all(c.name != soft for csv in REGISTRY["bsc_grid_world"].csvs for c in csv.columns)
+    reproduce("awgn_grid_world", tmp_path, columns=[soft, "HAMMING (HC)"],
+              csvs=["awgn_grid_world.csv"], progress=False)  # fmt: skip
+    assert [p.name for p in (tmp_path / "runs" / "noiseless_dqn").iterdir()] == ["quick-s0-delta0"]
+    _, xs, table = read_table(tmp_path / "Data" / "awgn_grid_world.csv")
+    assert list(table)[:2] == ["HAMMING (HC)", soft]  # the paper's column first
+    assert len(xs) == 9 and all(1 <= v <= 200 for v in table[soft])
+
+
 @pytest.mark.slow
 def test_the_alternating_column_runs_its_phases_and_its_run_folders_say_so(
     tmp_path, tiny_grid_budget

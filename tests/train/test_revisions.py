@@ -23,7 +23,7 @@ from pathlib import Path
 
 from effcomm.experiments import columns, grid_columns
 from effcomm.experiments.coding_columns import CODING_KINDS, coding_config
-from effcomm.experiments.registry import REGISTRY
+from effcomm.experiments.registry import REGISTRY, SEPARATION_KINDS
 from effcomm.experiments.store import task_hash
 from effcomm.fidelity import FIDELITIES
 from effcomm.runs import config_hash
@@ -44,7 +44,7 @@ def _configs() -> dict[str, list[dict]]:
                         key = columns.trainer_key(task)
                         if key is None:
                             continue
-                        if col.kind == "HAMMING_DQN":
+                        if col.kind in SEPARATION_KINDS:
                             cfg = gr.config_to_dict(grid_columns.noiseless_config(task))
                         elif col.kind in CODING_KINDS:
                             cfg = {"config": dataclasses.asdict(coding_config(task)),

@@ -4,7 +4,9 @@ Hamming(7,4).
 The guide picks a move from a policy table, maps it to a 4-bit message (HC or RC), encodes it
 with Hamming(7,4) and sends the BPSK symbols over ``M = 7`` channel uses. The scout makes hard
 decisions, decodes the syndrome and maps the message back to a move. With the optimal policy of
-:mod:`effcomm.baselines.grid_optimal` this is the paper's OPT (HC) / OPT (RC).
+:mod:`effcomm.baselines.grid_optimal` this is the paper's OPT (HC) / OPT (RC). With ``soft=True``
+the scout decodes the real channel outputs by maximum likelihood instead, knowing the channel
+(our HAMMING (HC, SOFT) column, beyond the paper).
 """
 
 from __future__ import annotations
@@ -34,9 +36,13 @@ class HammingSeparation:
             ``cell = x * L + y``.
         mapping: HC or RC association of moves to messages.
         device: where the tables live (the env's device).
+        soft: decode by maximum likelihood over the env's channel
+            (:meth:`~effcomm.codes.Hamming74.decode_ml`) instead of the syndrome of hard
+            decisions.
     """
 
-    def __init__(self, policy: np.ndarray | Tensor, mapping: MoveMapping, device="cpu") -> None:
+    def __init__(self, policy: np.ndarray | Tensor, mapping: MoveMapping, device="cpu",
+                 soft: bool = False) -> None:  # fmt: skip
         self.device = torch.device(device)
         if isinstance(policy, np.ndarray):
             policy = torch.from_numpy(policy.copy())  # the solver's tables are read-only
@@ -44,6 +50,7 @@ class HammingSeparation:
         self.L = round(self.policy.shape[0] ** 0.5)
         self.mapping = mapping.to(self.device)
         self.code = Hamming74(self.device)
+        self.soft = soft
 
     def moves(self, env) -> Tensor:
         """The policy's move for each parallel episode: ``[N]``."""
@@ -56,13 +63,18 @@ class HammingSeparation:
         """Moves ``[N]`` -> BPSK channel inputs ``[N, 7]``."""
         return self.code.modulate(self.mapping.move_to_message[moves])
 
-    def decode(self, y: Tensor) -> Tensor:
-        """Channel outputs ``[N, 7]`` -> the scout's moves ``[N]`` (hard decisions, syndrome)."""
-        return self.mapping.message_to_move[self.code.decode_hard_symbols(y)]
+    def decode(self, y: Tensor, channel: Channel | None = None) -> Tensor:
+        """Channel outputs ``[N, 7]`` -> the scout's moves ``[N]``: hard decisions and the
+        syndrome, or (``soft``) maximum likelihood over ``channel``, which it then needs."""
+        if not self.soft:
+            return self.mapping.message_to_move[self.code.decode_hard_symbols(y)]
+        if channel is None:
+            raise ValueError("a soft-decision HammingSeparation needs the channel to decode")
+        return self.mapping.message_to_move[self.code.decode_ml(y, channel)]
 
     def __call__(self, env) -> Tensor:
         """One step of the chain guide -> channel -> scout: the moves ``[N]`` the scout takes."""
-        return self.decode(env.transmit(self.encode(self.moves(env))))
+        return self.decode(env.transmit(self.encode(self.moves(env))), env.channel)
 
 
 def hard_bit_error_probability(channel: Channel) -> float:

@@ -24,7 +24,7 @@ from effcomm.channels import ChannelSpec
 from effcomm.codes import hc_mapping, rc_mapping
 from effcomm.envs import GuidedRobotVecEnv
 from effcomm.evaluation import episode_lengths
-from effcomm.experiments.registry import JOINT_KINDS
+from effcomm.experiments.registry import JOINT_KINDS, SEPARATION_KINDS
 from effcomm.experiments.tasks import (
     CHECKPOINT_EVERY_S,
     GRID_L,
@@ -61,7 +61,7 @@ CONVERGENCE_TEAMS = {
     "REAL AWGN": ("real", ChannelSpec("awgn", snr_db=10.0)),
     "BPSK AWGN": ("binary", ChannelSpec("awgn", snr_db=10.0)),
 }
-GRID_KINDS = (*JOINT_KINDS, "HAMMING_DQN", *CONVERGENCE_TEAMS)
+GRID_KINDS = (*JOINT_KINDS, *sorted(SEPARATION_KINDS), *CONVERGENCE_TEAMS)
 
 
 def _seed(task: Task, *parts: object) -> int:
@@ -106,7 +106,7 @@ def noiseless_config(task: Task) -> gr.NoiselessConfig:
 
 def trainer_key(task: Task) -> dict[str, Any]:
     """What the cache key says of the trainer: its name and revision."""
-    if task.column.kind == "HAMMING_DQN":
+    if task.column.kind in SEPARATION_KINDS:
         return {"trainer": "guided_robot.noiseless", "revision": gr.NOISELESS_REVISION}
     return {"trainer": "guided_robot.joint", "revision": gr.JOINT_REVISION}
 
@@ -189,7 +189,8 @@ def noiseless_tables(task: Task) -> torch.Tensor:
 
 def _separate(task: Task) -> TaskResult:
     mapping = hc_mapping() if task.column.mapping == "HC" else rc_mapping(task.seed)
-    scheme = HammingSeparation(noiseless_tables(task), mapping)
+    scheme = HammingSeparation(noiseless_tables(task), mapping,
+                               soft=task.column.kind == "HAMMING_SOFT_DQN")  # fmt: skip
 
     def env_of_row(row: int):
         return GuidedRobotVecEnv(

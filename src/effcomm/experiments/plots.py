@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 
 from effcomm.experiments.crossings import crossing_rows
 from effcomm.experiments.csvio import CI_SUFFIX
-from effcomm.experiments.registry import ColumnSpec, CsvSpec, FigureSpec
+from effcomm.experiments.registry import SEPARATION_KINDS, ColumnSpec, CsvSpec, FigureSpec
 from effcomm.io import atomic_write
 
 __all__ = ["plot_figure"]
@@ -31,6 +31,7 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "BINARY_CTDE_CURR": ("tab:brown", ":", "v"),
     "BINARY_CTDE_FAST_ALT": ("tab:pink", "-", "*"),
     "HAMMING_DQN": (None, "--", "^"),
+    "HAMMING_SOFT_DQN": (None, "-.", "v"),
     "OPT": (None, ":", "D"),
     "LB": ("dimgray", "-", "x"),
     "HAMMING": ("black", "-", "o"),
@@ -52,6 +53,7 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "NORMAL_APPROX": ("tab:gray", "-.", None),
 }
 _BOUNDS = frozenset({"SP59", "NORMAL_APPROX"})
+_BASELINE_KINDS = frozenset({"OPT", "LB", *SEPARATION_KINDS})  # the grid world's, for the y axis
 _MAPPING_COLOUR = {"HC": "tab:green", "RC": "tab:orange"}
 _XLABEL = {"PE": "$p_e$", "SNR": "SNR (dB)", "Step": "Episode"}
 
@@ -76,7 +78,7 @@ def _clip_grid_axis(ax, csv: CsvSpec, cols: list[ColumnSpec], table: dict) -> No
     axis stops at 3x the largest baseline value; points above it are marked on the top edge."""
     if csv.x == "Step":
         return
-    base = [v for c in cols if c.kind in ("OPT", "HAMMING_DQN", "LB") and c.name in table
+    base = [v for c in cols if c.kind in _BASELINE_KINDS and c.name in table
             for v in table[c.name] if not math.isnan(v)]  # fmt: skip
     if not base:
         return

@@ -20,6 +20,7 @@ __all__ = [
     "JOINT_KINDS",
     "REGISTRY",
     "ROW_KINDS",
+    "SEPARATION_KINDS",
     "ColumnSpec",
     "CsvSpec",
     "FigureSpec",
@@ -148,6 +149,7 @@ _ALTERNATING = ": centrally trained fast scout, alternating phases"
 _WARM_UP = ": scout warm-up"
 _JOINT_REAL_MAX = f"{_JOINT_REAL}: max target, 256-256 critic{_HAMMING_SCOUT}"
 _SEP = "Separate learning and communication / {}"
+_SOFT = ", soft-decision ML decoding"
 _OPT = "Optimal actions with Hamming code / {}"
 _LB = "Optimal actions without noise"
 
@@ -157,6 +159,9 @@ ROW_KINDS = frozenset(
 )
 #: Kinds that are computed exactly (no Monte Carlo, so no ``_CI95`` column).
 EXACT_KINDS = frozenset({"LB", "SP59", "NORMAL_APPROX"})
+#: The grid world's separation kinds: the noiseless DQN's moves sent with Hamming(7,4),
+#: decoded from hard decisions (the paper's HAMMING (HC / RC)) or by ML (our HAMMING (HC, SOFT)).
+SEPARATION_KINDS = frozenset({"HAMMING_DQN", "HAMMING_SOFT_DQN"})
 
 
 class JointKind(NamedTuple):
@@ -259,12 +264,17 @@ def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
 
 def _grid_columns(
     real: bool, lb: bool, delta: float | None = None, suffix: str = "", real_max: bool = False,
-    ctde: bool = False, warm_up: bool = False, alternating: bool = False,
+    ctde: bool = False, warm_up: bool = False, alternating: bool = False, soft: bool = False,
 ) -> list:  # fmt: skip
+    """A grid-world CSV's columns: the joint ones (:func:`_joint_columns`), HAMMING (HC / RC),
+    with ``soft`` our HAMMING (HC, SOFT) (real channel outputs only), OPT (HC / RC), LB."""
     cols = _joint_columns(real, delta, suffix, real_max, ctde, warm_up, alternating)
     for m in ("HC", "RC"):
         name = f"HAMMING{suffix} ({m})"
         cols.append(ColumnSpec(name, "HAMMING_DQN", _SEP.format(m), m, delta))
+    if soft:  # beyond the paper: the same guide, the scout decoding by ML (it knows the channel)
+        cols.append(ColumnSpec(f"HAMMING{suffix} (HC, SOFT)", "HAMMING_SOFT_DQN",
+                               _SEP.format("HC") + _SOFT, "HC", delta, extra=True))  # fmt: skip
     for m in ("HC", "RC"):
         cols.append(ColumnSpec(f"OPT{suffix} ({m})", "OPT", _OPT.format(m), m, delta))
     if lb:
@@ -370,7 +380,7 @@ def _grid_csv(
 ):  # fmt: skip
     x = "PE" if channel == "bsc" else "SNR"
     cols = tuple(_grid_columns(real=real, lb=lb, real_max=real_max, warm_up=warm_up,
-                               alternating=alternating))  # fmt: skip
+                               alternating=alternating, soft=channel != "bsc"))  # fmt: skip
     return CsvSpec(file, x, "grid", channel, points, cols, delta, M, p_b, panel)
 
 

@@ -886,6 +886,7 @@ def _no_t_max(data: _Data, claim: Claim, hits: list | None = None) -> Claim:
 
 
 _BSC = "bsc_grid_world.csv"
+_SOFT_HC = "HAMMING (HC, SOFT)"
 _AWGN, _AWGN_NOISY = "awgn_grid_world.csv", "awgn_grid_world_noisy.csv"
 _MID = lambda x: 0.05 <= x <= 0.2 + 1e-9  # noqa: E731
 
@@ -921,13 +922,17 @@ def _bsc_targets(data: _Data, col: str) -> list[Claim]:
     ]  # fmt: skip
 
 
-def _below_hamming_awgn(data: _Data, col: str) -> Claim:
+def _below_hamming_awgn(data: _Data, col: str, base: str = "HAMMING (HC)") -> Claim:
     """Issue 21's "below HAMMING (HC) at 0 and 3 dB" for ``col`` in both awgn_grid_world
-    panels."""
+    panels; with ``base="HAMMING (HC, SOFT)"`` the same test against our soft-decision
+    separation (beyond the issue: whether the team beats separation with an ML decoder)."""
     low = lambda x: x in (0.0, 3.0)  # noqa: E731
-    return _target(f"{col} below HAMMING (HC) at 0 and 3 dB (AWGN)", f"{_AWGN}, {_AWGN_NOISY}",
-                   [(f, _pairs(data, f, col, "HAMMING (HC)", low)) for f in (_AWGN, _AWGN_NOISY)],
-                   lambda a, b, h: b - a > h, _BELOW)  # fmt: skip
+    claim = _target(f"{col} below {base} at 0 and 3 dB (AWGN)", f"{_AWGN}, {_AWGN_NOISY}",
+                    [(f, _pairs(data, f, col, base, low)) for f in (_AWGN, _AWGN_NOISY)],
+                    lambda a, b, h: b - a > h, _BELOW)  # fmt: skip
+    if base == "HAMMING (HC)":
+        return claim
+    return replace(claim, paper="(beyond the paper and issue 21: separation with ML decoding)")
 
 
 #: bn_grid_world's four panels (p_b = 0.1 and 0.2, delta = 0 and 0.05) and bw_affec's M = 10 CSV.
@@ -966,6 +971,7 @@ def _joint_targets(data: _Data) -> list[Claim]:
             lambda a, b, h: a <= (1 + LB_WITHIN) * b, "BINARY / LB - 1 <= 2%")),
         *_bsc_targets(data, "BINARY"),
         _below_hamming_awgn(data, "BINARY"),
+        _below_hamming_awgn(data, "BINARY", _SOFT_HC),
         _bursty_no_worse(data, "BINARY"),
         _m10_below_m7(data, "BINARY"),
         _target("REAL no worse than BINARY at 0 and 3 dB", f"{awgn}, {awgn_n}",
@@ -1004,7 +1010,8 @@ def _awgn_targets(data: _Data, col: str, at_t_max: list) -> list[Claim]:
                  [("AWGN", _pairs(data, _AWGN, col, "LB", lambda x: x >= 15.0))],
                  lambda a, b, h: a <= (1 + LB_WITHIN) * b, f"{col} / LB - 1 <= 2%")  # fmt: skip
     mine = [h for h in at_t_max if h[1] == col and h[0] in (_AWGN, _AWGN_NOISY)]
-    return [_no_t_max(data, lb, mine), _below_hamming_awgn(data, col)]
+    return [_no_t_max(data, lb, mine), _below_hamming_awgn(data, col),
+            _below_hamming_awgn(data, col, _SOFT_HC)]  # fmt: skip
 
 
 def _opt_in_targets(data: _Data) -> list[Claim]:

@@ -35,6 +35,7 @@ from typing import Any
 
 from effcomm.experiments.columns import trainer_key
 from effcomm.experiments.grid_columns import noiseless_folder
+from effcomm.experiments.registry import SEPARATION_KINDS
 from effcomm.experiments.tasks import TRAIN_STATE, Task, TaskResult, burst_setting, task_folder
 from effcomm.io import atomic_write
 from effcomm.runs import RESULT, MetricsLog, RunError, config_hash, is_finished, load_run
@@ -399,7 +400,7 @@ def write_error(folder: Path, exc: BaseException) -> str:
 def shared_run_folders(task: Task) -> list[Path]:
     """Run folders outside the task's own that it reuses: the noiseless DQN of HAMMING (HC/RC)
     (:func:`effcomm.experiments.grid_columns.noiseless_folder`)."""
-    return [noiseless_folder(task)] if task.column.kind == "HAMMING_DQN" else []
+    return [noiseless_folder(task)] if task.column.kind in SEPARATION_KINDS else []
 
 
 def check_shared_runs(task: Task) -> list[str]:
