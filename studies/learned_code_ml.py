@@ -1,8 +1,9 @@
 """Where a learned BINARY team over AWGN loses to separation with soft decisions: its code, its
 scout as a decoder, or its moves.
 
-For one trained member (a ``rowN`` folder of a BINARY-guide column of awgn_grid_world) this
-plays four teams on the same episodes (one env seed) and prints their mean steps:
+For one trained member (a ``rowN`` folder of a BINARY-guide column of awgn_grid_world, or of
+bsc_grid_world, where "soft" below is the syndrome decoder, ML over a BSC) this plays four
+teams on the same episodes (one env seed) and prints their mean steps:
 
 - ``learned``: the team as trained (guide -> channel -> learned scout);
 - ``learned code, correlation decoder``: the learned guide's words, the scout replaced by the
@@ -97,20 +98,23 @@ def main() -> None:
     for folder in a.runs:
         run = load_trained(folder).agent
         spec = run.config.channels[0]
+        soft = spec.kind != "bsc"  # over a BSC, ML decoding of Hamming(7,4) is the syndrome's
+        ml = "soft" if soft else "hard (ML over a BSC)"
         teams = {
             "learned": run.act,
             "learned code, correlation decoder": CorrelationDecoder(run),
-            "learned moves, Hamming(7,4) soft": HammingSeparation(learned_policy(run),
-                                                                  hc_mapping(), soft=True),
+            f"learned moves, Hamming(7,4) {ml}": HammingSeparation(learned_policy(run),
+                                                                   hc_mapping(), soft=soft),
         }  # fmt: skip
         if dqn is not None:
-            teams["HAMMING (HC, SOFT)"] = HammingSeparation(dqn, hc_mapping(), soft=True)
+            name = "HAMMING (HC, SOFT)" if soft else "HAMMING (HC)"
+            teams[name] = HammingSeparation(dqn, hc_mapping(), soft=soft)
         used, moves, closest = min_distance_between_moves(run)
         print(f"{folder}: {spec}; {used} words used, meaning {moves} moves; closest two words "
               f"of different moves at Hamming distance {closest}")  # fmt: skip
         for name, act in teams.items():
             est = episode_lengths(run.make_env(a.episodes, seed=a.seed), act).mean
-            print(f"  {name:36s} {est.value:.3f} ± {est.ci95:.3f}")
+            print(f"  {name:50s} {est.value:.3f} ± {est.ci95:.3f}")
 
 
 if __name__ == "__main__":
