@@ -406,8 +406,13 @@ def test_a_learned_opt_in_column_of_awgn_grid_world_gets_the_awgn_targets(tmp_pa
     and not the same column's BSC one."""
     snr = [0.0, 3.0, 15.0]
     ci = [0.05] * len(snr)  # the difference's half-width: 0.0707
-    base = {"HAMMING (HC)": [3.58, 2.67, 2.38], "HAMMING (HC)_CI95": ci, "LB": [2.375] * 3,
-            "HAMMING (HC, SOFT)": [3.17, 2.51, 2.38], "HAMMING (HC, SOFT)_CI95": ci}
+    base = {
+        "HAMMING (HC)": [3.58, 2.67, 2.38],
+        "HAMMING (HC)_CI95": ci,
+        "LB": [2.375] * 3,
+        "HAMMING (HC, SOFT)": [3.17, 2.51, 2.38],
+        "HAMMING (HC, SOFT)_CI95": ci,
+    }
     # 3.40 at 0 dB is 0.18 below HC (beyond 0.0707), 2.64 at 3 dB only 0.03: FAIL at 3
     write_table(tmp_path / "Data" / "awgn_grid_world.csv", "SNR", snr,
                 {**base, ALT: [3.40, 2.64, 2.39], f"{ALT}_CI95": ci})  # fmt: skip

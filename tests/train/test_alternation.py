@@ -100,9 +100,12 @@ def test_alternating_training_counts_every_phase_and_keeps_the_recipe_in_its_con
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("every_steps", [10, 10**6])  # within a phase / at phase boundaries
-def test_an_interrupted_alternation_resumes_bit_for_bit(tmp_path, every_steps):
-    c = _cfg()
+@pytest.mark.parametrize(
+    ("every_steps", "guide"),
+    [(10, "binary"), (10**6, "binary"), (10, "real")],  # within a phase / at phase boundaries
+)
+def test_an_interrupted_alternation_resumes_bit_for_bit(tmp_path, every_steps, guide):
+    c = _cfg() if guide == "binary" else _real()
     calls = []
     whole = train_joint(c, progress=lambda e, s, snap: calls.append(e))
     n = len(calls)
@@ -170,6 +173,50 @@ def test_bad_alternation_settings_name_the_parameter(kw, match):
         _cfg(**kw)
 
 
-def test_a_real_guide_cannot_alternate():
-    with pytest.raises(ValueError, match="guide='binary'"):
-        _cfg(guide="real", channels=(ChannelSpec("awgn", snr_db=5.0),))
+def _real(**kw):
+    return _cfg(guide="real", channels=(ChannelSpec("awgn", snr_db=5.0),), **kw)
+
+
+def test_a_frozen_real_guide_sends_without_noise_and_a_learning_one_keeps_its_ou_noise():
+    c = _real()
+    assert c.guide_ddpg.ou_sigma > 0
+    assert phase_config(c, "scout", 0.5).guide_ddpg.ou_sigma == 0.0
+    assert phase_config(c, "guide", 0.5).guide_ddpg == c.guide_ddpg
+
+
+@pytest.fixture(scope="module")
+def real_team():
+    """A short REAL team and its state as a phase starts from it (the whole DDPG too)."""
+    c = replace(_real(), alternation_rounds=0, env_steps=32 * 20)
+    gen = torch.Generator().manual_seed(0)
+    learners = JointLearners(c, gen)
+    trained = run_training(c, learners, gen)
+    team = trained.state()
+    team["guide_agent"] = {k: v.clone() for k, v in learners.guide.state_dict().items()}
+    return team
+
+
+@pytest.mark.parametrize("learn", ["guide", "scout"])
+def test_each_phase_of_a_real_team_trains_only_its_agent_from_the_teams_critic(learn, real_team):
+    cfg = phase_config(_real(), learn, 0.5)
+    learners, gen = phase_learners(cfg, learn, real_team, 0)
+    ddpg = learners.guide
+    critic = {k: v for k, v in real_team["guide_agent"].items() if k.startswith("critic.")}
+    assert critic and all(torch.equal(ddpg.state_dict()[k], v) for k, v in critic.items())
+    assert _same(_params(ddpg.critic_target), _params(ddpg.critic))  # targets reset to it
+    before_actor, before_scout = _params(ddpg.actor), _params(learners.scout.q)
+    after = run_training(cfg, learners, gen)
+    assert after.updates > 0
+    guide_moved = not _same(_params(after.guide), before_actor)
+    scout_moved = not _same(_params(after.scout), before_scout)
+    assert (guide_moved, scout_moved) == ((True, False) if learn == "guide" else (False, True))
+
+
+def test_a_real_team_alternates_and_counts_every_phase():
+    c = _real()
+    tj = train_joint(c)
+    main = train_joint(replace(c, alternation_rounds=0))
+    assert tj.env_steps == main.env_steps + 3 * 32 * 50
+    assert tj.history.episodes == main.history.episodes
+    assert not _same(_params(tj.guide), _params(main.guide))
+    assert not _same(_params(tj.scout), _params(main.scout))

@@ -54,6 +54,8 @@ def phase_config(c: JointConfig, learn: str, share: float) -> JointConfig:
     eps = EpsilonSchedule(c.alternation_epsilon, c.alternation_epsilon, 1.0)
     greedy = EpsilonSchedule(0.0, 0.0, 1.0)
     guide = learn == "guide"
+    frozen_real = {} if guide or c.guide == "binary" else {
+        "guide_ddpg": replace(c.guide_ddpg, ou_sigma=0.0)}  # fmt: skip
     if c.env_steps is not None:
         budget: dict[str, Any] = {"env_steps": max(1, int(share * c.env_steps))}
     else:
@@ -63,6 +65,7 @@ def phase_config(c: JointConfig, learn: str, share: float) -> JointConfig:
         epsilon=eps if guide else greedy, scout_epsilon=greedy if guide else eps,
         scout_delay_episodes=0, noise_curriculum=0.0, scout_updates=1, alternation_rounds=0,
         max_seconds=None if c.max_seconds is None else share * c.max_seconds, **budget,
+        **frozen_real,
     )  # fmt: skip
 
 
@@ -106,11 +109,18 @@ class _PhaseMetrics:
         self.base.load_state(rows)
 
 
-def _after(start: dict, trained: TrainedJoint, share: float, history: History | None) -> dict:
-    """The ``start`` of the next phase: ``trained``'s weights and the counters so far."""
+def _after(start: dict, trained: TrainedJoint, share: float, history: History | None,
+           learners: Learners) -> dict:  # fmt: skip
+    """The ``start`` of the next phase: ``trained``'s weights and the counters so far; with a
+    REAL guide also its whole DDPG (``"guide_agent"``: the critic, which the actor's next phase
+    learns from)."""
     h = trained.history
+    team = trained.state()
+    if trained.config.guide != "binary":
+        team["guide_agent"] = {k: v.detach().clone() for k, v in
+                               learners.guide.state_dict().items()}  # fmt: skip
     return {
-        "team": trained.state(),
+        "team": team,
         "history": start["history"] if history is None else
         {"episodes": list(history.episodes), "steps": [list(s) for s in history.steps]},
         "seconds": start["seconds"] + trained.wall_seconds,
@@ -165,7 +175,8 @@ def train_alternating(
         prog = None if progress is None else (
             lambda e, t, snap, s0=s0, e0=e0: progress(e0 + e, s0 + t, snap))  # fmt: skip
         trained = run_training(cfg, team_learners, team_gen, prog, ck, log)
-        start, run = _after(start, trained, share, trained.history if i == 0 else None), None
+        history = trained.history if i == 0 else None
+        start, run = _after(start, trained, share, history, team_learners), None
         if checkpoint is not None and i < len(plan):  # the next phase starts from here
             rows = None if metrics is None else metrics.state()
             checkpoint.save(i + 1, {"phase": i + 1, "start": start, "run": None,

@@ -172,6 +172,8 @@ class JointConfig(TrainingSchedule):
     #: ``alternation_guide_share`` of the budget; in a scout phase the guide is frozen and
     #: greedy and the scout learns, on the frozen guide's value (CTDE), for
     #: ``alternation_scout_share``; the learning agent's epsilon is ``alternation_epsilon``.
+    #: A REAL guide learns with its OU noise in its phases and sends its actor's message
+    #: without noise when frozen.
     #: It changes what is frozen, so it is an opt-in column's recipe, never the paper's.
     alternation_rounds: int = 0
     alternation_guide_share: float = 0.2
@@ -190,11 +192,8 @@ class JointConfig(TrainingSchedule):
             raise ValueError(
                 f"alternation_epsilon must be in [0, 1], got {self.alternation_epsilon!r}"
             )
-        if self.alternation_rounds and (self.guide != "binary" or not self.train_scout):
-            raise ValueError(
-                "alternation_rounds > 0 needs guide='binary' and train_scout=True, got "
-                f"guide={self.guide!r}, train_scout={self.train_scout!r}"
-            )
+        if self.alternation_rounds and not self.train_scout:
+            raise ValueError("alternation_rounds > 0 needs train_scout=True, got train_scout=False")
         if not 0.0 <= self.noise_curriculum <= 1.0:
             raise ValueError(f"noise_curriculum must be in [0, 1], got {self.noise_curriculum!r}")
         if self.noise_curriculum > 0 and any(c.kind not in ("bsc", "awgn") for c in self.channels):

@@ -282,11 +282,23 @@ def phase_learners(
 ) -> tuple[JointLearners, torch.Generator]:
     """The learners of alternation phase ``index`` (config ``c``, ``learn`` "guide" or
     "scout"), both online and target networks set to ``team``'s ``{"guide", "scout"}`` state
-    dicts: :data:`~effcomm.train.guided_robot.alternation.PhaseFactory`."""
+    dicts (a REAL guide: its whole DDPG, ``team["guide_agent"]``, the targets set to its online
+    actor and critic): :data:`~effcomm.train.guided_robot.alternation.PhaseFactory`."""
     # the stream of studies/guide_polish.py, so that the study's phases stay those it measured
     gen = torch.Generator().manual_seed(sub_seed(c.seed, "polish", f"{index}"))
     learners = JointLearners(c, gen) if learn == "guide" else ScoutPhaseLearners(c, gen)
-    for net, sd in ((learners.guide, team["guide"]), (learners.scout, team["scout"])):
+    nets = [(learners.scout, team["scout"])]
+    if learners.binary:
+        nets.append((learners.guide, team["guide"]))
+    else:
+        ddpg = learners.guide
+        ddpg.load_state_dict(team["guide_agent"])
+        pairs = [(ddpg.actor, ddpg.actor_target), (ddpg.critic, ddpg.critic_target)]
+        if hasattr(ddpg, "critic_obs"):
+            pairs.append((ddpg.critic_obs, ddpg.critic_obs_target))
+        for online, target in pairs:
+            target.load_state_dict(online.state_dict())
+    for net, sd in nets:
         net.q.load_state_dict(sd)
         net.q_target.load_state_dict(sd)
     return learners, gen
