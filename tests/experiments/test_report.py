@@ -445,6 +445,28 @@ def test_a_learned_opt_in_column_of_awgn_grid_world_gets_the_awgn_targets(tmp_pa
     assert claims[lb_bsc].status == "PASS"  # the awgn point is not the BSC target's
 
 
+def test_the_real_alternating_column_is_checked_against_the_binary_one(tmp_path):
+    """REAL (CTDE, FAST SCOUT, ALTERNATING) gets the AWGN targets of a learned opt-in column
+    and, where the run has its BINARY twin, BINARY's "REAL no worse than BINARY at 0 and 3 dB"
+    against that twin (not against the paper's BINARY)."""
+    real = "REAL (CTDE, FAST SCOUT, ALTERNATING)"
+    snr = [0.0, 3.0, 15.0]
+    ci = [0.05] * len(snr)  # the difference's half-width: 0.0707
+    cols = {"HAMMING (HC)": [3.58, 2.67, 2.38], "LB": [2.375] * 3, real: [3.20, 2.70, 2.38],
+            f"{real}_CI95": ci, "BINARY": [9.0, 9.0, 9.0], "BINARY_CI95": ci}  # fmt: skip
+    write_table(tmp_path / "Data" / "awgn_grid_world.csv", "SNR", snr, cols)
+    name = f"{real} no worse than {ALT} at 0 and 3 dB"
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    assert f"{real} below HAMMING (HC) at 0 and 3 dB (AWGN)" in claims
+    assert name not in claims  # no BINARY twin in the run
+    # the twin: 3.20 is 0.10 below 3.30 at 0 dB; 2.70 is 0.10 above 2.60 at 3 dB, beyond 0.0707
+    cols.update({ALT: [3.30, 2.60, 2.38], f"{ALT}_CI95": ci})
+    write_table(tmp_path / "Data" / "awgn_grid_world.csv", "SNR", snr, cols)
+    claims = {c.claim: c for c in evaluate_claims(tmp_path)}
+    assert claims[name].status == "FAIL" and "fails at 3" in claims[name].ours
+    assert claims["REAL no worse than BINARY at 0 and 3 dB"].status == "NOT RUN"  # no REAL
+
+
 def test_a_learned_opt_in_column_gets_the_bursty_and_bandwidth_targets(tmp_path):
     """BINARY's bursty-noise target (no worse than HAMMING (HC) at every SNR of every
     bn_grid_world panel) and its M = 10 target (below its own M = 7 values at 0 and 3 dB) are

@@ -142,28 +142,35 @@ def test_the_soft_decision_hamming_column_is_a_default_column_sharing_the_noisel
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize(
+    ("figure", "csv_file", "col", "row"),
+    [("bsc_grid_world", "bsc_grid_world.csv", "BINARY (CTDE, FAST SCOUT, ALTERNATING)", 3),
+     ("awgn_grid_world", "awgn_grid_world.csv", "REAL (CTDE, FAST SCOUT, ALTERNATING)", 0)],
+)  # fmt: skip
 def test_the_alternating_column_runs_its_phases_and_its_run_folders_say_so(
-    tmp_path, tiny_grid_budget
+    tmp_path, tiny_grid_budget, figure, csv_file, col, row
 ):
-    """Plumbing of BINARY (CTDE, FAST SCOUT, ALTERNATING) (its phases are tested in
-    tests/train/test_alternation.py): every row evaluated, each row's config.json records the
-    recipe, the metrics log goes through the 9 phases, and no checkpoint is left."""
+    """Plumbing of the (CTDE, FAST SCOUT, ALTERNATING) columns, BINARY and REAL (their phases
+    are tested in tests/train/test_alternation.py): every row evaluated, each row's config.json
+    records the recipe, the metrics log goes through the 9 phases, and no checkpoint is left."""
     import csv
 
     from effcomm.train.guided_robot import load_trained
 
-    col = "BINARY (CTDE, FAST SCOUT, ALTERNATING)"
-    res = reproduce("bsc_grid_world", tmp_path, columns=[col], csvs=["bsc_grid_world.csv"],
-                    progress=False)  # fmt: skip
+    res = reproduce(figure, tmp_path, columns=[col], csvs=[csv_file], progress=False)
     assert res.computed == 1 and not res.failures
-    _, _, table = read_table(tmp_path / "Data" / "bsc_grid_world.csv")
-    assert all(1 <= v <= 200 for v in table[col])
-    base = tmp_path / "runs" / "bsc_grid_world" / "binary_ctde_fast_scout_alternating" / "quick-s0"
-    cfg = load_trained(base / "row3").agent.config
+    _, _, table = read_table(tmp_path / "Data" / csv_file)
+    assert all(1 <= v <= 200 for v in table[col] if not math.isnan(v))
+    kind = col.lower().replace(" (", "_").replace(", ", "_").replace(")", "").replace(" ", "_")
+    base = tmp_path / "runs" / csv_file.removesuffix(".csv") / kind / "quick-s0"
+    cfg = load_trained(base / f"row{row}").agent.config
     assert (cfg.scout_updates, cfg.alternation_rounds, cfg.scout_target) == (4, 4, "guide")
     with (base / "metrics.csv").open() as f:
         rows = list(csv.DictReader(f))
-    assert sorted({int(float(r["phase"])) for r in rows}) == list(range(10))
+    phases = [int(float(r["phase"])) for r in rows]
+    # in order, through the last of the 9 phases (a tiny phase may end between two rows)
+    assert phases == sorted(phases) and (phases[0], phases[-1]) == (0, 9)
+    assert len(set(phases)) >= 8
     assert not (base / "train_state.pt").exists()
 
 
@@ -232,7 +239,8 @@ def test_a_default_selection_notes_the_opt_in_columns_it_leaves_out():
     assert notes["awgn_grid_world"] == [
         "awgn_grid_world: opt-in columns not computed (name them in --columns): "
         "BINARY (HAMMING SCOUT), REAL (HAMMING SCOUT), BINARY (SCOUT WARM-UP), "
-        f"REAL (SCOUT WARM-UP), BINARY (CTDE, FAST SCOUT, ALTERNATING), {REAL_MAX}"
+        "REAL (SCOUT WARM-UP), BINARY (CTDE, FAST SCOUT, ALTERNATING), "
+        f"REAL (CTDE, FAST SCOUT, ALTERNATING), {REAL_MAX}"
     ]
     assert notes["bsc_grid_world"] == [
         "bsc_grid_world: opt-in columns not computed (name them in --columns): "

@@ -30,6 +30,7 @@ _STYLE = {  # kind -> (colour, linestyle, marker)
     "BINARY_CTDE": ("tab:brown", "-", "v"),  # beyond the paper: a scout trained centrally
     "BINARY_CTDE_CURR": ("tab:brown", ":", "v"),
     "BINARY_CTDE_FAST_ALT": ("tab:pink", "-", "*"),
+    "REAL_CTDE_FAST_ALT": ("tab:olive", "-", "*"),
     "HAMMING_DQN": (None, "--", "^"),
     "HAMMING_SOFT_DQN": (None, "-.", "v"),
     "OPT": (None, ":", "D"),

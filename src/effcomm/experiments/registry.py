@@ -202,6 +202,10 @@ JOINT_KINDS: dict[str, JointKind] = {
     "BINARY_CTDE_FAST_ALT": JointKind(
         "binary", "paper-ddpg", "ctde", scout_updates=4, alternation_rounds=4
     ),
+    # the same recipe for the paper's REAL guide (DDPG), not yet measured at `default`
+    "REAL_CTDE_FAST_ALT": JointKind(
+        "real", "paper-ddpg", "ctde", scout_updates=4, alternation_rounds=4
+    ),
 }
 
 
@@ -223,9 +227,10 @@ def _warm_up(col: ColumnSpec) -> ColumnSpec:
 
 
 def _ctde(col: ColumnSpec, variant: str = "") -> ColumnSpec:
-    """An opt-in centrally trained scout's column of the paper's BINARY column ``col``:
+    """An opt-in centrally trained scout's column of the paper's joint column ``col``:
     ``NAME (CTDE)``, ``NAME (CTDE, NOISE CURRICULUM)`` (``variant="curriculum"``) or
-    ``NAME (CTDE, FAST SCOUT, ALTERNATING)`` (``"alternating"``); seeded as ``col``."""
+    ``NAME (CTDE, FAST SCOUT, ALTERNATING)`` (``"alternating"``, BINARY or REAL); seeded as
+    ``col``."""
     what, kind, label = ("CTDE", "_CTDE", _CTDE)
     if variant == "curriculum":
         what, kind, label = f"{what}, NOISE CURRICULUM", f"{kind}_CURR", label + _CURRICULUM
@@ -243,8 +248,8 @@ def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
                    alternating: bool = False) -> list[ColumnSpec]:  # fmt: skip
     """The paper's joint columns, then their opt-in HAMMING SCOUT columns (with ``real_max``,
     the opt-in REAL (MAX TARGET, HAMMING SCOUT); with ``ctde``, BINARY's three opt-in CTDE
-    ones; with ``alternating`` alone, only BINARY (CTDE, FAST SCOUT, ALTERNATING); with
-    ``warm_up``, the opt-in SCOUT WARM-UP ones)."""
+    ones; with ``alternating`` alone, only BINARY's and REAL's (CTDE, FAST SCOUT,
+    ALTERNATING); with ``warm_up``, the opt-in SCOUT WARM-UP ones)."""
     paper = [_learned(f"BINARY{suffix}", _JOINT_BIN, delta)]
     if real:
         paper.append(_learned("REAL", _JOINT_REAL, delta))
@@ -254,7 +259,7 @@ def _joint_columns(real: bool, delta: float | None = None, suffix: str = "",
     if ctde:
         cols += [_ctde(paper[0]), _ctde(paper[0], "curriculum"), _ctde(paper[0], "alternating")]
     elif alternating:
-        cols.append(_ctde(paper[0], "alternating"))
+        cols += [_ctde(col, "alternating") for col in paper]
     if real_max:  # beyond the paper, opt-in: 13-15x BINARY's training time, a task per SNR
         cols.append(ColumnSpec("REAL (MAX TARGET, HAMMING SCOUT)", "REAL_MAX", _JOINT_REAL_MAX,
                                delta=delta, extra=True, opt_in=True, split_rows=True,

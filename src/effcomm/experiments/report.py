@@ -959,8 +959,7 @@ def _m10_below_m7(data: _Data, col: str) -> Claim:
 
 def _joint_targets(data: _Data) -> list[Claim]:
     """Issue 21's targets for the joint columns at ``default`` (both agents learning)."""
-    bsc, awgn, awgn_n = _BSC, _AWGN, _AWGN_NOISY
-    low = lambda x: x in (0.0, 3.0)  # noqa: E731
+    bsc, awgn = _BSC, _AWGN
     return [
         _no_t_max(data, _target(
             "BINARY within 2% of LB at p_e = 0 and at SNR >= 15 dB; no episode at t_max",
@@ -974,10 +973,18 @@ def _joint_targets(data: _Data) -> list[Claim]:
         _below_hamming_awgn(data, "BINARY", _SOFT_HC),
         _bursty_no_worse(data, "BINARY"),
         _m10_below_m7(data, "BINARY"),
-        _target("REAL no worse than BINARY at 0 and 3 dB", f"{awgn}, {awgn_n}",
-                [(f, _pairs(data, f, "REAL", "BINARY", low)) for f in (awgn, awgn_n)],
-                lambda a, b, h: a - b <= h, _NO_WORSE),
+        _real_no_worse(data, "REAL", "BINARY"),
     ]  # fmt: skip
+
+
+def _real_no_worse(data: _Data, real: str, binary: str) -> Claim:
+    """Issue 21's "REAL no worse than BINARY at 0 and 3 dB" for the columns ``real`` and
+    ``binary`` (the paper's, or an opt-in recipe's REAL and BINARY) in both awgn_grid_world
+    panels."""
+    low = lambda x: x in (0.0, 3.0)  # noqa: E731
+    return _target(f"{real} no worse than {binary} at 0 and 3 dB", f"{_AWGN}, {_AWGN_NOISY}",
+                   [(f, _pairs(data, f, real, binary, low)) for f in (_AWGN, _AWGN_NOISY)],
+                   lambda a, b, h: a - b <= h, _NO_WORSE)  # fmt: skip
 
 
 #: the opt-in columns in which both agents learn (the scout too, from random), beyond the
@@ -1034,6 +1041,9 @@ def _opt_in_targets(data: _Data) -> list[Claim]:
         out += [_no_t_max(data, lb, mine), *_bsc_targets(data, col)]
     for col in awgn:
         out += _awgn_targets(data, col, at_t_max)
+        twin = col.replace("REAL", "BINARY", 1)
+        if col.startswith("REAL (") and twin in awgn:  # the same recipe with each guide
+            out.append(_real_no_worse(data, col, twin))
     out += [_bursty_no_worse(data, col) for col in bn]
     out += [_m10_below_m7(data, col) for col in m10]
     return out
