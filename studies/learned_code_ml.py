@@ -27,59 +27,63 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import NamedTuple
 
 import torch
 
 from effcomm.baselines.separation import HammingSeparation
 from effcomm.codes import hc_mapping
+from effcomm.envs.guided_robot import message_index_to_symbols
 from effcomm.evaluation import episode_lengths
 from effcomm.train.guided_robot import load_trained
 from effcomm.train.guided_robot.observations import guide_observation_table
 
 
-def code_of(run) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """``(word index [L^4], the scout's noiseless move of each of the 2^M words [2^M],
-    symbols [2^M, M])`` of a one-member BINARY team."""
+class LearnedCode(NamedTuple):
+    """What a one-member BINARY team plays without noise."""
+
+    words: torch.Tensor  # [L^4] the guide's word index in each state (pair id)
+    meaning: torch.Tensor  # [2^M] the scout's move for each noiseless word
+    symbols: torch.Tensor  # [2^M, M] the BPSK symbols of each word
+
+
+def code_of(run) -> LearnedCode:
+    """The team's :class:`LearnedCode`."""
     c = run.config
     if c.guide != "binary":
         raise SystemExit("learned_code_ml.py: the team's guide must be BINARY")
+    symbols = message_index_to_symbols(torch.arange(2**c.M), c.M)
     with torch.no_grad():
-        words = run.guide(guide_observation_table(c.L)[None])[0].argmax(-1)  # [L^4]
-        symbols = run._symbols  # [2^M, M]
-        meaning = run.scout(symbols[None].float())[0].argmax(-1)  # [2^M]
-    return words, meaning, symbols
+        words = run.guide(guide_observation_table(c.L)[None])[0].argmax(-1)
+    return LearnedCode(words, run.decode(symbols), symbols)  # decode: the scout's own view
 
 
 class CorrelationDecoder:
     """The learned guide, the scout replaced by the maximum correlation over the used words."""
 
-    def __init__(self, run) -> None:
+    def __init__(self, run, code: LearnedCode) -> None:
         self.run = run
-        words, meaning, symbols = code_of(run)
-        self.used = torch.unique(words)  # [W]
-        self.book = symbols[self.used].float()  # [W, M]
-        self.moves = meaning[self.used]  # [W]
+        used = torch.unique(code.words)  # [W]
+        self.book = code.symbols[used].float()  # [W, M]
+        self.moves = code.meaning[used]  # [W]
 
     def __call__(self, env) -> torch.Tensor:
         y = env.transmit(self.run.message(env))  # [N, M]
         return self.moves[(y.float() @ self.book.T).argmax(-1)]
 
 
-def learned_policy(run) -> torch.Tensor:
+def learned_policy(code: LearnedCode, L: int) -> torch.Tensor:
     """``[L^2, L^2]`` the team's noiseless move, indexed ``[treasure_cell, scout_cell]``."""
-    words, meaning, _ = code_of(run)
-    L2 = run.config.L**2
-    return meaning[words].reshape(L2, L2)  # pair id = treasure_cell * L^2 + scout_cell
+    return code.meaning[code.words].reshape(L * L, L * L)  # pair id = treasure * L^2 + scout
 
 
-def min_distance_between_moves(run) -> tuple[int, int, int]:
+def min_distance_between_moves(code: LearnedCode) -> tuple[int, int, int]:
     """``(words used, moves meant, the closest Hamming distance between two used words that
     mean different moves)``."""
-    words, meaning, symbols = code_of(run)
-    used = torch.unique(words)
-    bits = symbols[used] < 0  # [W, M]
+    used = torch.unique(code.words)
+    bits = code.symbols[used] < 0  # [W, M]
     d = (bits[:, None, :] != bits[None, :, :]).sum(-1)  # [W, W]
-    moves = meaning[used]
+    moves = code.meaning[used]
     differ = moves[:, None] != moves[None, :]
     closest = int(d[differ].min()) if bool(differ.any()) else 0
     return len(used), len(torch.unique(moves)), closest
@@ -98,18 +102,19 @@ def main() -> None:
     for folder in a.runs:
         run = load_trained(folder).agent
         spec = run.config.channels[0]
+        code = code_of(run)
         soft = spec.kind != "bsc"  # over a BSC, ML decoding of Hamming(7,4) is the syndrome's
         ml = "soft" if soft else "hard (ML over a BSC)"
         teams = {
             "learned": run.act,
-            "learned code, correlation decoder": CorrelationDecoder(run),
-            f"learned moves, Hamming(7,4) {ml}": HammingSeparation(learned_policy(run),
-                                                                   hc_mapping(), soft=soft),
+            "learned code, correlation decoder": CorrelationDecoder(run, code),
+            f"learned moves, Hamming(7,4) {ml}": HammingSeparation(
+                learned_policy(code, run.config.L), hc_mapping(), soft=soft),
         }  # fmt: skip
         if dqn is not None:
             name = "HAMMING (HC, SOFT)" if soft else "HAMMING (HC)"
             teams[name] = HammingSeparation(dqn, hc_mapping(), soft=soft)
-        used, moves, closest = min_distance_between_moves(run)
+        used, moves, closest = min_distance_between_moves(code)
         print(f"{folder}: {spec}; {used} words used, meaning {moves} moves; closest two words "
               f"of different moves at Hamming distance {closest}")  # fmt: skip
         for name, act in teams.items():
