@@ -23,6 +23,11 @@ So "learned - guide BR" is what the guide leaves on the table for its partner, "
 impr." what the scout does, and "descent" says whether the pair is near a good joint design.
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/joint_gap.py RUN [RUN ...] [--descent] [--alternate]
+        [--p-e P]
+
+``--p-e`` values each pair (and starts the descents from it) at crossover probability P
+instead of the p_e it was trained at: does a code learned at one noise level make a better
+start at another? (The greedy (MC) column stays the run's own, at its own p_e.)
 
 RUN: ``OUT/runs/bsc_grid_world/binary/default-s0/row2`` (p_e = 0.1), and so on.
 """
@@ -65,7 +70,11 @@ def main() -> None:
     ap.add_argument("--descent", action="store_true", help="also the joint descent (minutes)")
     ap.add_argument("--alternate", action="store_true",
                     help="also alternating best responses, no joint moves")  # fmt: skip
+    ap.add_argument("--p-e", type=float, default=None,
+                    help="value the pairs at this crossover probability")  # fmt: skip
     args = ap.parse_args()
+    if args.p_e is not None and not 0.0 <= args.p_e < 0.5:
+        ap.error(f"--p-e must be in [0, 0.5), got {args.p_e}")
     torch.set_num_threads(1)
     alt_head = " alternating (moves) |" if args.alternate else ""
     print("| run | p_e | greedy (MC) | learned | guide BR | scout impr. | descent | moves used |"
@@ -74,6 +83,7 @@ def main() -> None:
     for run in args.runs:
         t0 = time.perf_counter()
         policy, decoder, p_e, mc = tables(run)
+        p_e = p_e if args.p_e is None else args.p_e
         model = _Model(p_e, 0.0, 8, 7)
         learned = model.mean(evaluate_joint(policy, decoder, p_e))
         guide_br = joint_descent(decoder, p_e, max_rounds=1, joint_moves=False,
