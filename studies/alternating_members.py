@@ -7,6 +7,9 @@ rerun resumes), then 10,000 greedy episodes per member (seed 123):
 
     OMP_NUM_THREADS=1 .venv/bin/python studies/alternating_members.py \\
         --column "REAL (CTDE, FAST SCOUT, ALTERNATING)" --snr 0,3 --out DIR
+
+``--scout-updates N`` screens the recipe with N scout steps per guide step in its main training
+instead of the column's 4 (1: the plain CTDE scout, then the same phases).
 """
 
 from __future__ import annotations
@@ -49,10 +52,16 @@ def main() -> None:
     p.add_argument("--snr", default="0,3", help="comma-separated SNRs (dB) of the CSV")
     p.add_argument("--fidelity", default="default", choices=("quick", "default"))
     p.add_argument("--out", type=Path, required=True, help="checkpoint and metrics folder")
+    p.add_argument("--scout-updates", type=int, default=None,
+                   help="scout steps per guide step (default: the column's 4)")  # fmt: skip
     a = p.parse_args()
+    if a.scout_updates is not None and a.scout_updates < 1:
+        p.error(f"--scout-updates must be >= 1, got {a.scout_updates}")
     torch.set_num_threads(1)
     snrs = [float(s) for s in a.snr.split(",")]
     cfg = config(a.column, snrs, a.fidelity, a.csv)
+    if a.scout_updates is not None:
+        cfg = dataclasses.replace(cfg, scout_updates=a.scout_updates)
     a.out.mkdir(parents=True, exist_ok=True)
     tag = config_hash(gr.config_to_dict(cfg))
     ck = Checkpointer(a.out / "train_state.pt", every_s=120, tag=tag)
@@ -61,7 +70,8 @@ def main() -> None:
         tj = gr.train_joint(cfg, checkpoint=ck, metrics=metrics)
     finally:
         metrics.close()
-    print(f"{a.column}, {a.csv}, {a.fidelity}: {tj.wall_seconds:.0f} s of training "
+    what = "" if a.scout_updates is None else f", {cfg.scout_updates} scout steps per guide step"
+    print(f"{a.column}{what}, {a.csv}, {a.fidelity}: {tj.wall_seconds:.0f} s of training "
           f"(this piece), {tj.env_steps} env steps per member")  # fmt: skip
     for k, snr in enumerate(snrs):
         st = episode_lengths(tj[k].make_env(10_000, seed=123), tj[k].act)
