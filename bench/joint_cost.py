@@ -8,7 +8,9 @@ the recipe (epsilon, learning rates, the alternating phases' shares) is a fracti
 budget, so a cut run does the same work per env step as the full one: the ratio of the wall
 times is the ratio of the full columns' training times. Printed per column: the median wall
 time of the cut run, its ratio to BINARY's, and, for an alternating column, the same recipe
-without its phases (``alternation_rounds = 0``: the main training only) as a second line.
+without its phases (``alternation_rounds = 0``: the main training only) as a second line, and
+with ``--scout-updates N`` the same recipe with N scout steps per guide step (its main
+training; the phases keep one) as a third.
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/joint_cost.py                 # about 8 minutes
     OMP_NUM_THREADS=1 .venv/bin/python bench/joint_cost.py --scale 0.002 --repeats 1  # smoke
@@ -62,11 +64,15 @@ def main() -> None:
                         f"(default: {' and '.join(DEFAULT_COLUMNS)})")  # fmt: skip
     p.add_argument("--scale", type=float, default=0.01, help="fraction of the budget, (0, 1]")
     p.add_argument("--repeats", type=int, default=2)
+    p.add_argument("--scout-updates", type=int, default=None,
+                   help="also the alternating columns with N scout steps per step")  # fmt: skip
     a = p.parse_args()
     if not 0.0 < a.scale <= 1.0:
         p.error(f"--scale must be in (0, 1], got {a.scale}")
     if a.repeats < 1:
         p.error(f"--repeats must be >= 1, got {a.repeats}")
+    if a.scout_updates is not None and a.scout_updates < 1:
+        p.error(f"--scout-updates must be >= 1, got {a.scout_updates}")
     torch.set_num_threads(1)
     runs: dict[str, gr.JointConfig] = {}
     for name in a.columns or DEFAULT_COLUMNS:
@@ -76,6 +82,10 @@ def main() -> None:
             runs[f"{name} without its phases"] = cut(
                 dataclasses.replace(cfg, alternation_rounds=0), a.scale
             )
+            if a.scout_updates is not None:
+                runs[f"{name}, {a.scout_updates} scout steps per guide step"] = cut(
+                    dataclasses.replace(cfg, scout_updates=a.scout_updates), a.scale
+                )
     times: dict[str, list[float]] = {name: [] for name in runs}
     for r in range(a.repeats):
         for name, cfg in runs.items():
