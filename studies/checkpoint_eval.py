@@ -11,6 +11,9 @@ are exactly what the run trains:
         OUT/runs/awgn_grid_world/binary_ctde_fast_scout_alternating/default-s0/train_state.pt \\
         --figure awgn_grid_world --csv awgn_grid_world.csv \\
         --column "BINARY (CTDE, FAST SCOUT, ALTERNATING)"
+
+``--phase-start`` evaluates, from a checkpoint taken inside a phase, the team that phase started
+from: inside phase 1, the team at the end of its main training.
 """
 
 from __future__ import annotations
@@ -30,13 +33,18 @@ from effcomm.train.guided_robot.run_folder import _ensemble_from_state
 from effcomm.train.guided_robot.trained import TrainedJoint
 
 
-def load_checkpoint_nets(path: Path) -> tuple[EnsembleMLP, EnsembleMLP, str]:
+def load_checkpoint_nets(
+    path: Path, phase_start: bool = False
+) -> tuple[EnsembleMLP, EnsembleMLP, str]:
     """``(guide Q, scout Q, where)`` of a checkpoint; ``where`` names the alternation phase of
     an alternating run's (0: the main training; between two phases, the team the next one
-    starts from)."""
+    starts from). With ``phase_start``, the team the phase under way started from (an
+    alternating run's checkpoint after its main training)."""
     state = load_checkpoint_file(path)["state"]
     where, nets = "training", []
-    if "run" in state and state["run"] is None:  # between two phases: the team the next starts from
+    if phase_start and not ("run" in state and int(state["phase"]) > 0):
+        raise SystemExit(f"{path}: --phase-start needs an alternating run's checkpoint in a phase")
+    if "run" in state and (state["run"] is None or phase_start):  # the team the phase starts from
         where = f"start of phase {state['phase']}"
         sds = dict(state["start"]["team"])
     else:
@@ -61,6 +69,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--fidelity", default="default")
     ap.add_argument("--episodes", type=int, default=10_000)
+    ap.add_argument("--phase-start", action="store_true",
+                    help="evaluate the team the phase under way started from")  # fmt: skip
     a = ap.parse_args()
     if a.figure not in REGISTRY:
         ap.error(f"--figure must be one of {sorted(REGISTRY)}, got {a.figure!r}")
@@ -75,7 +85,7 @@ def main() -> None:
     torch.set_num_threads(1)
     tasks = columns.make_tasks(specs[0], col[0], a.seed, get_fidelity(a.fidelity), "cpu")
     cfg = grid_columns.joint_config(tasks[0])
-    guide, scout, where = load_checkpoint_nets(a.checkpoint)
+    guide, scout, where = load_checkpoint_nets(a.checkpoint, a.phase_start)
     if guide.num_models != cfg.num_models:
         raise SystemExit(f"{a.checkpoint}: {guide.num_models} members, the column has "
                          f"{cfg.num_models} (another column's run?)")  # fmt: skip
