@@ -83,7 +83,8 @@ def main() -> None:
                 dataclasses.replace(cfg, alternation_rounds=0), a.scale
             )
             if a.scout_updates is not None:
-                runs[f"{name}, {a.scout_updates} scout steps per guide step"] = cut(
+                n = a.scout_updates
+                runs[f"{name}, {n} scout step{'s' * (n > 1)} per guide step"] = cut(
                     dataclasses.replace(cfg, scout_updates=a.scout_updates), a.scale
                 )
     times: dict[str, list[float]] = {name: [] for name in runs}

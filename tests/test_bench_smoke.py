@@ -37,3 +37,29 @@ def test_the_paper_step_benchmark_trains_the_same_team_twice_bit_for_bit():
     assert row.startswith("BPSK BSC: ") and "ms per env step" in row
     # one digest: both runs trained the same weights (two would be joined by "/")
     assert "/" not in row.split("digest ")[1]
+
+
+def _bench(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300,
+        env={"PYTHONPATH": f"{ROOT / 'src'}:{ROOT}", "OMP_NUM_THREADS": "1", "PATH": ""},
+    )  # fmt: skip
+
+
+def test_the_joint_cost_benchmark_times_each_column_against_the_first():
+    out = _bench("bench/joint_cost.py", "--figure", "bsc_grid_world", "--csv",
+                 "bsc_grid_world.csv", "--scale", "0.0002", "--repeats", "1",
+                 "--scout-updates", "1")  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    rows = [ln.split(" | ") for ln in out.stdout.splitlines() if ln.startswith("| ")][1:]
+    names = [r[0].lstrip("| ") for r in rows]
+    alt = "BINARY (CTDE, FAST SCOUT, ALTERNATING)"
+    assert names == ["BINARY", alt, f"{alt} without its phases",
+                     f"{alt}, 1 scout step per guide step"]  # fmt: skip
+    assert rows[0][2].rstrip(" |") == "1.00"
+    assert all(float(r[1]) > 0 for r in rows)
+
+
+def test_the_joint_cost_benchmark_names_a_bad_scale():
+    out = _bench("bench/joint_cost.py", "--scale", "0")
+    assert out.returncode == 2 and "--scale must be in (0, 1], got 0.0" in out.stderr
