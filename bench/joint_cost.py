@@ -5,14 +5,15 @@ Each column's registry config at ``default`` (every member of its ensemble, its 
 its env-step budget cut to ``--scale`` of the full one, is trained ``--repeats`` times, the
 columns taking turns so that the machine's load falls on all of them alike. Every schedule of
 the recipe (epsilon, learning rates, the alternating phases' shares) is a fraction of the
-budget, so a cut run does the same work per env step as the full one: the ratio of the wall
-times is the ratio of the full columns' training times. Printed per column: the median wall
-time of the cut run, its ratio to BINARY's, and, for an alternating column, the same recipe
-without its phases (``alternation_rounds = 0``: the main training only) as a second line, and
-with ``--scout-updates N`` the same recipe with N scout steps per guide step (its main
-training; the phases keep one) as a third.
+budget, so a cut run does the same work per env step as the full one: up to fixed costs (the
+ensembles' construction, the replay's first fill; bench/README.md measures how much they weigh
+at 0.1%), the ratio of the wall times is the ratio of the full columns' training times.
+Printed per column: the median wall time of the cut run and its ratio to the first column's
+(BINARY's by default); for an alternating column also the same recipe without its phases
+(``alternation_rounds = 0``: the main training only) and, with ``--scout-updates N``, with N
+scout steps per guide step in its main training (the phases keep one).
 
-    OMP_NUM_THREADS=1 .venv/bin/python bench/joint_cost.py                 # about 8 minutes
+    OMP_NUM_THREADS=1 .venv/bin/python bench/joint_cost.py                 # 6-8 minutes
     OMP_NUM_THREADS=1 .venv/bin/python bench/joint_cost.py --scale 0.002 --repeats 1  # smoke
     OMP_NUM_THREADS=1 .venv/bin/python bench/joint_cost.py --figure bsc_grid_world \
         --csv bsc_grid_world.csv --column BINARY --column "BINARY (CTDE, FAST SCOUT, ALTERNATING)"
@@ -40,10 +41,10 @@ def column_config(figure: str, csv: str, column: str) -> gr.JointConfig:
     """The registry's ``default`` config of a joint column (seed 0, every member)."""
     spec = next((c for c in REGISTRY[figure].csvs if c.file == csv), None)
     if spec is None:
-        raise SystemExit(f"joint_cost.py: --csv: {figure} has no {csv!r}")
+        raise ValueError(f"--csv: {figure} has no {csv!r}")
     col = next((c for c in spec.columns if c.name == column), None)
     if col is None or col.kind not in JOINT_KINDS:
-        raise SystemExit(f"joint_cost.py: --columns: no joint column {column!r} in {csv}")
+        raise ValueError(f"--column: no joint column {column!r} in {csv}")
     (task,) = columns.make_tasks(spec, col, 0, FIDELITIES["default"], "cpu")
     return grid_columns.joint_config(task)
 
@@ -51,7 +52,7 @@ def column_config(figure: str, csv: str, column: str) -> gr.JointConfig:
 def cut(cfg: gr.JointConfig, scale: float) -> gr.JointConfig:
     """``cfg`` with its env-step budget times ``scale`` (at least one vector step)."""
     if cfg.env_steps is None:
-        raise SystemExit("joint_cost.py: the config has no env-step budget")
+        raise ValueError("the config has no env-step budget")
     return dataclasses.replace(cfg, env_steps=max(cfg.num_envs, round(cfg.env_steps * scale)))
 
 
@@ -76,8 +77,11 @@ def main() -> None:
     torch.set_num_threads(1)
     runs: dict[str, gr.JointConfig] = {}
     for name in a.columns or DEFAULT_COLUMNS:
-        cfg = column_config(a.figure, a.csv, name)
-        runs[name] = cut(cfg, a.scale)
+        try:
+            cfg = column_config(a.figure, a.csv, name)
+            runs[name] = cut(cfg, a.scale)
+        except ValueError as e:
+            p.error(str(e))
         if cfg.alternation_rounds > 0:
             runs[f"{name} without its phases"] = cut(
                 dataclasses.replace(cfg, alternation_rounds=0), a.scale

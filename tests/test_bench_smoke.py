@@ -60,6 +60,9 @@ def test_the_joint_cost_benchmark_times_each_column_against_the_first():
     assert all(float(r[1]) > 0 for r in rows)
 
 
-def test_the_joint_cost_benchmark_names_a_bad_scale():
+def test_the_joint_cost_benchmark_names_a_bad_scale_and_column():
     out = _bench("bench/joint_cost.py", "--scale", "0")
     assert out.returncode == 2 and "--scale must be in (0, 1], got 0.0" in out.stderr
+    out = _bench("bench/joint_cost.py", "--column", "HAMMING (HC)")
+    assert out.returncode == 2
+    assert "--column: no joint column 'HAMMING (HC)' in awgn_grid_world.csv" in out.stderr
