@@ -70,7 +70,8 @@ def main() -> None:
         tj = gr.train_joint(cfg, checkpoint=ck, metrics=metrics)
     finally:
         metrics.close()
-    what = "" if a.scout_updates is None else f", {cfg.scout_updates} scout steps per guide step"
+    n = cfg.scout_updates
+    what = "" if a.scout_updates is None else f", {n} scout step{'s' * (n > 1)} per guide step"
     print(f"{a.column}{what}, {a.csv}, {a.fidelity}: {tj.wall_seconds:.0f} s of training "
           f"(this piece), {tj.env_steps} env steps per member")  # fmt: skip
     for k, snr in enumerate(snrs):
