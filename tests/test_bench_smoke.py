@@ -11,13 +11,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_paper_cost_bounds_a_channel_coding_figure():
-    out = subprocess.run(
-        [sys.executable, "bench/paper_cost.py", "--figures", "ch_coding_convergence",
-         "--episodes", "20"],
-        cwd=ROOT, capture_output=True, text=True, timeout=300,
+def _bench(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300,
         env={"PYTHONPATH": f"{ROOT / 'src'}:{ROOT}", "OMP_NUM_THREADS": "1", "PATH": ""},
     )  # fmt: skip
+
+
+def test_paper_cost_bounds_a_channel_coding_figure():
+    out = _bench("bench/paper_cost.py", "--figures", "ch_coding_convergence", "--episodes", "20")
     assert out.returncode == 0, out.stderr
     (row,) = [ln for ln in out.stdout.splitlines() if ln.startswith("ch_coding_convergence")]
     models, one, two = row.split()[1:]
@@ -26,24 +28,13 @@ def test_paper_cost_bounds_a_channel_coding_figure():
 
 
 def test_the_paper_step_benchmark_trains_the_same_team_twice_bit_for_bit():
-    out = subprocess.run(
-        [sys.executable, "bench/bench_paper_step.py", "--steps", "300", "--repeats", "2",
-         "--teams", "BPSK BSC"],
-        cwd=ROOT, capture_output=True, text=True, timeout=300,
-        env={"PYTHONPATH": f"{ROOT / 'src'}:{ROOT}", "OMP_NUM_THREADS": "1", "PATH": ""},
-    )  # fmt: skip
+    out = _bench("bench/bench_paper_step.py", "--steps", "300", "--repeats", "2",
+                 "--teams", "BPSK BSC")  # fmt: skip
     assert out.returncode == 0, out.stderr
     (row,) = out.stdout.splitlines()
     assert row.startswith("BPSK BSC: ") and "ms per env step" in row
     # one digest: both runs trained the same weights (two would be joined by "/")
     assert "/" not in row.split("digest ")[1]
-
-
-def _bench(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300,
-        env={"PYTHONPATH": f"{ROOT / 'src'}:{ROOT}", "OMP_NUM_THREADS": "1", "PATH": ""},
-    )  # fmt: skip
 
 
 def test_the_joint_cost_benchmark_times_each_column_against_the_first():
