@@ -8,6 +8,7 @@ from pathlib import Path
 from effcomm.cli import main
 from effcomm.experiments.csvio import write_table
 from effcomm.experiments.report import evaluate_claims
+from effcomm.experiments.seed_table import SeedRow, write_seed_table
 
 PE = [0.0, 0.1, 0.2]
 SNR = [0.0, 3.0, 6.0, 9.0]
@@ -443,6 +444,55 @@ def test_a_learned_opt_in_column_of_awgn_grid_world_gets_the_awgn_targets(tmp_pa
     assert claims[lb_awgn].status == "FAIL"
     assert f"episodes at t_max: {ALT} awgn_grid_world.csv x = 15 (4)" in claims[lb_awgn].ours
     assert claims[lb_bsc].status == "PASS"  # the awgn point is not the BSC target's
+
+
+def test_a_seed_table_pairs_the_interval_of_a_difference_by_seed(tmp_path):
+    """With ``Data/<name>_seeds.csv`` holding the seeds behind both columns, "below beyond the
+    interval of the difference" uses the t-interval of the seed-by-seed differences; without
+    it, or where the table's seeds are not the CSV's, the two half-widths' root sum of
+    squares."""
+    snr = [0.0, 3.0]
+    # three seeds; at 3 dB the team is below HC by 0.06-0.08 at every seed, but the seeds'
+    # spread (common to both columns) makes each column's own t-interval wide
+    alt = {0.0: [3.30, 3.40, 3.50], 3.0: [2.51, 2.60, 2.69]}
+    hc = {0.0: [3.50, 3.60, 3.70], 3.0: [2.57, 2.67, 2.77]}
+    rows = [SeedRow(x, c, s, v[x][s], 0.02, 0) for c, v in ((ALT, alt), ("HAMMING (HC)", hc))
+            for x in snr for s in range(3)]  # fmt: skip
+    t95_2 = 4.302653  # t(0.975, 2)
+    half = lambda v: t95_2 * (sum((u - sum(v) / 3) ** 2 for u in v) / 2) ** 0.5 / 3**0.5  # noqa: E731
+    mean = lambda v: sum(v) / 3  # noqa: E731
+    cols = {c: [mean(v[x]) for x in snr] for c, v in ((ALT, alt), ("HAMMING (HC)", hc))}
+    cols.update({f"{c}_CI95": [half(v[x]) for x in snr]
+                 for c, v in ((ALT, alt), ("HAMMING (HC)", hc))})  # fmt: skip
+    data = tmp_path / "Data"
+    write_table(data / "awgn_grid_world.csv", "SNR", snr, cols)
+    below = f"{ALT} below HAMMING (HC) at 0 and 3 dB (AWGN)"
+    # unpaired at 3 dB: 0.07 below, against hypot(0.224, 0.248) = 0.334
+    claim = {c.claim: c for c in evaluate_claims(tmp_path)}[below]
+    assert claim.status == "FAIL" and "fails at 0, 3" in claim.ours
+    assert "paired" not in claim.ours
+    # paired: differences -0.20 (sd 0) at 0 dB, -0.06 / -0.07 / -0.08 at 3 dB: half-width
+    # t95_2 * 0.01 / sqrt(3) = 0.025 < 0.07
+    write_seed_table(data / "awgn_grid_world_seeds.csv", "SNR", rows)
+    claim = {c.claim: c for c in evaluate_claims(tmp_path)}[below]
+    assert claim.status == "PASS", claim.ours
+    assert "2 of 2 intervals paired by seed" in claim.ours
+    # a table whose seeds are not the CSV's (seed 2 rerun with other values): unpaired again
+    write_seed_table(data / "awgn_grid_world_seeds.csv", "SNR",
+                     [r._replace(value=r.value + 0.5) for r in rows if r.seed == 2])  # fmt: skip
+    claim = {c.claim: c for c in evaluate_claims(tmp_path)}[below]
+    assert claim.status == "FAIL" and "paired" not in claim.ours
+    # one column with a seed the other lacks: unpaired
+    (data / "awgn_grid_world_seeds.csv").unlink()
+    write_seed_table(data / "awgn_grid_world_seeds.csv", "SNR",
+                     [r for r in rows if not (r.column == ALT and r.seed == 2)])  # fmt: skip
+    claim = {c.claim: c for c in evaluate_claims(tmp_path)}[below]
+    assert claim.status == "FAIL" and "paired" not in claim.ours
+    # a garbled table is noted and ignored
+    (data / "awgn_grid_world_seeds.csv").write_text("garbage\n")
+    notes: list[str] = []
+    claim = {c.claim: c for c in evaluate_claims(tmp_path, notes.append)}[below]
+    assert claim.status == "FAIL" and any("awgn_grid_world_seeds.csv" in n for n in notes)
 
 
 def test_the_real_alternating_column_is_checked_against_the_binary_one(tmp_path):

@@ -28,12 +28,15 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import NamedTuple
 
 from effcomm.baselines.bounds import bler_ratio_gain_db, snr_gain_db
+from effcomm.experiments.aggregate import seed_mean_ci
 from effcomm.experiments.crossings import CROSSINGS_FILE, REFERENCE_COLUMN, read_crossings
 from effcomm.experiments.csvio import read_table
 from effcomm.experiments.gains import GAINS_FILE
 from effcomm.experiments.registry import JOINT_KINDS, REGISTRY
+from effcomm.experiments.seed_table import SeedRow, read_seed_table, seed_table_path
 from effcomm.io import atomic_write
 
 __all__ = [
@@ -105,6 +108,7 @@ class _Data:
     def __init__(self, out: Path, on_note: Callable[[str], None] | None = None) -> None:
         self.dir = out / "Data"
         self._cache: dict[str, Table | None] = {}
+        self._seeds: dict[str, list[SeedRow] | None] = {}
         self.on_note = on_note or (lambda _line: None)
         self._gains: dict[tuple[str, str], dict[str, float]] | None = None
 
@@ -143,6 +147,21 @@ class _Data:
                 self.on_note(f"{path} is unreadable ({e}): its claims are NOT RUN")
                 self._cache[file] = None
         return self._cache[file]
+
+    def seed_rows(self, file: str) -> list[SeedRow] | None:
+        """The rows of ``file``'s seed table (``Data/<name>_seeds.csv``, written by runs over
+        several seeds), read once; None when it is missing or unreadable (noted: its claims
+        fall back to the CSV's intervals)."""
+        if file not in self._seeds:
+            path = seed_table_path(self.dir / file)
+            try:
+                self._seeds[file] = read_seed_table(path)[1]
+            except FileNotFoundError:
+                self._seeds[file] = None
+            except (OSError, ValueError, IndexError) as e:
+                self.on_note(f"{path} is unreadable ({e}): its CSV's intervals are used instead")
+                self._seeds[file] = None
+        return self._seeds[file]
 
     def gains(self) -> dict[tuple[str, str], dict[str, float]]:
         """``(file, column) -> {GAIN_OVER_HAMMING_DB: ..., ...}`` (read once)."""
@@ -831,29 +850,78 @@ def _rows(xs: list[float], keep: Callable[[float], bool]) -> list[int]:
     return [i for i, x in enumerate(xs) if keep(x)]
 
 
+class _Pair(NamedTuple):
+    """One x of a target's check: the two columns' values and the 95% half-width of their
+    difference, ``paired`` when it is the t-interval of the seed-by-seed differences."""
+
+    x: float
+    a: float
+    b: float
+    h: float
+    paired: bool
+
+
 def _pairs(data: _Data, file: str, a: str, b: str, keep: Callable[[float], bool],
-           other: str | None = None):  # fmt: skip
-    """``(x, a, b, half-width of a - b)`` at the rows ``keep`` where both are finite; column
-    ``b`` is read from ``other`` (a second CSV of the same x grid) when given. None if a CSV or
-    column is missing."""
+           other: str | None = None) -> list[_Pair] | None:  # fmt: skip
+    """The :class:`_Pair` of ``a`` and ``b`` at the rows ``keep`` where both are finite;
+    column ``b`` is read from ``other`` (a second CSV of the same x grid) when given. None if a
+    CSV or column is missing.
+
+    The half-width of ``a - b`` is the paired one (:func:`_paired_half_width`) where the CSV's
+    seed table has the seeds behind both values, else the two half-widths' root sum of
+    squares, which ignores that a seed's columns share its evaluation episodes."""
     ta, tb = data.table(file), data.table(other or file)
     if ta is None or tb is None or a not in ta[1] or b not in tb[1] or ta[0] != tb[0]:
         return None
     xs, ca, cb = ta[0], ta[1], tb[1]
     zero = [0.0] * len(xs)
     ha, hb = ca.get(a + "_CI95", zero), cb.get(b + "_CI95", zero)
+    seeds = data.seed_rows(file) if other is None else None
     out = []
     for i in _rows(xs, keep):
         va, vb = ca[a][i], cb[b][i]
         if math.isfinite(va) and math.isfinite(vb):
+            h = _paired_half_width(seeds, a, b, xs[i], va, vb) if seeds else None
+            if h is not None:
+                out.append(_Pair(xs[i], va, vb, h, True))
+                continue
             h = math.hypot(ha[i], hb[i]) if math.isfinite(ha[i] + hb[i]) else 0.0
-            out.append((xs[i], va, vb, h))
+            out.append(_Pair(xs[i], va, vb, h, False))
     return out
+
+
+#: how close (relative) a seed table's mean must be to the CSV's value to be the seeds behind
+#: it: both are written to 6 significant digits.
+_SEED_MEAN_RTOL = 1e-4
+
+
+def _paired_half_width(rows: list[SeedRow], a: str, b: str, x: float, va: float,
+                       vb: float) -> float | None:  # fmt: skip
+    """The t-distribution 95% half-width across seeds of ``a - b`` at ``x``, paired by seed,
+    when the seed table ``rows`` has the same two or more seeds for both columns there and
+    their means are the CSV's values ``va``, ``vb`` (else None: the CSV holds other seeds than
+    the table, for example a rerun of one seed into a folder that had three)."""
+    per = {c: {r.seed: r.value for r in rows if r.column == c and r.x == x} for c in (a, b)}
+    if len(per[a]) < 2 or per[a].keys() != per[b].keys():
+        return None
+    for c, v in ((a, va), (b, vb)):
+        mean = sum(per[c].values()) / len(per[c])
+        if not math.isclose(mean, v, rel_tol=_SEED_MEAN_RTOL, abs_tol=1e-9):
+            return None
+    half = seed_mean_ci([per[a][s] - per[b][s] for s in sorted(per[a])])[1]
+    return half if math.isfinite(half) else None
 
 
 #: the pass rules of the issue-21 targets, as the report states them.
 _NO_WORSE = "above by at most the 95% half-width of the difference"
 _BELOW = "below beyond the 95% half-width of the difference"
+#: how that half-width is computed, said once under the report's table.
+INTERVAL_NOTE = (
+    "The 95% half-width of a difference between two columns (issue 21's targets) is the "
+    "t-interval across seeds of their seed-by-seed differences where `Data/<name>_seeds.csv` "
+    "has the same two or more seeds of both (a seed's columns share its evaluation episodes), "
+    "else the root sum of squares of the two columns' half-widths."
+)
 
 
 def _target(name: str, files: str, checks: list[tuple[str, list | None]], test,
@@ -864,11 +932,14 @@ def _target(name: str, files: str, checks: list[tuple[str, list | None]], test,
     for panel, pairs in checks:
         if not pairs:
             continue
-        bad = [f"{x:g}" for x, a, b, h in pairs if not test(a, b, h)]
-        ok.extend(test(a, b, h) for _, a, b, h in pairs)
-        mean = sum(a / b - 1 for _, a, b, _ in pairs) / len(pairs)
+        bad = [f"{p.x:g}" for p in pairs if not test(p.a, p.b, p.h)]
+        ok.extend(test(p.a, p.b, p.h) for p in pairs)
+        mean = sum(p.a / p.b - 1 for p in pairs) / len(pairs)
+        paired = sum(p.paired for p in pairs) if rule in (_NO_WORSE, _BELOW) else 0
         parts.append(f"{panel}: {100 * mean:+.1f}% on average"
-                     + (f", fails at {', '.join(bad)}" if bad else ""))  # fmt: skip
+                     + (f", fails at {', '.join(bad)}" if bad else "")
+                     + (f", {paired} of {len(pairs)} intervals paired by seed" if paired
+                        else ""))  # fmt: skip
     return Claim(name, files, "; ".join(parts) + f" (to pass: {rule})" if parts else "not run",
                  "(issue 21 target, beyond the paper)", _verdict(ok), True)  # fmt: skip
 
@@ -1131,6 +1202,8 @@ def write_report(
         "## Beyond the paper",
         "",
         *_table(ours),
+        "",
+        INTERVAL_NOTE,
         "",
         "## Figures",
         "",
