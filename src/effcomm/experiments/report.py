@@ -28,7 +28,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 from effcomm.baselines.bounds import bler_ratio_gain_db, snr_gain_db
 from effcomm.experiments.aggregate import seed_mean_ci
@@ -77,6 +77,7 @@ BEST_CODE_GAP_DB = 0.05
 SP59_TOLERANCE_DB = 0.1
 
 PASS, FAIL, NOT_RUN = "PASS", "FAIL", "NOT RUN"
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True)
@@ -138,14 +139,7 @@ class _Data:
 
     def table(self, file: str) -> Table | None:
         if file not in self._cache:
-            path = self.dir / file
-            try:
-                self._cache[file] = _read_checked(path)
-            except FileNotFoundError:
-                self._cache[file] = None
-            except (OSError, ValueError, IndexError) as e:
-                self.on_note(f"{path} is unreadable ({e}): its claims are NOT RUN")
-                self._cache[file] = None
+            self._cache[file] = self._read(self.dir / file, _read_checked, "its claims are NOT RUN")
         return self._cache[file]
 
     def seed_rows(self, file: str) -> list[SeedRow] | None:
@@ -153,15 +147,21 @@ class _Data:
         several seeds), read once; None when it is missing or unreadable (noted: its claims
         fall back to the CSV's intervals)."""
         if file not in self._seeds:
-            path = seed_table_path(self.dir / file)
-            try:
-                self._seeds[file] = read_seed_table(path)[1]
-            except FileNotFoundError:
-                self._seeds[file] = None
-            except (OSError, ValueError, IndexError) as e:
-                self.on_note(f"{path} is unreadable ({e}): its CSV's intervals are used instead")
-                self._seeds[file] = None
+            self._seeds[file] = self._read(seed_table_path(self.dir / file),
+                                           lambda p: read_seed_table(p)[1],
+                                           "its CSV's intervals are used instead")  # fmt: skip
         return self._seeds[file]
+
+    def _read(self, path: Path, reader: Callable[[Path], _T], fallback: str) -> _T | None:
+        """``reader(path)``; None when the file is missing, or unreadable (noted with what the
+        report does instead, ``fallback``)."""
+        try:
+            return reader(path)
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError, IndexError) as e:
+            self.on_note(f"{path} is unreadable ({e}): {fallback}")
+            return None
 
     def gains(self) -> dict[tuple[str, str], dict[str, float]]:
         """``(file, column) -> {GAIN_OVER_HAMMING_DB: ..., ...}`` (read once)."""
