@@ -60,6 +60,8 @@ FIGURES = {
     "bn_grid_world_p01_default_learning.png": ("bn_grid_world", {
         "bn_grid_world_p01.csv": "bn_grid_world_p01_default_learning.csv",
         "bn_grid_world_noisy_p01.csv": "bn_grid_world_noisy_p01_default_learning.csv"}),
+    "bn_grid_world_p01_default_alternating.png": ("bn_grid_world", {
+        "bn_grid_world_p01.csv": "bn_grid_world_p01_default_alternating.csv"}),
     "bn_grid_world_p02_default_learning.png": ("bn_grid_world", {
         "bn_grid_world_p02.csv": "bn_grid_world_p02_default_learning.csv",
         "bn_grid_world_noisy_p02.csv": "bn_grid_world_noisy_p02_default_learning.csv"}),
