@@ -932,7 +932,8 @@ def _target(name: str, files: str, checks: list[tuple[str, list | None]], test,
     for panel, pairs in checks:
         if not pairs:
             continue
-        bad = [f"{round(p.x, 2):g}" for p in pairs if not test(p.a, p.b, p.h)]  # bn_grid_world x: 4.7715 dB
+        # two decimals: bn_grid_world's x values are expected SNRs such as 4.7715 dB
+        bad = [f"{round(p.x, 2):g}" for p in pairs if not test(p.a, p.b, p.h)]
         ok.extend(test(p.a, p.b, p.h) for p in pairs)
         mean = sum(p.a / p.b - 1 for p in pairs) / len(pairs)
         paired = sum(p.paired for p in pairs) if rule in (_NO_WORSE, _BELOW) else 0
