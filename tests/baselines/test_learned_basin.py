@@ -31,5 +31,5 @@ def test_joint_moves_from_the_learned_team_at_p_e_02_stop_above_word_hc():
     word_hc = joint_descent(hamming_decoder(), p_e, max_rounds=1, joint_moves=False,
                             scout_steps=False).mean_steps  # fmt: skip
     assert descent.mean_steps <= alternation < learned
-    # the README's table: 4.430 against WORD (HC) 4.366
+    # studies/README.md's table: 4.430 (alternation ends there too) against WORD (HC) 4.366
     assert descent.mean_steps > word_hc * 1.01
