@@ -1,9 +1,14 @@
 """Shared test set-up."""
 
+import importlib.util
 import signal
+import sys
+from pathlib import Path
 
 import pytest
 import torch
+
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 
 @pytest.fixture(autouse=True)
@@ -53,3 +58,21 @@ def python_signal_handlers():
     yield
     signal.signal(signal.SIGINT, previous[0])
     signal.signal(signal.SIGTERM, previous[1])
+
+
+@pytest.fixture
+def load_study():
+    """``load_study(name)``: the module ``studies/<name>.py``, executed with ``studies/`` on
+    ``sys.path`` so that it can import the studies beside it (as when run from there)."""
+
+    def load(name: str):
+        sys.path.insert(0, str(STUDIES))
+        try:
+            spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+        finally:
+            sys.path.remove(str(STUDIES))
+        return module
+
+    return load

@@ -2,7 +2,6 @@
 joint moves included, from an archived alternating team ends above the guide's exact best
 response to a plain Hamming(7,4) decoder (exact values, so the comparisons are exact)."""
 
-import sys
 from pathlib import Path
 
 from effcomm.baselines.joint_opt import _Model, evaluate_joint, hamming_decoder, joint_descent
@@ -12,18 +11,9 @@ RUNS = (ROOT / "archive/bsc_grid_world_default/runs/bsc_grid_world"
         / "binary_ctde_fast_scout_alternating")  # fmt: skip
 
 
-def _tables(run: Path):
-    """studies/joint_gap.py's reading of a run folder into exact tables."""
-    sys.path.insert(0, str(ROOT / "studies"))
-    try:
-        from joint_gap import tables
-    finally:
-        sys.path.remove(str(ROOT / "studies"))
-    return tables(run)
-
-
-def test_joint_moves_from_the_learned_team_at_p_e_02_stop_above_word_hc():
-    policy, decoder, p_e, _ = _tables(RUNS / "default-s2/row4")  # p_e = 0.2, the quickest
+def test_joint_moves_from_the_learned_team_at_p_e_02_stop_above_word_hc(load_study):
+    tables = load_study("joint_gap").tables  # a run folder read into exact tables
+    policy, decoder, p_e, _ = tables(RUNS / "default-s2/row4")  # p_e = 0.2, the quickest
     assert p_e == 0.2
     learned = _Model(p_e, 0.0, 8, 7).mean(evaluate_joint(policy, decoder, p_e))
     alternation = joint_descent(decoder, p_e, policy=policy, joint_moves=False).mean_steps

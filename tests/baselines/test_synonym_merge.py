@@ -1,8 +1,6 @@
 """studies/synonym_merge.py: merging a learned code's synonyms, and the claim studies/README.md
 makes with it on an archived team (exact values, so equalities are exact)."""
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,21 +12,8 @@ TEAM = (ROOT / "archive/bsc_grid_world_default/runs/bsc_grid_world"
         / "binary_ctde_fast_scout_alternating/default-s0/row2")  # fmt: skip
 
 
-def _study():
-    sys.path.insert(0, str(ROOT / "studies"))  # the study imports joint_gap beside it
-    try:
-        spec = importlib.util.spec_from_file_location(
-            "synonym_merge", ROOT / "studies/synonym_merge.py"
-        )
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(str(ROOT / "studies"))
-    return module
-
-
-def test_merging_keeps_one_word_per_meaning_the_most_sent():
-    study = _study()
+def test_merging_keeps_one_word_per_meaning_the_most_sent(load_study):
+    study = load_study("synonym_merge")
     decoder = np.zeros(128, dtype=np.int64)
     decoder[[1, 2, 3]] = 5  # three words read as move 5, one (0) as move 0
     policy = np.array([[1, 1, 2], [3, 0, 1]])  # word 1 sent most among move 5's words
@@ -39,8 +24,8 @@ def test_merging_keeps_one_word_per_meaning_the_most_sent():
     assert study.min_distance(np.array([[3, 3]]), decoder) == 99  # one meaning: no pair
 
 
-def test_the_archived_team_at_p_e_01_alternates_to_the_same_point_merged_or_not():
-    study = _study()
+def test_the_archived_team_at_p_e_01_alternates_to_the_same_point_merged_or_not(load_study):
+    study = load_study("synonym_merge")
     policy, decoder, p_e, _ = study.tables(TEAM)
     merged = study.merge_synonyms(policy, decoder)
     model = _Model(p_e, 0.0, 8, 7)
