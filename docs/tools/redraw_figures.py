@@ -43,6 +43,8 @@ FIGURES = {
     "awgn_grid_world_default_alternating_3seeds.png": ("awgn_grid_world", {
         "awgn_grid_world.csv": "awgn_grid_world_default_alternating_3seeds.csv",
         "awgn_grid_world_noisy.csv": "awgn_grid_world_noisy_default_alternating_3seeds.csv"}),
+    "awgn_grid_world_default_alternating_5seeds.png": ("awgn_grid_world", {
+        "awgn_grid_world.csv": "awgn_grid_world_default_alternating_5seeds.csv"}),
     "awgn_grid_world_both_default.png": ("awgn_grid_world", {
         "awgn_grid_world.csv": "awgn_grid_world_default.csv",
         "awgn_grid_world_noisy.csv": "awgn_grid_world_noisy_default.csv"}),

@@ -16,6 +16,7 @@ from effcomm.fidelity import FIDELITIES
 
 ARCHIVE = Path(__file__).resolve().parents[2] / "archive"
 SWEEPS = sorted(p for p in ARCHIVE.glob("*_*") if (p / "runs").is_dir())
+SEEDS = [0, 1, 2, 3, 4]  # the archive holds seeds 0-2, and 3-4 of one AWGN column
 
 
 def test_the_archive_holds_sweeps():
@@ -27,12 +28,12 @@ def test_every_archived_point_is_reused_by_todays_code(sweep):
     figure, fidelity = sweep.name.rsplit("_", 1)
     fig = REGISTRY[figure]
     columns = fig.columns()
-    tasks = plan_tasks(fig, columns, [0, 1, 2], FIDELITIES[fidelity], "cpu", sweep)
+    tasks = plan_tasks(fig, columns, SEEDS, FIDELITIES[fidelity], "cpu", sweep)
     planned = {task_folder(t).resolve(): t for t in tasks}
     stored = sorted(p.parent.resolve() for p in (sweep / "runs").rglob(RESULT_FILE))
     assert stored
     for folder in stored:
-        assert folder in planned, f"{folder} is no point of {figure} at {fidelity} (seeds 0-2)"
+        assert folder in planned, f"{folder} is no point of {figure} at {fidelity} (seeds {SEEDS})"
         result = read_result(planned[folder])
         assert result is not None, f"{folder}: another config hash (stale): rerun or remove it"
         if planned[folder].csv.problem == "grid":  # mean steps to the treasure
@@ -50,7 +51,7 @@ def test_archived_grid_points_re_evaluate_to_their_stored_values(sweep):
 
     figure, fidelity = sweep.name.rsplit("_", 1)
     fig = REGISTRY[figure]
-    tasks = plan_tasks(fig, fig.columns(), [0, 1, 2], FIDELITIES[fidelity], "cpu", sweep)
+    tasks = plan_tasks(fig, fig.columns(), SEEDS, FIDELITIES[fidelity], "cpu", sweep)
     checked = 0
     for task in tasks:
         result = read_result(task) if (task_folder(task) / RESULT_FILE).exists() else None
