@@ -2,14 +2,15 @@
 the grid, played ``--repeats`` times greedily on the member's own channel, counted by how
 many of its episodes run to t_max.
 
-Issue 21's "no episode at t_max at any point" failed once in 90,000 evaluation episodes of the
-alternating column (awgn_grid_world, seed 1, 18 dB), and tracing it found one start that the
-team never leaves (docs/results.md). A sampled evaluation of 10,000 episodes meets each of the
-4,032 starts about 2.5 times, so it misses a single stuck start about 8% of the time; this
-plays every start, so a team's stuck starts are counted, not sampled:
+Issue 21's "no episode at t_max at any point" failed once in 200,000 evaluation episodes of
+the alternating column at 15-23 dB (awgn_grid_world, five seeds; seed 1, 18 dB), and tracing
+it found one start that the team never leaves (docs/results.md). A sampled evaluation of
+10,000 episodes meets each of the 4,032 starts about 2.5 times, so it misses a single stuck
+start about 8% of the time; this plays every start, so a team's stuck starts are counted, not
+sampled:
 
     A=archive/awgn_grid_world_default/runs/awgn_grid_world/binary_ctde_fast_scout_alternating
-    OMP_NUM_THREADS=1 .venv/bin/python studies/stuck_starts.py $A/default-s{0,1,2}/row{5,6,7,8}
+    OMP_NUM_THREADS=1 .venv/bin/python studies/stuck_starts.py $A/default-s{0,1,2,3,4}/row{5,6,7,8}
 
 Printed per team (one row folder, one member): its channel, the starts with at least one
 episode at t_max, the starts with every episode at t_max ("stuck"), and the expected share

@@ -1,4 +1,4 @@
-"""The claim of docs/results.md (awgn_grid_world, the alternating column, three seeds): the one
+"""The claim of docs/results.md (awgn_grid_world, the alternating column, five seeds): the one
 episode at t_max of seed 1's 18 dB team comes from a start it never leaves, and its 15 dB
 neighbour has none. ``studies/stuck_starts.py`` plays every start; one greedy episode per start
 finds it here (with 10 per start the study finds it at t_max in all 10)."""
