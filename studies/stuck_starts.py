@@ -14,7 +14,9 @@ sampled:
 
 Printed per team (one row folder, one member): its channel, the starts with at least one
 episode at t_max, the starts with every episode at t_max ("stuck"), and the expected share
-of a uniform start's episodes at t_max (the mean over starts of each start's share).
+of a uniform start's episodes at t_max (the mean over starts of each start's share); with
+``--trace``, for each stuck start the guide's two best words there and the moves the scout
+reads them as.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from pathlib import Path
 
 import torch
 
+from effcomm.envs.guided_robot import MOVES, cell_position, message_index_to_symbols
 from effcomm.train.guided_robot.run_folder import load_trained
 from effcomm.train.guided_robot.trained import TrainedJoint
 
@@ -54,11 +57,29 @@ def truncated_share(agent: TrainedJoint, repeats: int, seed: int) -> torch.Tenso
     return share
 
 
+@torch.no_grad()
+def trace(agent: TrainedJoint, treasure: int, scout: int) -> str:
+    """Why a start is stuck: the guide's two best words there by its Q values, each with the
+    move the scout reads it as without noise."""
+    L, M = agent.config.L, agent.config.M
+    obs = agent._obs_table.index_select(0, torch.tensor([treasure * L * L + scout]))[None]
+    q = agent.guide(obs)[0, 0]  # [2^M]
+    moves = agent.decode(message_index_to_symbols(torch.arange(2**M), M).float())  # [2^M]
+    top = q.topk(2)
+    words = ", ".join(
+        f"word {int(w)} (Q {float(v):.4f}) read as move {MOVES[moves[w]].tolist()}"
+        for v, w in zip(top.values, top.indices, strict=True)
+    )
+    t, sc = cell_position(torch.tensor([treasure, scout]), L).tolist()
+    return f"treasure {t}, scout {sc}, {len(set(moves.tolist()))} moves read: {words}"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path, help="row folders of a joint column's points")
     ap.add_argument("--repeats", type=int, default=10, help="episodes per start (default 10)")
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--trace", action="store_true", help="print why each stuck start is stuck")
     args = ap.parse_args()
     if args.repeats < 1:
         ap.error(f"--repeats must be >= 1, got {args.repeats}")
@@ -78,6 +99,9 @@ def main() -> None:
             f"| {int((valid > 0).sum())} | {int((valid == 1).sum())} "
             f"| {float(valid.mean()):.2e} |  <!-- {time.perf_counter() - t0:.0f} s -->"
         )
+        if args.trace:
+            for treasure, scout in (share.nan_to_num(0.0) == 1.0).nonzero().tolist():
+                print(f"    stuck: {trace(agent, treasure, scout)}")
 
 
 if __name__ == "__main__":
